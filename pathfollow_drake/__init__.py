@@ -1,0 +1,19 @@
+"""pathfollow_drake: robust Bishop-frame path following for non-holonomic mobile
+manipulators, built from Drake systems.
+
+The method is that of Dyba & Mazur, "A robust path following algorithm based on the
+orthogonal Bishop parametrization for a non-holonomic mobile manipulator" (AMCS);
+equation numbers in the code (Eq. N) refer to that paper.
+"""
+
+from .plant import KinematicPlant, MobileManipulatorPlant
+from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
+
+__all__ = [
+    "BodyOverride",
+    "KinematicPlant",
+    "MobileManipulatorModel",
+    "MobileManipulatorPlant",
+    "RobotConfig",
+    "default_model_file",
+]

@@ -1,0 +1,170 @@
+"""The simulated robot as Drake LeafSystems.
+
+:class:`MobileManipulatorPlant` integrates the constrained dynamics of Eq. 7 (true model)
+in the state ``(q, z)``; :class:`KinematicPlant` is the velocity-controlled robot of the
+kinematic level (``z = z_ref`` imposed), used for Theorem 1 and fast planning.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from .robot import MobileManipulatorModel
+
+__all__ = ["KinematicPlant", "MobileManipulatorPlant"]
+
+
+class _RobotOutputs(LeafSystem):
+    """Output ports shared by both plants; subclasses provide ``_q_z(context)``."""
+
+    def _declare_outputs(self):
+        model = self._model
+        ticket = {self.xc_ticket()} if self._continuous_z else {self.all_sources_ticket()}
+        self._state_port = self.DeclareVectorOutputPort(
+            "state", self.num_continuous_states(), self._calc_state,
+            prerequisites_of_calc={self.xc_ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            "ee_position", 3, self._calc_ee_position, prerequisites_of_calc={self.xc_ticket()}
+        )
+        self.DeclareVectorOutputPort(
+            "ee_velocity", 3, self._calc_ee_velocity, prerequisites_of_calc=ticket
+        )
+        self.DeclareVectorOutputPort(
+            "positions", model.nq, self._calc_positions, prerequisites_of_calc={self.xc_ticket()}
+        )
+
+    @property
+    def model(self) -> MobileManipulatorModel:
+        """The robot model this plant integrates."""
+        return self._model
+
+    def _calc_state(self, context, output):
+        output.get_mutable_value()[:] = context.get_continuous_state_vector().CopyToVector()
+
+    def _calc_ee_position(self, context, output):
+        q = context.get_continuous_state_vector().CopyToVector()[: self._model.nq]
+        output.get_mutable_value()[:] = self._model.ee_position(q)
+
+    def _calc_ee_velocity(self, context, output):
+        q, z = self._q_z(context)
+        output.get_mutable_value()[:] = self._model.J_star(q) @ z
+
+    def _calc_positions(self, context, output):
+        q = context.get_continuous_state_vector().CopyToVector()[: self._model.nq]
+        output.get_mutable_value()[:] = self._model.plant_positions(q)
+
+
+class MobileManipulatorPlant(_RobotOutputs):
+    """Dynamics of the mobile manipulator in the auxiliary velocities (Eq. 7).
+
+    .. pydrake_system::
+
+        name: MobileManipulatorPlant
+        input_ports:
+        - control
+        - disturbance (optional)
+        output_ports:
+        - state
+        - ee_position
+        - ee_velocity
+        - positions
+
+    Continuous state ``(q, z)``: ``q = (x, y, phi, thetaR, thetaL, q1, q2, q3)`` and
+    ``z = (omegaR, omegaL, q1', q2', q3')`` for the package's robot (13 numbers; in
+    general ``n_q + n_z`` with the sizes of :class:`MobileManipulatorModel`).
+
+    - ``control``: ``tau`` (``n_z``): wheel torques, then arm joint torques/forces.
+    - ``disturbance``: generalized forces added to ``B* tau`` in the z coordinates
+      (zero when unconnected), for robustness studies.
+    - ``state``: ``(q, z)``; ``ee_position``: ``p(q)``; ``ee_velocity``: ``p' = J* z``;
+      ``positions``: q in the MultibodyPlant's own order (for visualization).
+
+    Derivatives: ``q' = Gbar(q) z`` and ``Q* z' = B* tau + disturbance - C* z - D*``.
+    The plant integrates the true model: a model with dropped terms is refused.
+    """
+
+    _continuous_z = True
+
+    def __init__(self, model: MobileManipulatorModel | None = None):
+        LeafSystem.__init__(self)
+        model = model if model is not None else MobileManipulatorModel()
+        if not model.is_exact:
+            raise ValueError("the plant needs a model without dropped terms (a true model)")
+        self._model = model
+        nq, nz = model.nq, model.nz
+        self.DeclareContinuousState(nq + nz)  # (q, z): q is not qdot-integrable as (q, v)
+        self._control = self.DeclareVectorInputPort("control", nz)
+        self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
+        self._declare_outputs()
+
+    def _q_z(self, context):
+        x = context.get_continuous_state_vector().CopyToVector()
+        return x[: self._model.nq], x[self._model.nq :]
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        model = self._model
+        q, z = self._q_z(context)
+        tau = self._control.Eval(context)
+        if self._disturbance.HasValue(context):
+            tau = tau + self._disturbance.Eval(context)
+        qdot = model.Gbar(q) @ z  # Eq. 3
+        zdot = model.forward_dynamics(q, z, tau)  # Eq. 7
+        derivatives.get_mutable_vector().SetFromVector(np.concatenate([qdot, zdot]))
+
+    def set_state(self, context, q, z=None):
+        """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""
+        q = np.asarray(q, dtype=float)
+        z = np.zeros(self._model.nz) if z is None else np.asarray(z, dtype=float)
+        if q.shape != (self._model.nq,) or z.shape != (self._model.nz,):
+            raise ValueError(
+                f"state needs q of {self._model.nq} and z of {self._model.nz} entries,"
+                f" got {q.shape} and {z.shape}"
+            )
+        context.SetContinuousState(np.concatenate([q, z]))
+
+
+class KinematicPlant(_RobotOutputs):
+    """The velocity-controlled robot: ``z`` is an input, ``q' = Gbar(q) z``.
+
+    .. pydrake_system::
+
+        name: KinematicPlant
+        input_ports:
+        - z
+        output_ports:
+        - state
+        - ee_position
+        - ee_velocity
+        - positions
+
+    Continuous state ``q`` (``n_q``), which is also the ``state`` output: ``z`` is the
+    input, and ``state`` does not depend on it, so a planner fed by ``state`` can drive
+    ``z`` without an algebraic loop.  ``ee_velocity`` is ``J*(q) z`` (direct feedthrough).
+    """
+
+    _continuous_z = False
+
+    def __init__(self, model: MobileManipulatorModel | None = None):
+        LeafSystem.__init__(self)
+        model = model if model is not None else MobileManipulatorModel()
+        self._model = model
+        self.DeclareContinuousState(model.nq)
+        self._z = self.DeclareVectorInputPort("z", model.nz)
+        self._declare_outputs()
+
+    def _q_z(self, context):
+        q = context.get_continuous_state_vector().CopyToVector()
+        return q, self._z.Eval(context)
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        q, z = self._q_z(context)
+        derivatives.get_mutable_vector().SetFromVector(self._model.Gbar(q) @ z)  # Eq. 3
+
+    def set_state(self, context, q, z=None):
+        """Set ``q`` in this system's context (``z`` is an input here and is ignored)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self._model.nq,):
+            raise ValueError(f"q must have {self._model.nq} entries, got shape {q.shape}")
+        context.SetContinuousState(q)

@@ -1,0 +1,510 @@
+"""The robot model: a differential-drive mobile manipulator and its reduced dynamics.
+
+The robot is read from a URDF/SDFormat file into a :class:`MultibodyPlant` that is used
+as a *model only* (never time-stepped).  From it this module computes, in the package's
+coordinates (paper Sec. 2),
+
+- generalized positions ``q = (x, y, phi, thetaR, thetaL, q_r)`` (``n_q = 5 + n_arm``),
+- auxiliary velocities ``z = (omegaR, omegaL, q_r')`` (``n_z = 2 + n_arm``),
+- the constraint matrix ``G(q_m)`` with ``q_m' = G(q_m) eta`` (Eq. 3) and
+  ``Gbar = blkdiag(G, I)`` so that ``q' = Gbar z``,
+- the end-effector position ``p(q)``, ``dp/dq`` and ``J* = dp/dq Gbar`` (Eq. 5, 26),
+- the dynamics in the auxiliary velocities (Eq. 7)
+  ``Q*(q) z' + C*(q, q') z + D*(q) = B* tau`` with ``Q* = Gbar^T M Gbar``,
+  ``C* = Gbar^T (M Gbar' + C Gbar)`` (``C`` in Christoffel form) and
+  ``D* = Gbar^T dV/dq``.
+
+The same class also builds the *nominal* model of a controller (SPEC section 5): body
+parameters overridden and whole terms dropped.
+
+Any robot works whose model has a planar base joint, two driven wheel joints on the base
+body (about its y axis, on the axle through the base origin, at the same height) and a
+serial arm of revolute/prismatic joints; the names come from :class:`RobotConfig`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    JacobianWrtVariable,
+    PlanarJoint,
+    PrismaticJoint,
+    RevoluteJoint,
+    RotationalInertia,
+    SpatialInertia,
+)
+
+__all__ = [
+    "BodyOverride",
+    "MobileManipulatorModel",
+    "RobotConfig",
+    "default_model_file",
+]
+
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def default_model_file() -> Path:
+    """Path of the robot model shipped with the package (``models/`` in the repo)."""
+    for candidate in (_PACKAGE_DIR / "models", _PACKAGE_DIR.parent / "models"):
+        path = candidate / "mobile_manipulator.urdf"
+        if path.is_file():
+            return path
+    raise ValueError("the default model file models/mobile_manipulator.urdf is missing")
+
+
+@dataclass
+class RobotConfig:
+    """Names in the model file of the parts the controller needs.
+
+    Fields:
+        base_body: the platform body, moved by a planar joint.
+        wheel_joints: the right and the left driven wheel joints (in that order).
+        arm_joints: the arm's joints from base to tip (revolute or prismatic).
+        end_effector_frame: the frame whose origin is the controlled point E.
+    """
+
+    base_body: str = "platform"
+    wheel_joints: list[str] = field(
+        default_factory=lambda: ["wheel_right_joint", "wheel_left_joint"]
+    )
+    arm_joints: list[str] = field(default_factory=lambda: ["q1", "q2", "q3"])
+    end_effector_frame: str = "end_effector"
+
+
+@dataclass
+class BodyOverride:
+    """A controller's estimate of one body's parameters (SPEC section 5).
+
+    Fields:
+        body: name of the body in the model file.
+        mass: new mass in kg; the unit inertia and centre of mass are kept, so the
+            rotational inertia scales in proportion (as ``RigidBody.SetMass`` does).
+        yaw_inertia: new moment of inertia about the body's z axis through its centre
+            of mass, kg m^2 (the other central moments are kept).
+        com: new centre of mass in the body frame, m (central inertia kept).
+    """
+
+    body: str = ""
+    mass: float | None = None
+    yaw_inertia: float | None = None
+    com: list[float] | None = None
+
+
+def _constraint_matrix(phi: float, R: float, L: float) -> np.ndarray:
+    """G(q_m) of Eq. 3 for the platform with coordinates (x, y, phi, thetaR, thetaL)."""
+    c, s = np.cos(phi), np.sin(phi)
+    return np.array(
+        [
+            [0.5 * R * c, 0.5 * R * c],
+            [0.5 * R * s, 0.5 * R * s],
+            [0.5 * R / L, -0.5 * R / L],
+            [1.0, 0.0],
+            [0.0, 1.0],
+        ]
+    )
+
+
+def _constraint_matrix_dphi(phi: float, R: float) -> np.ndarray:
+    """dG/dphi, so that G' = dG/dphi * phi'."""
+    c, s = np.cos(phi), np.sin(phi)
+    out = np.zeros((5, 2))
+    out[0, :] = -0.5 * R * s
+    out[1, :] = 0.5 * R * c
+    return out
+
+
+class MobileManipulatorModel:
+    """Kinematics and reduced dynamics (Eq. 7) of a differential-drive mobile manipulator.
+
+    Parameters
+    ----------
+    model_file : str or Path, optional
+        URDF or SDFormat file; ``None`` loads the package's robot (``models/``).
+    config : RobotConfig, optional
+        Names of the base body, wheel joints, arm joints and end-effector frame.
+    overrides : sequence of BodyOverride, optional
+        Parameter estimates of a nominal model (the plant never uses these implicitly).
+    drop_gravity : bool
+        Nominal model without gravity: ``D* = 0``.
+    drop_inertia_entries : sequence of (i, j)
+        Entries of ``Q*`` set to zero (0-based; each also zeroes ``(j, i)``); an index may
+        be a name from :attr:`z_names`.  The paper drops ``Q*44`` and ``Q*55``, i.e.
+        ``[[3, 3], [4, 4]]``.
+    drop_coriolis : bool
+        Nominal model without ``C*``.
+
+    All methods take and return numpy arrays in the package's coordinates (module
+    docstring); the MultibodyPlant's own order is used only by :meth:`plant_positions`.
+    """
+
+    def __init__(
+        self,
+        model_file=None,
+        *,
+        config: RobotConfig | None = None,
+        overrides=(),
+        drop_gravity: bool = False,
+        drop_inertia_entries=(),
+        drop_coriolis: bool = False,
+    ):
+        self.model_file = Path(model_file) if model_file is not None else default_model_file()
+        if not self.model_file.is_file():
+            raise ValueError(f"model file not found: {self.model_file}")
+        self.config = config if config is not None else RobotConfig()
+        self.plant = MultibodyPlant(time_step=0.0)
+        parser = Parser(self.plant)
+        parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
+        try:
+            parser.AddModels(str(self.model_file))
+        except RuntimeError as err:
+            message = " ".join(str(err).split())
+            raise ValueError(f"cannot parse model file {self.model_file}: {message}") from None
+        self.plant.Finalize()
+        self._context = self.plant.CreateDefaultContext()
+        self._read_structure()
+        self._apply_overrides(list(overrides))
+        self.drop_gravity = bool(drop_gravity)
+        self.drop_coriolis = bool(drop_coriolis)
+        self._dropped = self._parse_dropped(drop_inertia_entries)
+        self._q_cache = None
+        self._v_cache = None
+
+    # ------------------------------------------------------------------ structure
+    def _read_structure(self):
+        plant, cfg = self.plant, self.config
+        if not plant.HasBodyNamed(cfg.base_body):
+            raise ValueError(f"base body '{cfg.base_body}' not found in {self.model_file.name}")
+        self.base_body = plant.GetBodyByName(cfg.base_body)
+        if len(cfg.wheel_joints) != 2:
+            raise ValueError("wheel_joints must name exactly two joints (right, left)")
+        joints = {}
+        for name in [*cfg.wheel_joints, *cfg.arm_joints]:
+            if not plant.HasJointNamed(name):
+                raise ValueError(f"joint '{name}' not found in {self.model_file.name}")
+            joints[name] = plant.GetJointByName(name)
+        base_joint = None
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            if joint.child_body().index() == self.base_body.index():
+                base_joint = joint
+        if not isinstance(base_joint, PlanarJoint):
+            raise ValueError(f"base body '{cfg.base_body}' must be moved by a planar joint")
+        self.base_joint = base_joint
+
+        # Wheels: revolute about the base's +y axis, on the axle through the base origin.
+        heights, lateral = [], []
+        for name in cfg.wheel_joints:
+            joint = joints[name]
+            if not isinstance(joint, RevoluteJoint):
+                raise ValueError(f"wheel joint '{name}' must be revolute")
+            if joint.parent_body().index() != self.base_body.index():
+                raise ValueError(f"wheel joint '{name}' must have '{cfg.base_body}' as parent")
+            X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            axis_P = X_PF.rotation().multiply(joint.revolute_axis())
+            if not np.allclose(axis_P, [0.0, 1.0, 0.0], atol=1e-12):
+                raise ValueError(f"wheel joint '{name}' must turn about the base's +y axis")
+            p = X_PF.translation()
+            if abs(p[0]) > 1e-12:
+                raise ValueError(f"wheel joint '{name}' must lie on the axle x = 0 of the base")
+            heights.append(p[2])
+            lateral.append(p[1])
+        if not (np.isclose(heights[0], heights[1], rtol=0, atol=1e-12) and heights[0] > 0):
+            raise ValueError("the two wheel axles must be at the same positive height")
+        if not (np.isclose(lateral[0], -lateral[1], rtol=0, atol=1e-12) and lateral[0] < 0):
+            raise ValueError("wheels must be symmetric, the right one at negative y")
+        #: Wheel radius R: height of the axle above the floor (base origin on the floor).
+        self.wheel_radius = float(heights[0])
+        #: Half track L: half the distance between the wheel centres.
+        self.half_track = float(-lateral[0])
+
+        for name in cfg.arm_joints:
+            if not isinstance(joints[name], (RevoluteJoint, PrismaticJoint)):
+                raise ValueError(f"arm joint '{name}' must be revolute or prismatic")
+        try:
+            self.ee_frame = plant.GetFrameByName(cfg.end_effector_frame)
+        except RuntimeError:
+            raise ValueError(
+                f"end-effector frame '{cfg.end_effector_frame}' not found in {self.model_file.name}"
+            ) from None
+
+        self.n_arm = len(cfg.arm_joints)
+        self.nq = 5 + self.n_arm
+        self.nz = 2 + self.n_arm
+        if plant.num_positions() != self.nq or plant.num_velocities() != self.nq:
+            raise ValueError(
+                f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
+                f" + {self.n_arm} arm joints = {self.nq} (list every arm joint in arm_joints)"
+            )
+        ordered = [joints[n] for n in cfg.wheel_joints] + [joints[n] for n in cfg.arm_joints]
+        q_idx = [base_joint.position_start() + i for i in range(3)]
+        v_idx = [base_joint.velocity_start() + i for i in range(3)]
+        q_idx += [j.position_start() for j in ordered]
+        v_idx += [j.velocity_start() for j in ordered]
+        self._q_idx = np.array(q_idx)
+        self._v_idx = np.array(v_idx)
+        #: Names of the generalized positions and auxiliary velocities.
+        self.q_names = ["x", "y", "phi", "thetaR", "thetaL", *cfg.arm_joints]
+        self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
+
+    def _apply_overrides(self, overrides):
+        plant, context = self.plant, self._context
+        for item in overrides:
+            if isinstance(item, dict):
+                item = BodyOverride(**item)
+            if not plant.HasBodyNamed(item.body):
+                raise ValueError(f"override names unknown body '{item.body}'")
+            body = plant.GetBodyByName(item.body)
+            M_BBo_B = body.CalcSpatialInertiaInBodyFrame(context)
+            mass = M_BBo_B.get_mass()
+            p_BoBcm = M_BBo_B.get_com()
+            I_Bcm = M_BBo_B.Shift(p_BoBcm).CalcRotationalInertia().CopyToFullMatrix3()
+            if item.mass is not None:
+                if not (np.isfinite(item.mass) and item.mass > 0):
+                    raise ValueError(f"override of '{item.body}': mass must be positive")
+                if mass <= 0:
+                    raise ValueError(f"override of '{item.body}': body is massless")
+                I_Bcm = I_Bcm * (item.mass / mass)
+                mass = float(item.mass)
+            if item.yaw_inertia is not None:
+                if not (np.isfinite(item.yaw_inertia) and item.yaw_inertia >= 0):
+                    raise ValueError(f"override of '{item.body}': yaw_inertia must be >= 0")
+                I_Bcm = I_Bcm.copy()
+                I_Bcm[2, 2] = item.yaw_inertia
+            if item.com is not None:
+                com = np.asarray(item.com, dtype=float)
+                if com.shape != (3,) or not np.all(np.isfinite(com)):
+                    raise ValueError(f"override of '{item.body}': com must be 3 finite numbers")
+                p_BoBcm = com
+            try:
+                I = RotationalInertia(
+                    I_Bcm[0, 0], I_Bcm[1, 1], I_Bcm[2, 2], I_Bcm[0, 1], I_Bcm[0, 2], I_Bcm[1, 2]
+                )
+                M_new = SpatialInertia.MakeFromCentralInertia(mass, p_BoBcm, I)
+            except RuntimeError as err:
+                raise ValueError(f"override of '{item.body}' is not physical: {err}") from None
+            body.SetSpatialInertiaInBodyFrame(context, M_new)
+
+    def _parse_dropped(self, entries):
+        dropped = []
+        for entry in entries:
+            if len(entry) != 2:
+                raise ValueError(f"drop_inertia_entries: {entry!r} is not a pair of indices")
+            ij = []
+            for k in entry:
+                if isinstance(k, str):
+                    if k not in self.z_names:
+                        raise ValueError(f"drop_inertia_entries: unknown velocity name '{k}'")
+                    k = self.z_names.index(k)
+                if not (0 <= int(k) < self.nz):
+                    raise ValueError(f"drop_inertia_entries: index {k} outside 0..{self.nz - 1}")
+                ij.append(int(k))
+            dropped.append(tuple(ij))
+        return dropped
+
+    @property
+    def is_exact(self) -> bool:
+        """True when no term of the dynamics is dropped (parameters may be overridden)."""
+        return not (self.drop_gravity or self.drop_coriolis or self._dropped)
+
+    def with_options(self, **nominal_options) -> "MobileManipulatorModel":
+        """A new model from the same file and config with the given nominal options."""
+        return MobileManipulatorModel(self.model_file, config=self.config, **nominal_options)
+
+    # ------------------------------------------------------------------ context
+    def _set_q(self, q):
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,):
+            raise ValueError(f"q must have {self.nq} entries, got shape {q.shape}")
+        if self._q_cache is None or not np.array_equal(q, self._q_cache):
+            q_plant = np.empty(self.nq)
+            q_plant[self._q_idx] = q
+            self.plant.SetPositions(self._context, q_plant)
+            self._q_cache = q.copy()
+        return q
+
+    def _set_v(self, v):
+        if self._v_cache is None or not np.array_equal(v, self._v_cache):
+            v_plant = np.empty(self.nq)
+            v_plant[self._v_idx] = v
+            self.plant.SetVelocities(self._context, v_plant)
+            self._v_cache = np.array(v, dtype=float)
+
+    def _check_z(self, z, name="z"):
+        z = np.asarray(z, dtype=float)
+        if z.shape != (self.nz,):
+            raise ValueError(f"{name} must have {self.nz} entries, got shape {z.shape}")
+        return z
+
+    def plant_positions(self, q) -> np.ndarray:
+        """q in the MultibodyPlant's own order (e.g. for visualization)."""
+        q = np.asarray(q, dtype=float)
+        q_plant = np.empty(self.nq)
+        q_plant[self._q_idx] = q
+        return q_plant
+
+    # ------------------------------------------------------------------ kinematics
+    def G(self, q) -> np.ndarray:
+        """G(q_m) (5 x 2) of Eq. 3."""
+        return _constraint_matrix(q[2], self.wheel_radius, self.half_track)
+
+    def Gbar(self, q) -> np.ndarray:
+        """blkdiag(G, I) so that q' = Gbar z."""
+        out = np.zeros((self.nq, self.nz))
+        out[:5, :2] = self.G(q)
+        out[5:, 2:] = np.eye(self.n_arm)
+        return out
+
+    def Gbar_dot(self, q, qdot) -> np.ndarray:
+        """Time derivative of Gbar along a motion with velocity qdot (only phi enters)."""
+        out = np.zeros((self.nq, self.nz))
+        out[:5, :2] = _constraint_matrix_dphi(q[2], self.wheel_radius) * qdot[2]
+        return out
+
+    def ee_position(self, q) -> np.ndarray:
+        """p(q): position of the end-effector point E in the world."""
+        self._set_q(q)
+        p = self.plant.CalcPointsPositions(
+            self._context, self.ee_frame, np.zeros(3), self.plant.world_frame()
+        )
+        return p[:, 0]
+
+    def ee_jacobian(self, q) -> np.ndarray:
+        """dp/dq (3 x n_q); q' = v for every joint of the model."""
+        self._set_q(q)
+        Jv = self.plant.CalcJacobianTranslationalVelocity(
+            self._context,
+            JacobianWrtVariable.kV,
+            self.ee_frame,
+            np.zeros(3),
+            self.plant.world_frame(),
+            self.plant.world_frame(),
+        )
+        return Jv[:, self._v_idx]
+
+    def J_star(self, q) -> np.ndarray:
+        """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""
+        return self.ee_jacobian(q) @ self.Gbar(q)
+
+    def ee_pose(self, q) -> RigidTransform:
+        """Pose X_WE of the end-effector frame."""
+        self._set_q(q)
+        return self.ee_frame.CalcPoseInWorld(self._context)
+
+    # ------------------------------------------------------------------ full-tree dynamics
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) of the unconstrained tree (n_q x n_q)."""
+        self._set_q(q)
+        M = self.plant.CalcMassMatrix(self._context)
+        return M[np.ix_(self._v_idx, self._v_idx)]
+
+    def bias(self, q, v) -> np.ndarray:
+        """C(q, v) v of the unconstrained tree (Drake's bias term)."""
+        self._set_q(q)
+        self._set_v(v)
+        return self.plant.CalcBiasTerm(self._context)[self._v_idx]
+
+    def coriolis_product(self, q, v, w) -> np.ndarray:
+        """C(q, v) w in Christoffel form, by polarization of the bias term:
+        C(q, v) w = 1/4 (b(q, v + w) - b(q, v - w))."""
+        v = np.asarray(v, dtype=float)
+        w = np.asarray(w, dtype=float)
+        return 0.25 * (self.bias(q, v + w) - self.bias(q, v - w))
+
+    def coriolis_matrix(self, q, v) -> np.ndarray:
+        """C(q, v) (n_q x n_q), C_ij = sum_k Gamma_ijk v_k."""
+        eye = np.eye(self.nq)
+        return np.column_stack([self.coriolis_product(q, v, eye[:, j]) for j in range(self.nq)])
+
+    def gravity_forces(self, q) -> np.ndarray:
+        """tau_g(q) = -dV/dq (Drake's CalcGravityGeneralizedForces, right-hand side)."""
+        self._set_q(q)
+        return self.plant.CalcGravityGeneralizedForces(self._context)[self._v_idx]
+
+    def potential_energy(self, q) -> float:
+        """V(q), gravitational potential energy (zero at z = 0)."""
+        self._set_q(q)
+        return float(self.plant.CalcPotentialEnergy(self._context))
+
+    def kinetic_energy(self, q, z) -> float:
+        """1/2 z^T Q* z of the true (undropped) inertia."""
+        v = self.Gbar(q) @ self._check_z(z)
+        return 0.5 * float(v @ self.mass_matrix(q) @ v)
+
+    # ------------------------------------------------------------------ reduced dynamics (Eq. 7)
+    def _drop(self, Q):
+        for i, j in self._dropped:
+            Q[i, j] = 0.0
+            Q[j, i] = 0.0
+        return Q
+
+    def Q_star(self, q) -> np.ndarray:
+        """Q*(q) = Gbar^T M Gbar (Eq. 7), with the dropped entries zeroed."""
+        Gb = self.Gbar(q)
+        return self._drop(Gb.T @ self.mass_matrix(q) @ Gb)
+
+    def C_star(self, q, qdot) -> np.ndarray:
+        """C*(q, q') = Gbar^T (M Gbar' + C Gbar) (Eq. 7); zero if Coriolis is dropped."""
+        if self.drop_coriolis:
+            return np.zeros((self.nz, self.nz))
+        qdot = np.asarray(qdot, dtype=float)
+        Gb = self.Gbar(q)
+        M = self.mass_matrix(q)
+        return Gb.T @ (M @ self.Gbar_dot(q, qdot) + self.coriolis_matrix(q, qdot) @ Gb)
+
+    def C_star_times(self, q, qdot, w) -> np.ndarray:
+        """C*(q, q') w without forming C*: Gbar^T (M Gbar' w + C(q, q') Gbar w)."""
+        if self.drop_coriolis:
+            return np.zeros(self.nz)
+        qdot = np.asarray(qdot, dtype=float)
+        Gb = self.Gbar(q)
+        M = self.mass_matrix(q)
+        return Gb.T @ (M @ (self.Gbar_dot(q, qdot) @ w) + self.coriolis_product(q, qdot, Gb @ w))
+
+    def D_star(self, q) -> np.ndarray:
+        """D*(q) = Gbar^T dV/dq = -Gbar^T tau_g (Eq. 7); zero if gravity is dropped."""
+        if self.drop_gravity:
+            return np.zeros(self.nz)
+        return -self.Gbar(q).T @ self.gravity_forces(q)
+
+    def B_star(self, q=None) -> np.ndarray:
+        """B* = I: the wheel motors act between platform and wheel, so G^T B_m = I."""
+        return np.eye(self.nz)
+
+    def energy(self, q, z) -> float:
+        """Kinetic + potential energy of the true model."""
+        return self.kinetic_energy(q, z) + self.potential_energy(q)
+
+    def forward_dynamics(self, q, z, tau) -> np.ndarray:
+        """z' from Eq. 7 with generalized forces tau (in the z coordinates).
+
+        Uses the full, undropped terms; intended for the plant (true model).
+        """
+        q = self._set_q(q)
+        z = self._check_z(z)
+        tau = self._check_z(tau, "tau")
+        Gb = self.Gbar(q)
+        v = Gb @ z
+        M = self.mass_matrix(q)
+        Q = Gb.T @ M @ Gb
+        rhs = tau - Gb.T @ (M @ (self.Gbar_dot(q, v) @ z) + self.bias(q, v) - self.gravity_forces(q))
+        return np.linalg.solve(Q, rhs)
+
+    def body_mass(self, name: str) -> float:
+        """Mass of a named body in this model (overrides included)."""
+        if not self.plant.HasBodyNamed(name):
+            raise ValueError(f"unknown body '{name}'")
+        return float(self.plant.GetBodyByName(name).get_mass(self._context))
+
+    def body_spatial_inertia(self, name: str) -> SpatialInertia:
+        """Spatial inertia about the body origin, in the body frame (overrides included)."""
+        if not self.plant.HasBodyNamed(name):
+            raise ValueError(f"unknown body '{name}'")
+        return self.plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(self._context)
+
