@@ -6,11 +6,29 @@ orthogonal Bishop parametrization for a non-holonomic mobile manipulator" (AMCS)
 equation numbers in the code (Eq. N) refer to that paper.
 """
 
+from .paths import (
+    BishopFrame,
+    CircularArc,
+    CompositePath,
+    Helix,
+    ParametricCurve,
+    Path,
+    SplinePath,
+    StraightLine,
+)
 from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
 
 __all__ = [
+    "BishopFrame",
     "BodyOverride",
+    "CircularArc",
+    "CompositePath",
+    "Helix",
+    "ParametricCurve",
+    "Path",
+    "SplinePath",
+    "StraightLine",
     "KinematicPlant",
     "MobileManipulatorModel",
     "MobileManipulatorPlant",
