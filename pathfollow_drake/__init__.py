@@ -16,11 +16,27 @@ from .paths import (
     SplinePath,
     StraightLine,
 )
+from .controller import SlidingModeController
+from .path_source import BishopPathSource
+from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
+from .scenarios import Scenario, list_scenarios, load_scenario
+from .simulation import PathFollowingController, Result, build_diagram, simulate
 
 __all__ = [
     "BishopFrame",
+    "BishopPathSource",
+    "KinematicPlanner",
+    "PathFollowingController",
+    "Result",
+    "Scenario",
+    "SlidingModeController",
+    "build_diagram",
+    "desired_profile",
+    "list_scenarios",
+    "load_scenario",
+    "simulate",
     "BodyOverride",
     "CircularArc",
     "CompositePath",

@@ -1,12 +1,133 @@
-"""Command line: ``pathfollow-drake run``."""
+"""Command line: ``pathfollow-drake run``.
 
+Writes ``summary.json``, ``log.npz``, the four figures and ``replay.html`` into the
+output folder, all at once at the end (a failed run leaves nothing behind).
+"""
+
+import argparse
+import json
+import shutil
 import sys
+import tempfile
+from pathlib import Path
+
+__all__ = ["main"]
+
+PROG = "pathfollow-drake"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, no usage dump
+        sys.stderr.write(f"{PROG}: error: {message}\n")
+        raise SystemExit(2)
+
+
+def _parser():
+    parser = _Parser(prog=PROG, description="Robust Bishop-frame path following with Drake.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="simulate a scenario and write its results")
+    run.add_argument("--scenario", default="paper",
+                     help="paper, paper-ideal or a scenario YAML file (default: paper)")
+    run.add_argument("--duration", type=float, default=None,
+                     help="simulated time in s (default: the scenario's)")
+    run.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
+    run.add_argument("--meshcat", action="store_true",
+                     help="serve a live Meshcat view while running (URL printed)")
+    run.add_argument("--log-rate", type=float, default=200.0,
+                     help="log samples per second (default: 200)")
+    return parser
+
+
+def _fail(message) -> int:
+    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
+    return 1
+
+
+def _progress(total):
+    def report(t, wall):
+        sys.stdout.write(f"\r  t = {t:6.2f} / {total:.2f} s   wall {wall:6.1f} s")
+        sys.stdout.flush()
+    return report
 
 
 def main(argv=None) -> int:
-    print("pathfollow-drake: the closed-loop simulation is not available yet;"
-          " the robot model and plant are (see README).")
+    args = _parser().parse_args(argv)
+    if args.command == "run":
+        return _run(args)
+    return _fail(f"unknown command {args.command}")  # pragma: no cover
+
+
+def _run(args) -> int:
+    import numpy as np
+
+    from .scenarios import load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario)
+    except ValueError as err:
+        return _fail(err)
+    if args.duration is not None and not (np.isfinite(args.duration) and args.duration > 0):
+        return _fail(f"--duration must be positive, got {args.duration}")
+    if not (np.isfinite(args.log_rate) and args.log_rate > 0):
+        return _fail(f"--log-rate must be positive, got {args.log_rate}")
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=parent))
+    except OSError as err:
+        return _fail(f"cannot write to {out}: {err.strerror or err}")
+    if out.exists() and not out.is_dir():
+        shutil.rmtree(staging, ignore_errors=True)
+        return _fail(f"--out {out} exists and is not a folder")
+    try:
+        written = _simulate_and_write(scenario, args, staging)
+    except ValueError as err:
+        shutil.rmtree(staging, ignore_errors=True)
+        return _fail(err)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    out.mkdir(exist_ok=True)
+    for name in written:
+        (staging / name).replace(out / name)
+    shutil.rmtree(staging, ignore_errors=True)
+    print(f"results in {out}/: {', '.join(written)}")
     return 0
+
+
+def _simulate_and_write(scenario, args, staging: Path) -> list:
+    import numpy as np
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    from .figures import save_figures
+    from .simulation import simulate
+
+    params = MeshcatParams()
+    params.host = "localhost"
+    if not args.meshcat:
+        params.port = 0  # any free port: the viewer is only used for the recording
+    meshcat = Meshcat(params)
+    if args.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}")
+    duration = args.duration if args.duration is not None else scenario.duration
+    progress = _progress(duration) if sys.stdout.isatty() else None
+    result = simulate(scenario, duration=args.duration, meshcat=meshcat,
+                      log_rate=args.log_rate, progress=progress)
+    if progress is not None:
+        sys.stdout.write("\n")
+    s = result.summary
+    print(f"{s['scenario']}: {s['duration_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
+          f"({s['realtime_factor']:.2f}x real time), final |e_xi| = "
+          f"{np.linalg.norm(s['final_e_xi']):.3g} m")
+    (staging / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    np.savez_compressed(staging / "log.npz", **result.arrays())
+    save_figures(result, staging, path=result.path)
+    (staging / "replay.html").write_text(meshcat.StaticHtml())
+    if args.meshcat and sys.stdin.isatty():
+        input("Meshcat is showing the replay; press Enter to exit.")
+    return ["summary.json", "log.npz", "path.png", "path_errors.png", "velocity_errors.png",
+            "controls.png", "replay.html"]
 
 
 if __name__ == "__main__":

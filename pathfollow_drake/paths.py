@@ -48,7 +48,11 @@ _UNIQUE_TOL = 1e-9  # relative distance within which two closest points are "the
 
 
 class BishopFrame(NamedTuple):
-    """Bishop frame at one ``s`` (vectors of 3) or at many (arrays of shape (n, 3))."""
+    """Bishop frame at one ``s`` (vectors of 3) or at many (arrays of shape (n, 3)).
+
+    ``dk1, dk2`` are the arc-length derivatives of the normal development,
+    ``dk_i/ds = <d2T/ds2, N_i>`` (the controller's exact ``z_ref'`` needs them).
+    """
 
     r: np.ndarray
     T: np.ndarray
@@ -56,6 +60,8 @@ class BishopFrame(NamedTuple):
     N2: np.ndarray
     k1: float | np.ndarray
     k2: float | np.ndarray
+    dk1: float | np.ndarray = 0.0
+    dk2: float | np.ndarray = 0.0
 
     @property
     def S(self) -> np.ndarray:
@@ -179,9 +185,19 @@ class Path:
             raise ValueError("s must be finite")
         r, T, N1, N2, Tp = self._eval(s_flat)
         k1, k2 = _rows(Tp, N1), _rows(Tp, N2)  # Eq. 14
+        inside = (s_flat >= 0.0) & (s_flat <= self.length)
+        Tpp = np.zeros_like(T)
+        if np.any(inside):
+            Tpp[inside] = self._Tpp(s_flat[inside])
+        dk1, dk2 = _rows(Tpp, N1), _rows(Tpp, N2)  # dk_i/ds = <T'', N_i>, as <T', N_i'> = 0
         if scalar:
-            return BishopFrame(r[0], T[0], N1[0], N2[0], float(k1[0]), float(k2[0]))
-        return BishopFrame(r, T, N1, N2, k1, k2)
+            return BishopFrame(r[0], T[0], N1[0], N2[0], float(k1[0]), float(k2[0]),
+                               float(dk1[0]), float(dk2[0]))
+        return BishopFrame(r, T, N1, N2, k1, k2, dk1, dk2)
+
+    def _Tpp(self, s) -> np.ndarray:
+        """d2T/ds2 at s in [0, length] (shape (n, 3))."""
+        return np.zeros((len(s), 3))
 
     def position(self, s) -> np.ndarray:
         """r(s)."""
@@ -353,6 +369,7 @@ class StraightLine(Path):
         self.direction = _unit(direction, "direction")
         self.length = _scalar(length, "length", positive=True, allow_inf=True)
         self._init_frame(normal_angle)
+        self._frame0 = super().frame(0.0)
 
     def _raw(self, s):
         n = len(s)
@@ -369,6 +386,15 @@ class StraightLine(Path):
 
     def _max_curvature(self):
         return 0.0
+
+    def frame(self, s) -> BishopFrame:
+        if np.ndim(s) == 0:  # constant frame: no array machinery for a single s
+            s = float(s)
+            if not np.isfinite(s):
+                raise ValueError("s must be finite")
+            f0 = self._frame0
+            return BishopFrame(self.r0 + s * f0.T, f0.T, f0.N1, f0.N2, 0.0, 0.0, 0.0, 0.0)
+        return super().frame(s)
 
     def project(self, p, s_hint=None, window=0.25) -> float:
         p = _vector(p, "p")
@@ -407,6 +433,9 @@ class CircularArc(Path):
         U1 = -radial  # inward normal, dU1/ds = -T / radius
         U2 = np.tile(self._sign * self.normal, (len(s), 1))
         return self.center + self.radius * radial, T, U1, U2, U1 / self.radius
+
+    def _Tpp(self, s):
+        return -self._raw(s)[1] / self.radius**2
 
     def _max_curvature(self):
         return 1.0 / self.radius
@@ -456,6 +485,10 @@ class Helix(Path):
         U2 = np.sin(alpha) * N + np.cos(alpha) * B
         return r, T, U1, U2, self.curvature * N
 
+    def _Tpp(self, s):
+        T, N, B = self.frenet(s)
+        return self.curvature * (-self.curvature * T + self.torsion * B)  # Frenet-Serret
+
     def _max_curvature(self):
         return self.curvature
 
@@ -469,9 +502,10 @@ class ParametricCurve(Path):
         ``r(u) -> (3,)``; may also accept an array of u and return shape (n, 3).
     u_range : (u0, u1)
         Parameter interval, ``u0 < u1``.
-    dr, ddr : callable, optional
-        Analytic ``dr/du`` and ``d2r/du2``; otherwise 5-point central differences are
-        used (then ``r`` must be defined slightly beyond ``u_range``).
+    dr, ddr, dddr : callable, optional
+        Analytic ``dr/du``, ``d2r/du2`` and ``d3r/du3``; otherwise central differences
+        are used (then ``r`` must be defined slightly beyond ``u_range``).  The third
+        derivative only enters ``dk1/ds, dk2/ds``.
     frame_step : float, optional
         Arc-length spacing of the table of parallel-transported normals (default:
         adaptive, at most 5 cm and 0.02 rad of turning per step, for 1e-9 frames).
@@ -485,7 +519,7 @@ class ParametricCurve(Path):
     _MAX_NODES = 400_000
 
     def __init__(self, r, u_range, dr=None, ddr=None, frame_step=None, normal_angle=0.0,
-                 breakpoints=()):
+                 breakpoints=(), dddr=None):
         if not callable(r):
             raise ValueError("r must be a callable r(u) -> 3-vector")
         try:
@@ -495,7 +529,7 @@ class ParametricCurve(Path):
         if not (np.isfinite(u0) and np.isfinite(u1) and u1 > u0):
             raise ValueError(f"u_range must be finite with u0 < u1, got ({u0}, {u1})")
         self.u_range = (u0, u1)
-        self._r, self._dr, self._ddr = r, dr, ddr
+        self._r, self._dr, self._ddr, self._dddr = r, dr, ddr, dddr
         self._breakpoints = np.asarray(breakpoints, dtype=float).ravel()
         try:
             self._build(frame_step)
@@ -532,6 +566,30 @@ class ParametricCurve(Path):
             f = [self._call(self._r, u + k * h) for k in (-2, -1, 1, 2)]
             d2 = (-f[0] + 16 * f[1] - 30 * r + 16 * f[2] - f[3]) / (12 * h * h)
         return r, d1, d2
+
+    def _third(self, u):
+        """d3r/du3 (analytic, or central differences of r'' or of r)."""
+        if self._dddr is not None:
+            return self._call(self._dddr, u)
+        if self._ddr is not None:
+            h = 1e-4
+            f = [self._call(self._ddr, u + k * h) for k in (-2, -1, 1, 2)]
+            return (f[0] - 8 * f[1] + 8 * f[2] - f[3]) / (12 * h)
+        h = 1e-2  # 4th-order 6-point stencil
+        f = [self._call(self._r, u + k * h) for k in (-3, -2, -1, 1, 2, 3)]
+        return (f[0] - 8 * f[1] + 13 * f[2] - 13 * f[3] + 8 * f[4] - f[5]) / (8 * h**3)
+
+    def _Tpp(self, s):
+        u = self._u_of_s(s)
+        _, a, b = self._derivs(u)
+        c = self._third(u)
+        w = np.linalg.norm(a, axis=1)[:, None]
+        T = a / w
+        bT = _rows(b, T)[:, None]
+        T_u = (b - bT * T) / w
+        T_uu = (c - (_rows(c, T)[:, None] + _rows(b, T_u)[:, None]) * T - bT * T_u) / w \
+            - (b - bT * T) * bT / w**2
+        return (T_uu * w - T_u * bT) / w**3  # d/ds (T_u / w) = (d/du (T_u / w)) / w
 
     @staticmethod
     def _tangent_terms(d1, d2):
@@ -693,9 +751,10 @@ class SplinePath(ParametricCurve):
         if len(pts) == 2 and bc_type == "not-a-knot":
             bc_type = "natural"  # a 2-point spline is the segment
         self._spline = CubicSpline(self.knots, pts, bc_type=bc_type, axis=0)
-        sp, d1, d2 = self._spline, self._spline.derivative(1), self._spline.derivative(2)
-        super().__init__(sp, (0.0, self.knots[-1]), dr=d1, ddr=d2, frame_step=frame_step,
-                         normal_angle=normal_angle, breakpoints=self.knots)
+        sp = self._spline
+        super().__init__(sp, (0.0, self.knots[-1]), dr=sp.derivative(1), ddr=sp.derivative(2),
+                         dddr=sp.derivative(3), frame_step=frame_step, normal_angle=normal_angle,
+                         breakpoints=self.knots)
 
     def waypoint_arc_lengths(self) -> np.ndarray:
         """Arc length of each waypoint along the path."""
@@ -767,6 +826,15 @@ class CompositePath(Path):
             U1[sel] = c * N1k + sn * N2k
             U2[sel] = -sn * N1k + c * N2k
         return r, T, U1, U2, Tp
+
+    def _Tpp(self, s):
+        i = np.clip(np.searchsorted(self.offsets, s, side="right") - 1, 0, len(self.pieces) - 1)
+        out = np.empty((len(s), 3))
+        for k in np.unique(i):
+            sel = i == k
+            out[sel] = self.pieces[k]._Tpp(np.clip(s[sel] - self.offsets[k], 0,
+                                                   self.pieces[k].length))
+        return out
 
     def _max_curvature(self):
         return self._kmax

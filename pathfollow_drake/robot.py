@@ -22,7 +22,6 @@ body (about its y axis, on the axle through the base origin, at the same height)
 serial arm of revolute/prismatic joints; the names come from :class:`RobotConfig`.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -95,6 +94,12 @@ class BodyOverride:
     mass: float | None = None
     yaw_inertia: float | None = None
     com: list[float] | None = None
+
+
+def _cross(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross is slow on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _constraint_matrix(phi: float, R: float, L: float) -> np.ndarray:
@@ -242,7 +247,15 @@ class MobileManipulatorModel:
                 f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
                 f" + {self.n_arm} arm joints = {self.nq} (list every arm joint in arm_joints)"
             )
-        ordered = [joints[n] for n in cfg.wheel_joints] + [joints[n] for n in cfg.arm_joints]
+        self._arm_joints = [joints[n] for n in cfg.arm_joints]
+        self._arm_prismatic = [isinstance(j, PrismaticJoint) for j in self._arm_joints]
+        self._arm_axes = [j.translation_axis() if isinstance(j, PrismaticJoint)
+                          else j.revolute_axis() for j in self._arm_joints]
+        ee_body = self.ee_frame.body().index()
+        for name in cfg.wheel_joints:
+            if ee_body in plant.GetBodiesKinematicallyAffectedBy([joints[name].index()]):
+                raise ValueError(f"the end-effector must not move with wheel joint '{name}'")
+        ordered = [joints[n] for n in cfg.wheel_joints] + self._arm_joints
         q_idx = [base_joint.position_start() + i for i in range(3)]
         v_idx = [base_joint.velocity_start() + i for i in range(3)]
         q_idx += [j.position_start() for j in ordered]
@@ -322,19 +335,22 @@ class MobileManipulatorModel:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise ValueError(f"q must have {self.nq} entries, got shape {q.shape}")
-        if self._q_cache is None or not np.array_equal(q, self._q_cache):
+        key = q.tobytes()
+        if key != self._q_cache:
             q_plant = np.empty(self.nq)
             q_plant[self._q_idx] = q
             self.plant.SetPositions(self._context, q_plant)
-            self._q_cache = q.copy()
+            self._q_cache = key
         return q
 
     def _set_v(self, v):
-        if self._v_cache is None or not np.array_equal(v, self._v_cache):
+        v = np.asarray(v, dtype=float)
+        key = v.tobytes()
+        if key != self._v_cache:
             v_plant = np.empty(self.nq)
             v_plant[self._v_idx] = v
             self.plant.SetVelocities(self._context, v_plant)
-            self._v_cache = np.array(v, dtype=float)
+            self._v_cache = key
 
     def _check_z(self, z, name="z"):
         z = np.asarray(z, dtype=float)
@@ -387,6 +403,46 @@ class MobileManipulatorModel:
             self.plant.world_frame(),
         )
         return Jv[:, self._v_idx]
+
+    def ee_jacobian_dot(self, q, qdot) -> np.ndarray:
+        """d/dt (dp/dq) along a motion with velocity qdot (3 x n_q), exactly.
+
+        Column by column from the joint screws: a revolute joint of axis ``a`` through
+        ``o`` contributes ``a x (p - o)``, whose rate is ``(w x a) x (p - o) + a x (p' - o')``
+        (``w, o'``: angular velocity and origin velocity of the joint's parent-side frame);
+        a prismatic joint contributes ``a``, rate ``w x a``.  The planar base's yaw is a
+        revolute joint about world z through the base origin; its x, y columns are
+        constant and the wheels do not move E.
+        """
+        qdot = np.asarray(qdot, dtype=float)
+        self._set_q(q)
+        self._set_v(qdot)
+        context, world = self._context, self.plant.world_frame()
+        p = self.plant.CalcPointsPositions(context, self.ee_frame, np.zeros(3), world)[:, 0]
+        p_dot = self.ee_jacobian(q) @ qdot
+        out = np.zeros((3, self.nq))
+        base = self.base_joint.frame_on_child()
+        o = base.CalcPoseInWorld(context).translation()
+        o_dot = base.CalcSpatialVelocityInWorld(context).translational()
+        out[:, 2] = _cross([0.0, 0.0, 1.0], p_dot - o_dot)
+        for col, joint in zip(range(5, self.nq), self._arm_joints):
+            frame = joint.frame_on_parent()
+            X_WF = frame.CalcPoseInWorld(context)
+            V_WF = frame.CalcSpatialVelocityInWorld(context)
+            a = X_WF.rotation().multiply(self._arm_axes[col - 5])
+            w_x_a = _cross(V_WF.rotational(), a)
+            if self._arm_prismatic[col - 5]:
+                out[:, col] = w_x_a
+            else:
+                r = p - X_WF.translation()
+                out[:, col] = _cross(w_x_a, r) + _cross(a, p_dot - V_WF.translational())
+        return out
+
+    def J_star_dot(self, q, qdot) -> np.ndarray:
+        """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
+        return self.ee_jacobian_dot(q, qdot) @ self.Gbar(q) + self.ee_jacobian(q) @ self.Gbar_dot(
+            q, qdot
+        )
 
     def J_star(self, q) -> np.ndarray:
         """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""

@@ -350,3 +350,24 @@ def test_composite_junctions_and_curvature_jumps():
 def test_bad_input(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_curvature_derivative_matches_finite_difference(named_path):
+    name, path = named_path
+    L = path.length if path.is_finite else 5.0
+    # away from composite junctions, where k jumps
+    s = np.linspace(0.03, L - 0.03, 41)
+    if name == "composite":
+        s = s[np.all(np.abs(s[:, None] - np.array([1.0, 1 + np.pi / 4])) > 0.01, axis=1)]
+    h = 1e-4
+    f, fp, fm = path.frame(s), path.frame(s + h), path.frame(s - h)
+    # relative to the size of dk; a curve known only through r(u) (finite differences
+    # for all derivatives) has a less accurate third derivative
+    scale = max(1.0, np.abs(f.dk1).max(), np.abs(f.dk2).max())
+    tol = (1e-5 if name == "lissajous" else 1e-6) * scale
+    np.testing.assert_allclose(f.dk1, (fp.k1 - fm.k1) / (2 * h), atol=tol)
+    np.testing.assert_allclose(f.dk2, (fp.k2 - fm.k2) / (2 * h), atol=tol)
+    if name == "helix":
+        # (k1, k2) turns at the torsion rate: dk1 = -tau k2, dk2 = tau k1
+        np.testing.assert_allclose(f.dk1, -path.torsion * f.k2, atol=1e-12)
+        np.testing.assert_allclose(f.dk2, path.torsion * f.k1, atol=1e-12)

@@ -213,3 +213,13 @@ def test_parser_warning_is_an_error(tmp_path):
     bad.write_text(text.replace('izz="6.609"', 'izz="9.0"'))
     with pytest.raises(ValueError, match="cannot parse model file"):
         MobileManipulatorModel(bad)
+
+
+@pytest.mark.parametrize("which", ["spec", "four"])
+def test_jacobian_time_derivative(which, model, four):
+    m = model if which == "spec" else four
+    for q, z in random_states(m.n_arm, 4, seed=8):
+        qdot = m.Gbar(q) @ z
+        h = 1e-6
+        fd = (m.J_star(q + h * qdot) - m.J_star(q - h * qdot)) / (2 * h)
+        np.testing.assert_allclose(m.J_star_dot(q, qdot), fd, atol=1e-7 * max(1, np.abs(fd).max()))

@@ -1,0 +1,84 @@
+"""The paper's Figs. 5-8 for a run: path, path-following errors, velocity errors, controls."""
+
+import matplotlib
+
+matplotlib.use("Agg")  # files only; notebooks display the returned figures themselves
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+__all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_velocity_errors",
+           "save_figures"]
+
+
+def plot_path(result, path=None):
+    """Fig. 5: the desired path and the end-effector trace in 3D."""
+    fig = plt.figure(figsize=(6.4, 5.2))
+    ax = fig.add_subplot(projection="3d")
+    if path is not None:
+        lo = min(0.0, result.xi[:, 0].min()) if path.is_finite else result.xi[:, 0].min() - 0.2
+        hi = path.length if path.is_finite else result.xi[:, 0].max() + 0.2
+        r = path.frame(np.linspace(lo, hi, 400)).r
+        ax.plot(r[:, 0], r[:, 1], r[:, 2], "g-", lw=2, label="desired path")
+    ax.plot(result.p[:, 0], result.p[:, 1], result.p[:, 2], "r--", lw=1.5,
+            label="end-effector")
+    ax.scatter(*result.p[0], color="k", s=15, label="start")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(loc="upper left")
+    ax.set_title("Path followed by the mobile manipulator")
+    return fig
+
+
+def _components(t, values, labels, ylabel, title):
+    fig, axes = plt.subplots(len(labels), 1, sharex=True, figsize=(7.0, 1.6 * len(labels) + 0.8))
+    for ax, column, label in zip(np.atleast_1d(axes), values.T, labels):
+        ax.plot(t, column, lw=1.0)
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title} [{ylabel}]")
+    fig.tight_layout()
+    return fig
+
+
+def plot_path_errors(result):
+    """Fig. 6: e_xi = xi - xi_d."""
+    return _components(result.t, result.e_xi, ["$e_s$ [m]", "$e_{d_2}$ [m]", "$e_{d_3}$ [m]"],
+                       "m", "Path following errors")
+
+
+def plot_velocity_errors(result):
+    """Fig. 7: e_z = z - z_ref."""
+    labels = ["$e_{\\omega_R}$", "$e_{\\omega_L}$", "$e_{\\dot q_1}$", "$e_{\\dot q_2}$",
+              "$e_{\\dot q_3}$"][: result.e_z.shape[1]]
+    return _components(result.t, result.e_z, labels, "rad/s, m/s", "Velocity profile errors")
+
+
+def plot_controls(result):
+    """Fig. 8: tau."""
+    labels = ["$\\tau_R$ [Nm]", "$\\tau_L$ [Nm]", "$\\tau_1$ [Nm]", "$\\tau_2$ [N]",
+              "$\\tau_3$ [Nm]"][: result.tau.shape[1]]
+    return _components(result.t, result.tau, labels, "N, Nm", "Control signals")
+
+
+#: File name -> figure function, the four figures of a run.
+FIGURES = {
+    "path.png": plot_path,
+    "path_errors.png": plot_path_errors,
+    "velocity_errors.png": plot_velocity_errors,
+    "controls.png": plot_controls,
+}
+
+
+def save_figures(result, out_dir, path=None, dpi=110):
+    """Write the four PNG figures into ``out_dir``; returns their paths."""
+    written = []
+    for name, fn in FIGURES.items():
+        fig = fn(result, path) if fn is plot_path else fn(result)
+        target = out_dir / name
+        fig.savefig(target, dpi=dpi)
+        plt.close(fig)
+        written.append(target)
+    return written

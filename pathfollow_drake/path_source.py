@@ -1,0 +1,118 @@
+"""The path as a Drake system: the Bishop frame at the projected arc length s."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
+
+from .laws import path_coordinates, s_rate
+from .paths import BishopFrame, Path
+
+__all__ = ["BishopPathSource", "FRAME_SIZE", "frame_from_vector", "frame_to_vector"]
+
+#: Layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1, k2, dk1/ds, dk2/ds.
+FRAME_SIZE = 16
+
+
+def frame_to_vector(f: BishopFrame) -> np.ndarray:
+    return np.concatenate([f.r, f.T, f.N1, f.N2, [f.k1, f.k2, f.dk1, f.dk2]])
+
+
+def frame_from_vector(v) -> BishopFrame:
+    v = np.asarray(v)
+    return BishopFrame(v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13], v[14], v[15])
+
+
+class BishopPathSource(LeafSystem):
+    """Orthogonal projection of the end-effector onto a path (paper Sec. 4).
+
+    .. pydrake_system::
+
+        name: BishopPathSource
+        input_ports:
+        - ee_position
+        - ee_velocity
+        output_ports:
+        - frame
+        - xi
+        - d1
+        - singularity_margin
+
+    Continuous state ``s``, integrated with Eq. 20,
+    ``s' = -T^T p' / (k1 d2 + k2 d3 - 1)``, which keeps ``d1 = <T, p - r> = 0``.
+    ``s(0)``: the given ``s0``, or, when ``s0`` is None, ``path.project(p(0))`` computed
+    when the simulator initializes.
+
+    - ``frame``: the Bishop frame at ``s`` (layout in :data:`FRAME_SIZE`);
+    - ``xi``: ``(s, d2, d3)`` (Eq. 23) with ``d = S^T (p - r)`` (Eq. 15);
+    - ``d1``: the tangential distance, zero up to integration error;
+    - ``singularity_margin``: ``1 - k1 d2 - k2 d3``, which must stay away from 0.
+    """
+
+    def __init__(self, path: Path, s0: float | None = None):
+        LeafSystem.__init__(self)
+        if not isinstance(path, Path):
+            raise ValueError("BishopPathSource needs a pathfollow_drake.paths.Path")
+        self.path = path
+        self._s0 = s0
+        self.DeclareContinuousState(BasicVector([0.0 if s0 is None else float(s0)]))
+        self._p = self.DeclareVectorInputPort("ee_position", 3)
+        self._pdot = self.DeclareVectorInputPort("ee_velocity", 3)
+        frame_cache = self.DeclareCacheEntry(
+            "bishop_frame",
+            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_frame),
+            {self.xc_ticket()},
+        )
+        self._frame_cache = frame_cache
+        relative = self.DeclareCacheEntry(
+            "path_coordinates",
+            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_relative),
+            {self.xc_ticket(), self._p.ticket()},
+        )
+        self._relative = relative
+        self.DeclareVectorOutputPort("frame", FRAME_SIZE, self._out_frame, {self.xc_ticket()})
+        deps = {self.xc_ticket(), self._p.ticket()}
+        self.DeclareVectorOutputPort("xi", 3, self._out_xi, deps)
+        self.DeclareVectorOutputPort("d1", 1, self._out_d1, deps)
+        self.DeclareVectorOutputPort("singularity_margin", 1, self._out_margin, deps)
+        if s0 is None:
+            self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize_s)
+
+    def _initialize_s(self, context, state):
+        s0 = self.path.project(self._p.Eval(context))
+        state.get_mutable_continuous_state().SetFromVector([s0])
+        return EventStatus.Succeeded()
+
+    def _s(self, context) -> float:
+        return context.get_continuous_state_vector()[0]
+
+    def _calc_frame(self, context, value):
+        value.set_value(self.path.frame(self._s(context)))
+
+    def _calc_relative(self, context, value):
+        frame = self._frame_cache.Eval(context)
+        value.set_value(path_coordinates(frame, self._p.Eval(context)))
+
+    def eval_frame(self, context) -> BishopFrame:
+        """The Bishop frame at the current s."""
+        return self._frame_cache.Eval(context)
+
+    def _out_frame(self, context, output):
+        output.SetFromVector(frame_to_vector(self._frame_cache.Eval(context)))
+
+    def _out_xi(self, context, output):
+        d, _ = self._relative.Eval(context)
+        output.SetFromVector([self._s(context), d[1], d[2]])
+
+    def _out_d1(self, context, output):
+        output.SetAtIndex(0, self._relative.Eval(context)[0][0])
+
+    def _out_margin(self, context, output):
+        output.SetAtIndex(0, self._relative.Eval(context)[1])
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        frame = self._frame_cache.Eval(context)
+        margin = self._relative.Eval(context)[1]
+        s_dot = s_rate(frame, margin, self._pdot.Eval(context))  # Eq. 20
+        derivatives.get_mutable_vector().SetAtIndex(0, s_dot)

@@ -1,0 +1,223 @@
+"""Scenarios: everything a closed-loop run needs, as dataclasses loadable from YAML.
+
+The defaults of every field are the paper's simulation study (Sec. 7, SPEC section 6);
+the named scenarios live in ``scenarios.yaml`` beside this module.  A user scenario is a
+YAML file with the same fields (any field left out keeps its default)::
+
+    name: my-run
+    duration: 10.0
+    path: {type: Helix, center: [1.2, 0.0, 0.3], radius: 0.3, pitch: 0.1, turns: 2}
+    gains: {Kk: [50, 50, 50]}
+    nominal:
+      overrides: [{body: link3, mass: 25.0}]
+      drop_gravity: true
+"""
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+
+from pydrake.common.yaml import yaml_load_typed
+
+from . import paths as _paths
+from .robot import BodyOverride, RobotConfig
+
+__all__ = [
+    "ControllerConfig",
+    "DesiredConfig",
+    "GainsConfig",
+    "NominalConfig",
+    "PathConfig",
+    "Scenario",
+    "SimulationConfig",
+    "list_scenarios",
+    "load_scenario",
+    "make_path",
+]
+
+_NAMED = FilePath(__file__).with_name("scenarios.yaml")
+
+
+@dataclass
+class PathConfig:
+    """The desired path.
+
+    ``type`` is one of StraightLine (r0, direction[, length]), CircularArc (center,
+    radius, normal, start_angle, sweep), Helix (center, radius, pitch, turns[, axis,
+    start_angle]) or SplinePath (waypoints[, bc_type]); ``normal_angle`` rotates the
+    initial Bishop normal.  Default: the paper's line, Eq. 54.
+    """
+
+    type: str = "StraightLine"
+    r0: list[float] = field(default_factory=lambda: [1.0, 0.1, 0.15])
+    direction: list[float] = field(default_factory=lambda: [1.0, 1.0, 0.05])
+    length: float | None = None
+    center: list[float] | None = None
+    radius: float | None = None
+    normal: list[float] | None = None
+    start_angle: float | None = None
+    sweep: float | None = None
+    pitch: float | None = None
+    turns: float | None = None
+    axis: list[float] | None = None
+    waypoints: list[list[float]] | None = None
+    bc_type: str | None = None
+    normal_angle: float = 0.0
+
+
+@dataclass
+class DesiredConfig:
+    """Desired profile xi_d(t) = (s0 + speed t, d2, d3) (Eq. 55); on a finite path
+    s_d stops smoothly at the end over ``stop_time`` seconds."""
+
+    speed: float = 0.1
+    d2: float = 0.0
+    d3: float = 0.0
+    stop_time: float = 2.0
+
+
+@dataclass
+class GainsConfig:
+    """Diagonal gains (paper Sec. 7.2): Kk (3), Kd, K, Lambda (one per velocity)."""
+
+    Kk: list[float] = field(default_factory=lambda: [100.0] * 3)
+    Kd: list[float] = field(default_factory=lambda: [200.0] * 5)
+    K: list[float] = field(default_factory=lambda: [10.0] * 5)
+    Lambda: list[float] = field(default_factory=lambda: [0.1] * 5)
+
+
+@dataclass
+class ControllerConfig:
+    """Sliding-mode options: ``boundary_layer`` 0 = the paper's sgn, phi > 0 =
+    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz."""
+
+    boundary_layer: float = 0.0
+    sample_rate: float = 0.0
+
+
+@dataclass
+class NominalConfig:
+    """The controller's model of the robot (SPEC section 5); default: exact."""
+
+    overrides: list[BodyOverride] = field(default_factory=list)
+    drop_gravity: bool = False
+    drop_inertia_entries: list[list[int]] = field(default_factory=list)
+    drop_coriolis: bool = False
+
+
+@dataclass
+class SimulationConfig:
+    """How the loop is integrated and watched.
+
+    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller) or "kinematic"
+      (velocity-controlled robot, z = z_ref: Theorem 1).
+    - ``integrator``: a Drake integrator name (runge_kutta2, runge_kutta3, runge_kutta5,
+      bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step
+      (the default, 1 ms: ``sgn`` makes error control crawl), 0 lets it control the
+      error to ``accuracy`` with steps up to ``max_step``.
+    - ``min_singularity_margin``: stop when ``1 - k1 d2 - k2 d3`` falls below it;
+      ``min_sigma_L``: stop when the smallest singular value of L falls below it.
+    """
+
+    plant: str = "dynamic"
+    integrator: str = "runge_kutta3"
+    fixed_step: float = 1e-3
+    accuracy: float = 1e-6
+    max_step: float = 1e-2
+    min_singularity_margin: float = 0.05
+    min_sigma_L: float = 1e-6
+
+
+@dataclass
+class Scenario:
+    """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
+
+    - ``name``; ``duration`` in s (20 s in the paper).
+    - ``model_file``: robot model ("" = the package's ``models/`` robot); ``robot``
+      names its parts.
+    - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
+    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
+      see their classes.
+    """
+
+    name: str = "custom"
+    duration: float = 20.0
+    model_file: str = ""
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    q0: list[float] = field(
+        default_factory=lambda: [0.5, 0.0, 0.0, 0.0, 0.0, math.pi / 4, 0.5, -math.pi / 2])
+    z0: list[float] = field(default_factory=lambda: [0.0] * 5)
+    path: PathConfig = field(default_factory=PathConfig)
+    desired: DesiredConfig = field(default_factory=DesiredConfig)
+    gains: GainsConfig = field(default_factory=GainsConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    nominal: NominalConfig = field(default_factory=NominalConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+
+def list_scenarios() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    import yaml
+
+    return list(yaml.safe_load(_NAMED.read_text()).keys())
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split())
+
+
+def load_scenario(name_or_path) -> Scenario:
+    """A named scenario (``paper``, ``paper-ideal``, ...) or a YAML file of a Scenario.
+
+    Raises ``ValueError`` with a one-line message for an unknown name, a missing or
+    malformed file, or an unknown field.
+    """
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    text = str(name_or_path)
+    try:
+        if text in list_scenarios():
+            return yaml_load_typed(schema=Scenario, filename=str(_NAMED), child_name=text)
+        path = FilePath(text)
+        if path.suffix.lower() not in (".yaml", ".yml"):
+            raise ValueError(f"unknown scenario '{text}' (named: {', '.join(list_scenarios())};"
+                             " or give a .yaml file)")
+        if not path.is_file():
+            raise ValueError(f"scenario file not found: {text}")
+        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
+    except ValueError:
+        raise
+    except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
+        raise ValueError(f"cannot read scenario {text}: {_one_line(err)}") from None
+    if not isinstance(scenario, Scenario):
+        raise ValueError(f"scenario {text} is not a mapping of scenario fields")
+    return scenario
+
+
+_PATH_FIELDS = {
+    "StraightLine": ("r0", "direction", "length"),
+    "CircularArc": ("center", "radius", "normal", "start_angle", "sweep"),
+    "Helix": ("center", "radius", "pitch", "turns", "axis", "start_angle"),
+    "SplinePath": ("waypoints", "bc_type"),
+}
+_REQUIRED = {
+    "StraightLine": ("r0", "direction"),
+    "CircularArc": ("center", "radius"),
+    "Helix": ("center", "radius", "pitch", "turns"),
+    "SplinePath": ("waypoints",),
+}
+
+
+def make_path(config: PathConfig) -> _paths.Path:
+    """The path object a PathConfig describes."""
+    if config.type not in _PATH_FIELDS:
+        raise ValueError(f"path type '{config.type}' unknown (one of {', '.join(_PATH_FIELDS)})")
+    kwargs = {}
+    for name in _PATH_FIELDS[config.type]:
+        value = getattr(config, name)
+        if value is not None:
+            kwargs[name] = value
+    missing = [n for n in _REQUIRED[config.type] if n not in kwargs]
+    if missing:
+        raise ValueError(f"path {config.type} needs {', '.join(missing)}")
+    return getattr(_paths, config.type)(normal_angle=config.normal_angle, **kwargs)

@@ -1,0 +1,23 @@
+# Named scenarios.  A field left out keeps its Scenario default, and the defaults are
+# the paper's simulation study (Sec. 7): initial state Eq. 53, the line of Eq. 54, the
+# profile of Eq. 55 (0.1 m/s), gains Kk = 100 I3, Kd = 200 I5, K = 10 I5,
+# Lambda = 0.1 I5, 20 s, the continuous-time law with sgn.
+
+paper: &paper
+  name: paper
+  # The controller's model errors of Sec. 7.2 (the plant always uses the true model).
+  nominal:
+    overrides:
+      # rho_hat: total platform yaw inertia Ip_hat = 5.4 kg m^2 (true 7.52), i.e.
+      # Iz_hat = 5.4 - 0.5 Mk R^2 - 2 Mk L^2 with the wheel numbers of the model file
+      - {body: platform, yaw_inertia: 4.4859375}
+      # link 3 mass 33.3 kg (true 20), rotational inertia scaled in proportion
+      - {body: link3, mass: 33.3}
+    drop_gravity: true                   # Dhat* = 0
+    drop_inertia_entries: [[3, 3], [4, 4]]   # Qhat*44 = Qhat*55 = 0 (q2, q3 diagonal)
+    drop_coriolis: false
+
+paper-ideal:
+  <<: *paper
+  name: paper-ideal
+  nominal: {}                            # the exact model in the controller

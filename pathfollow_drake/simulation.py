@@ -1,0 +1,386 @@
+"""The closed loop: the controller diagram, the scenario diagram, simulation and results."""
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
+from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+
+from .controller import SlidingModeController
+from .laws import as_gain_matrix
+from .path_source import BishopPathSource
+from .paths import Path
+from .planner import KinematicPlanner, desired_profile
+from .plant import KinematicPlant, MobileManipulatorPlant
+from .robot import MobileManipulatorModel
+from .scenarios import Scenario, load_scenario, make_path
+
+__all__ = ["PathFollowingController", "Result", "build_diagram", "simulate"]
+
+LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1")
+
+
+class PathFollowingController(Diagram):
+    """The whole controller as one diagram: path source, desired profile, kinematic
+    planner and (unless ``kinematic``) the sliding-mode controller.
+
+    .. pydrake_system::
+
+        name: PathFollowingController
+        input_ports:
+        - state
+        - ee_position
+        - ee_velocity
+        output_ports:
+        - control
+        - z_ref
+        - z_ref_dot
+        - sigma
+        - xi
+        - e_xi
+        - d1
+        - singularity_margin
+        - sigma_min_L
+        - frame
+
+    Connect ``state``, ``ee_position`` and ``ee_velocity`` from any robot with the ports
+    of :class:`MobileManipulatorPlant` and ``control`` back to its generalized forces.
+    With ``kinematic=True`` there is no ``control``/``sigma``; ``state`` is ``q`` only
+    and ``z_ref`` is the velocity command (as for :class:`KinematicPlant`).
+
+    Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
+    ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
+    ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``) and the
+    sliding-mode options of :class:`SlidingModeController`.
+    """
+
+    def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
+                 Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
+                 sample_period=None, kinematic=False):
+        Diagram.__init__(self)
+        builder = DiagramBuilder()
+        if desired is None:
+            desired = desired_profile(s0, length=path.length)
+        if desired.rows() != 3 or desired.cols() != 1:
+            raise ValueError("desired trajectory must be a 3-vector (s_d, d2_d, d3_d)")
+        self.path = path
+        self.s0 = float(s0)
+        self.desired = desired
+        source = builder.AddNamedSystem("path_source", BishopPathSource(path, s0=s0))
+        profile = builder.AddNamedSystem(
+            "desired", TrajectorySource(desired, output_derivative_order=2))
+        planner = builder.AddNamedSystem(
+            "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic))
+        for name in ("frame", "xi", "d1", "singularity_margin"):
+            builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
+        builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
+        builder.ExportInput(planner.GetInputPort("state"), "state")
+        builder.ExportInput(source.GetInputPort("ee_position"), "ee_position")
+        builder.ExportInput(source.GetInputPort("ee_velocity"), "ee_velocity")
+        self.path_source, self.planner, self.controller = source, planner, None
+        if not kinematic:
+            controller = builder.AddNamedSystem("controller", SlidingModeController(
+                nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
+                sample_period=sample_period))
+            builder.ConnectInput("state", controller.GetInputPort("state"))
+            builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
+            builder.Connect(planner.GetOutputPort("z_ref_dot"),
+                            controller.GetInputPort("z_ref_dot"))
+            builder.ExportOutput(controller.GetOutputPort("control"), "control")
+            self.controller = controller
+        for name in ("z_ref", "z_ref_dot"):
+            builder.ExportOutput(planner.GetOutputPort(name), name)
+        if not kinematic:
+            builder.ExportOutput(self.controller.GetOutputPort("sigma"), "sigma")
+        builder.ExportOutput(source.GetOutputPort("xi"), "xi")
+        builder.ExportOutput(planner.GetOutputPort("e_xi"), "e_xi")
+        builder.ExportOutput(source.GetOutputPort("d1"), "d1")
+        builder.ExportOutput(source.GetOutputPort("singularity_margin"), "singularity_margin")
+        builder.ExportOutput(planner.GetOutputPort("sigma_min_L"), "sigma_min_L")
+        builder.ExportOutput(source.GetOutputPort("frame"), "frame")
+        builder.BuildInto(self)
+        self.set_name("path_following_controller")
+
+
+@dataclass
+class Result:
+    """A closed-loop run: logs (as in log.npz) and the summary (as in summary.json).
+
+    Arrays: ``t`` (N), ``q`` (N, 8), ``z`` (N, 5), ``p`` (N, 3), ``xi``, ``xi_d``,
+    ``e_xi`` (N, 3), ``z_ref``, ``e_z``, ``sigma``, ``tau`` (N, 5), ``d1`` (N); also
+    ``singularity_margin`` and ``sigma_min_L`` (N).  In a kinematic run ``z = z_ref`` and
+    ``sigma``, ``tau`` are zero.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    z: np.ndarray
+    p: np.ndarray
+    xi: np.ndarray
+    xi_d: np.ndarray
+    e_xi: np.ndarray
+    z_ref: np.ndarray
+    e_z: np.ndarray
+    sigma: np.ndarray
+    tau: np.ndarray
+    d1: np.ndarray
+    singularity_margin: np.ndarray
+    sigma_min_L: np.ndarray
+    summary: dict = field(default_factory=dict)
+    scenario: Scenario | None = None
+    path: Path | None = None
+
+    def arrays(self) -> dict:
+        """The log.npz arrays by name."""
+        return {name: getattr(self, name) for name in LOG_FIELDS}
+
+
+@dataclass
+class _Built:
+    diagram: Diagram
+    plant: object
+    controller: PathFollowingController
+    loggers: dict
+    s0: float
+    model: MobileManipulatorModel
+    nominal: MobileManipulatorModel
+    path: Path
+
+
+def _models(scenario: Scenario):
+    kwargs = dict(config=scenario.robot)
+    model = MobileManipulatorModel(scenario.model_file or None, **kwargs)
+    n = scenario.nominal
+    nominal = model.with_options(overrides=n.overrides, drop_gravity=n.drop_gravity,
+                                 drop_inertia_entries=n.drop_inertia_entries,
+                                 drop_coriolis=n.drop_coriolis)
+    return model, nominal
+
+
+def _check(scenario: Scenario, model: MobileManipulatorModel):
+    if not (np.isfinite(scenario.duration) and scenario.duration > 0):
+        raise ValueError(f"duration must be positive, got {scenario.duration}")
+    for name, value, size in (("q0", scenario.q0, model.nq), ("z0", scenario.z0, model.nz)):
+        arr = np.asarray(value, dtype=float)
+        if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be {size} finite numbers, got {list(value)}")
+    g = scenario.gains
+    for name, value, size in (("Kk", g.Kk, 3), ("Kd", g.Kd, model.nz), ("K", g.K, model.nz),
+                              ("Lambda", g.Lambda, model.nz)):
+        if len(value) != size:
+            raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
+        as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
+    sim = scenario.simulation
+    if sim.plant not in ("dynamic", "kinematic"):
+        raise ValueError(f"simulation.plant must be 'dynamic' or 'kinematic', got '{sim.plant}'")
+    for name in ("fixed_step", "min_singularity_margin", "min_sigma_L"):
+        if not getattr(sim, name) >= 0:
+            raise ValueError(f"simulation.{name} must be >= 0")
+    for name in ("accuracy", "max_step"):
+        if not getattr(sim, name) > 0:
+            raise ValueError(f"simulation.{name} must be positive")
+    if scenario.controller.sample_rate < 0:
+        raise ValueError("controller.sample_rate must be >= 0")
+
+
+def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0):
+    model, nominal = _models(scenario)
+    _check(scenario, model)
+    path = path if path is not None else make_path(scenario.path)
+    q0 = np.asarray(scenario.q0, dtype=float)
+    s0 = path.project(model.ee_position(q0))  # s(0), Eq. 15-16
+    d = scenario.desired
+    desired = desired_profile(s0, speed=d.speed, length=path.length, d2=d.d2, d3=d.d3,
+                              stop_time=d.stop_time)
+    kinematic = scenario.simulation.plant == "kinematic"
+    rate = scenario.controller.sample_rate
+    g = scenario.gains
+    builder = DiagramBuilder()
+    if kinematic:
+        plant = builder.AddNamedSystem("plant", KinematicPlant(model))
+    else:
+        plant = builder.AddNamedSystem("plant", MobileManipulatorPlant(model))
+    controller = builder.AddSystem(PathFollowingController(
+        nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
+        boundary_layer=scenario.controller.boundary_layer,
+        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic))
+    builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
+    builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
+    builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))
+    if kinematic:
+        builder.Connect(controller.GetOutputPort("z_ref"), plant.GetInputPort("z"))
+    else:
+        builder.Connect(controller.GetOutputPort("control"), plant.GetInputPort("control"))
+
+    period = 1.0 / log_rate
+    loggers = {}
+
+    def log(name, port):
+        sink = builder.AddNamedSystem(f"log_{name}", VectorLogSink(port.size(), period))
+        builder.Connect(port, sink.get_input_port())
+        loggers[name] = sink
+
+    log("state", plant.GetOutputPort("state"))
+    log("p", plant.GetOutputPort("ee_position"))
+    for name in ("xi", "e_xi", "z_ref", "d1", "singularity_margin", "sigma_min_L"):
+        log(name, controller.GetOutputPort(name))
+    if not kinematic:
+        log("sigma", controller.GetOutputPort("sigma"))
+        log("tau", controller.GetOutputPort("control"))
+    if meshcat is not None:
+        from .visualization import add_visualization
+
+        if path.is_finite:
+            s_range = (0.0, path.length)
+        else:
+            s_range = (s0 - 0.3, s0 + d.speed * scenario.duration + 0.3)
+        add_visualization(builder, plant, model, path, controller, meshcat,
+                          scenario.duration, s_range)
+    diagram = builder.Build()
+    diagram.set_name(f"pathfollow_{scenario.name}")
+    return _Built(diagram, plant, controller, loggers, s0, model, nominal, path)
+
+
+def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
+    """The scenario's closed loop as a Drake diagram.
+
+    Subsystems: ``plant`` (:class:`MobileManipulatorPlant`, or :class:`KinematicPlant`
+    for ``simulation.plant: kinematic``), ``path_following_controller``
+    (:class:`PathFollowingController`) and ``VectorLogSink`` loggers ``log_*``.  With a
+    ``meshcat`` the robot, the path and the end-effector trace are drawn in it.  ``path``
+    replaces the scenario's path (any :class:`~pathfollow_drake.paths.Path`, e.g. a
+    ``ParametricCurve``).
+    """
+    return _build(load_scenario(scenario), meshcat=meshcat, path=path).diagram
+
+
+def _configure_integrator(simulator, sim):
+    try:
+        integrator = ResetIntegratorFromFlags(simulator, sim.integrator,
+                                              sim.fixed_step or sim.max_step)
+    except Exception as err:  # noqa: BLE001 - Drake reports an unknown name as RuntimeError
+        raise ValueError(f"unknown integrator '{sim.integrator}': "
+                         f"{' '.join(str(err).split())}") from None
+    if sim.fixed_step > 0:
+        integrator.set_fixed_step_mode(True)
+        integrator.set_maximum_step_size(sim.fixed_step)
+    else:
+        try:
+            integrator.set_fixed_step_mode(False)
+        except Exception:  # noqa: BLE001 - e.g. runge_kutta2 has no error estimate
+            raise ValueError(
+                f"integrator '{sim.integrator}' needs simulation.fixed_step > 0") from None
+        integrator.set_target_accuracy(sim.accuracy)
+        integrator.set_maximum_step_size(sim.max_step)
+    return integrator
+
+
+class SimulationStopped(ValueError):
+    """The monitor stopped a run (singularity margin or rank of L too small)."""
+
+
+def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
+             log_rate: float = 200.0, progress=None) -> Result:
+    """Run a scenario (a name, a YAML file or a :class:`Scenario`) and return its logs.
+
+    ``duration`` overrides the scenario's.  The run stops with ``ValueError`` naming the
+    cause if ``1 - k1 d2 - k2 d3`` or the smallest singular value of ``L`` falls below
+    the scenario's thresholds.  ``progress(t, wall_s)`` is called about once per wall
+    second.  With a ``meshcat`` the run is recorded for playback.
+    """
+    scenario = load_scenario(scenario)
+    if duration is not None:
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration must be positive, got {duration}")
+        scenario = dataclasses.replace(scenario, duration=float(duration))
+    if not (np.isfinite(log_rate) and log_rate > 0):
+        raise ValueError(f"log rate must be positive, got {log_rate}")
+    built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate)
+    diagram, plant, controller = built.diagram, built.plant, built.controller
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant.set_state(plant.GetMyMutableContextFromRoot(context), scenario.q0, scenario.z0)
+    sim = scenario.simulation
+    _configure_integrator(simulator, sim)
+
+    ctrl_context = controller.GetMyContextFromRoot(context)
+    margin_port = controller.GetOutputPort("singularity_margin")
+    rank_port = controller.GetOutputPort("sigma_min_L")
+    watch = {"margin": np.inf, "sigma": np.inf, "why": None, "next": time.perf_counter() + 1.0}
+    t_wall0 = time.perf_counter()
+
+    def monitor(root_context):
+        margin = margin_port.Eval(ctrl_context)[0]
+        sigma = rank_port.Eval(ctrl_context)[0]
+        watch["margin"] = min(watch["margin"], margin)
+        watch["sigma"] = min(watch["sigma"], sigma)
+        t = root_context.get_time()
+        if margin < sim.min_singularity_margin:
+            watch["why"] = (f"singularity: 1 - k1 d2 - k2 d3 = {margin:.3g} fell below "
+                            f"{sim.min_singularity_margin:g} at t = {t:.3f} s")
+        elif sigma < sim.min_sigma_L:
+            watch["why"] = (f"L lost rank: smallest singular value {sigma:.3g} fell below "
+                            f"{sim.min_sigma_L:g} at t = {t:.3f} s")
+        if watch["why"]:
+            return EventStatus.ReachedTermination(diagram, watch["why"])
+        if progress is not None and time.perf_counter() >= watch["next"]:
+            progress(t, time.perf_counter() - t_wall0)
+            watch["next"] = time.perf_counter() + 1.0
+        return EventStatus.Succeeded()
+
+    simulator.set_monitor(monitor)
+    if meshcat is not None:
+        from .visualization import start_recording
+
+        start_recording(meshcat)
+    simulator.Initialize()
+    simulator.AdvanceTo(scenario.duration)
+    wall = time.perf_counter() - t_wall0
+    if meshcat is not None:
+        from .visualization import stop_recording
+
+        stop_recording(meshcat)
+    if watch["why"]:
+        raise SimulationStopped(watch["why"])
+    if progress is not None:
+        progress(scenario.duration, wall)
+    return _result(built, context, scenario, wall, watch)
+
+
+def _result(built: _Built, context, scenario, wall, watch) -> Result:
+    def data(name):
+        return built.loggers[name].FindLog(context).data().T
+
+    log_state = built.loggers["state"].FindLog(context)
+    t = log_state.sample_times()
+    state = log_state.data().T
+    nq, nz = built.model.nq, built.model.nz
+    q = state[:, :nq]
+    z_ref = data("z_ref")
+    kinematic = "tau" not in built.loggers
+    z = z_ref.copy() if kinematic else state[:, nq:]
+    zeros = np.zeros_like(z_ref)
+    xi, e_xi = data("xi"), data("e_xi")
+    r = Result(
+        t=t, q=q, z=z, p=data("p"), xi=xi, xi_d=xi - e_xi, e_xi=e_xi, z_ref=z_ref,
+        e_z=z - z_ref, sigma=zeros if kinematic else data("sigma"),
+        tau=zeros if kinematic else data("tau"), d1=data("d1")[:, 0],
+        singularity_margin=data("singularity_margin")[:, 0],
+        sigma_min_L=data("sigma_min_L")[:, 0], scenario=scenario, path=built.path)
+    r.summary = {
+        "scenario": scenario.name,
+        "duration_s": float(t[-1]) if len(t) else 0.0,
+        "wall_time_s": wall,
+        "realtime_factor": (float(t[-1]) / wall) if wall > 0 and len(t) else 0.0,
+        "s0": built.s0,
+        "final_e_xi": r.e_xi[-1].tolist(),
+        "final_e_z_norm": float(np.linalg.norm(r.e_z[-1])),
+        "max_abs_d1": float(np.max(np.abs(r.d1))),
+        "max_abs_tau": np.max(np.abs(r.tau), axis=0).tolist(),
+        "min_singularity_margin": float(min(watch["margin"], r.singularity_margin.min())),
+        "min_sigma_L": float(min(watch["sigma"], r.sigma_min_L.min())),
+    }
+    return r

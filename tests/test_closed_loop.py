@@ -1,0 +1,258 @@
+"""The controller systems in closed loop (SPEC sections 4-6, issue: paper's simulation)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import VectorLogSink
+
+from pathfollow_drake import (
+    Helix,
+    MobileManipulatorModel,
+    MobileManipulatorPlant,
+    PathFollowingController,
+    SplinePath,
+    load_scenario,
+    simulate,
+)
+from pathfollow_drake.planner import desired_profile
+from pathfollow_drake.simulation import _build
+
+
+def variant(name="paper", **changes):
+    """A named scenario with some sub-fields changed: variant(simulation={"plant": ...})."""
+    scenario = load_scenario(name)
+    for section, fields in changes.items():
+        if isinstance(fields, dict):
+            fields = dataclasses.replace(getattr(scenario, section), **fields)
+        scenario = dataclasses.replace(scenario, **{section: fields})
+    return scenario
+
+
+TIGHT = {"integrator": "runge_kutta5", "fixed_step": 0.0, "accuracy": 1e-11, "max_step": 1e-3}
+
+
+def test_theorem1_kinematic_level():
+    """z = z_ref: e_xi(t) = e_xi(0) exp(-Kk t) (Eq. 28) and d1 stays 0 (Eq. 20)."""
+    scenario = variant(simulation={"plant": "kinematic", **TIGHT})
+    r = simulate(scenario, duration=0.08, log_rate=1000.0)
+    Kk = scenario.gains.Kk[0]
+    e0 = r.e_xi[0]
+    assert np.linalg.norm(e0) > 0.1  # the paper's start is 0.33 m off the line
+    for t in (0.005, 0.01, 0.02, 0.04, 0.08):
+        i = int(np.argmin(np.abs(r.t - t)))
+        predicted = e0 * np.exp(-Kk * r.t[i])
+        assert np.linalg.norm(r.e_xi[i] - predicted) <= 1e-3 * np.linalg.norm(predicted)
+    assert np.max(np.abs(r.d1)) < 1e-8
+    # the velocity-controlled robot keeps the non-holonomic constraint (Eq. 2-3)
+    h = np.gradient(r.q[:, :2], r.t, axis=0)
+    lateral = -h[:, 0] * np.sin(r.q[:, 2]) + h[:, 1] * np.cos(r.q[:, 2])
+    assert np.max(np.abs(lateral[5:-5])) < 1e-4 * np.max(np.abs(h))
+
+
+@pytest.mark.parametrize("path_name", ["line", "helix", "spline"])
+def test_z_ref_dot_is_time_derivative_of_z_ref(path_name):
+    """z_ref_dot equals a central difference of z_ref along the motion (x +- h x', t +- h)."""
+    path = {
+        "line": None,
+        "helix": Helix([1.0, 0.3, 0.2], 0.3, 0.15, 1.5),
+        "spline": SplinePath([[0.9, 0.2, 0.45], [1.2, 0.4, 0.5], [1.5, 0.3, 0.6],
+                              [1.8, 0.6, 0.5]]),
+    }[path_name]
+    scenario = variant("paper", simulation={"fixed_step": 1e-3})
+    built = _build(scenario, path=path)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0)
+    simulator.get_mutable_integrator().set_fixed_step_mode(True)
+    simulator.get_mutable_integrator().set_maximum_step_size(1e-3)
+    port = built.controller.GetOutputPort("z_ref")
+    rate_port = built.controller.GetOutputPort("z_ref_dot")
+    for t_check in (0.03, 0.2):
+        simulator.AdvanceTo(t_check)
+        x = context.get_continuous_state_vector().CopyToVector()
+        t = context.get_time()
+        xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
+        expected = rate_port.Eval(built.controller.GetMyContextFromRoot(context)).copy()
+        h = 1e-6
+        values = []
+        for sign in (1.0, -1.0):
+            probe = built.diagram.CreateDefaultContext()
+            probe.SetTime(t + sign * h)
+            probe.SetContinuousState(x + sign * h * xdot)
+            values.append(port.Eval(built.controller.GetMyContextFromRoot(probe)).copy())
+        fd = (values[0] - values[1]) / (2 * h)
+        assert np.linalg.norm(expected) > 1e-2
+        np.testing.assert_allclose(expected, fd, rtol=0, atol=1e-6 * np.linalg.norm(expected))
+        # restore the simulated state (probe contexts are separate; nothing to undo)
+
+
+def lyapunov_V2(r, model):
+    """V2 = 1/2 e_xi^T e_xi + 1/2 sigma^T Q* sigma (Eqs. 29, 44), true Q*."""
+    V1 = 0.5 * np.sum(r.e_xi**2, axis=1)
+    Vs = np.array([0.5 * s @ model.Q_star(q) @ s for q, s in zip(r.q, r.sigma)])
+    return V1 + Vs
+
+
+def test_exact_model_without_switching_V2_decreases():
+    """Exact model, K = 0 (no sgn): V2 of Eq. 44 is non-increasing, e_xi, e_z -> 0.
+
+    Started with z(0) = z_ref(0) and e(0) = 0, so that sigma(0) = 0: then the proof of
+    Theorem 2 (Eqs. 45-46) holds exactly, sigma stays 0 and V2' = -e_xi^T Kk e_xi.
+    From rest (z(0) = 0) the cross term e_xi^T L e_z of V1' can be positive for a while,
+    which the paper's proof does not show; that start is checked for convergence only.
+    """
+    model = MobileManipulatorModel()
+    base = variant("paper-ideal", gains={"K": [0.0] * 5, "Lambda": [2.0] * 5},
+                   simulation={"integrator": "runge_kutta3", "fixed_step": 5e-4})
+    # z(0) = z_ref(0): one evaluation of the planner at the initial state
+    built = _build(base)
+    ctx = built.diagram.CreateDefaultContext()
+    built.plant.set_state(built.plant.GetMyMutableContextFromRoot(ctx), base.q0)
+    z_ref0 = built.controller.GetOutputPort("z_ref").Eval(
+        built.controller.GetMyContextFromRoot(ctx)).copy()
+    started = dataclasses.replace(base, z0=z_ref0.tolist())
+    r = simulate(started, duration=1.0, log_rate=500.0)
+    V2 = lyapunov_V2(r, model)
+    assert np.all(np.diff(V2) <= 1e-9 * V2[0])
+    assert V2[-1] < 1e-6 * V2[0]
+    # sigma stays on the surface up to the integration error of the 10 ms transient
+    assert np.max(np.abs(r.sigma)) < 1e-3 * np.max(np.abs(r.z_ref))
+    # from rest: e_xi and e_z still tend to zero
+    r = simulate(base, duration=3.0, log_rate=100.0)
+    e_xi = np.linalg.norm(r.e_xi, axis=1)
+    e_z = np.linalg.norm(r.e_z, axis=1)
+    print("from rest: |e_xi|", e_xi[0], e_xi[-1], "|e_z|", e_z[0], e_z[-1])
+    assert e_xi[-1] < 1e-3 * e_xi[0] and e_z[-1] < 1e-3 * e_z[0]
+    V2 = lyapunov_V2(r, model)
+    late = r.t > 1.0
+    assert np.all(np.diff(V2[late]) <= 1e-9 * V2[0])
+
+
+def windowed_max(t, values, width):
+    edges = np.arange(t[0], t[-1] + 1e-9, width)
+    return np.array([values[(t >= a) & (t < a + width)].max() for a in edges[:-1]])
+
+
+@pytest.mark.slow
+def test_paper_scenario_converges_despite_model_errors():
+    """Theorem 2 with the paper's model errors (Sec. 7.2), 20 s."""
+    r = simulate("paper")
+    e = np.linalg.norm(r.e_xi, axis=1)
+    ez = np.linalg.norm(r.e_z, axis=1)
+    s = r.summary
+    print("paper: final |e_xi|", e[-1], "max |d1|", s["max_abs_d1"], "max |tau|", s["max_abs_tau"])
+    # on the sliding surface e_z = -Lambda e decays as exp(-0.1 t) (Eq. 52) and e_xi
+    # follows L e_z / Kk: from ~0.04 m at 1 s the error must be below 5e-3 at 20 s
+    assert e[-1] < 5e-3
+    assert e[-1] < 0.1 * e[0]
+    assert ez[-1] < 0.02 * ez[0]
+    assert s["max_abs_d1"] < 1e-5
+    assert s["min_singularity_margin"] > 0.5 and s["min_sigma_L"] > 0.01
+    half = r.t >= 10.0
+    w = windowed_max(r.t[half], e[half], 2.0)
+    assert np.all(np.diff(w) < 0), w
+    # gravity is missing from the controller's model, yet q2 holds the 40 kg arm
+    np.testing.assert_allclose(r.tau[-1, 3], 40 * 9.81, rtol=0.02)
+
+
+@pytest.mark.parametrize("which", ["helix", "spline"])
+def test_converges_on_helix_and_spline(which):
+    path = {
+        "helix": Helix([1.1, 0.4, 0.35], 0.35, 0.12, 1.0),
+        "spline": SplinePath([[0.95, 0.15, 0.45], [1.3, 0.45, 0.5], [1.7, 0.4, 0.6],
+                              [2.1, 0.7, 0.5], [2.5, 0.6, 0.45]]),
+    }[which]
+    scenario = variant("paper", gains={"Lambda": [2.0] * 5})
+    r = simulate(scenario, duration=4.0, path=path, log_rate=100.0)
+    e = np.linalg.norm(r.e_xi, axis=1)
+    ez = np.linalg.norm(r.e_z, axis=1)
+    print(which, "|e_xi|", e[0], e[-1], "|e_z|", ez[-1], r.summary["min_singularity_margin"])
+    assert e[-1] < 2e-3 and e[-1] < 0.02 * e[0]
+    assert ez[-1] < 0.05 * ez[0]
+    assert r.summary["max_abs_d1"] < 1e-5
+    assert r.xi[-1, 0] > r.xi[0, 0] + 0.3  # it moved along the path
+
+
+def test_integrator_independence_paper_ideal():
+    """Fixed-step RK3 at 1 and 0.5 ms and fixed-step RK5 at 1 ms agree on paper-ideal.
+
+    The continuous-time sgn(sigma) chatters at the step size, so agreement is to a
+    stated tolerance over the first 2 s (the violent 10 ms start included): 1e-4 m on
+    xi and 5e-3 of the largest planned velocity on z."""
+    runs = {}
+    for name, sim in {"rk3_1ms": {"fixed_step": 1e-3},
+                      "rk3_0.5ms": {"fixed_step": 5e-4},
+                      "rk5_1ms": {"integrator": "runge_kutta5", "fixed_step": 1e-3}}.items():
+        runs[name] = simulate(variant("paper-ideal", simulation=sim), duration=2.0,
+                              log_rate=50.0)
+    ref = runs["rk3_0.5ms"]
+    scale = np.max(np.abs(ref.z_ref))
+    diffs = {name: (np.max(np.abs(r.xi - ref.xi)), np.max(np.abs(r.z - ref.z)))
+             for name, r in runs.items()}
+    print("max |dxi|, max |dz| against rk3 at 0.5 ms:", diffs, "max |z_ref|", scale)
+    for dxi, dz in diffs.values():
+        assert dxi < 1e-4
+        assert dz < 5e-3 * scale
+
+
+def test_controller_drives_a_user_diagram():
+    """PathFollowingController embedded in a diagram the user builds around a plant."""
+    model = MobileManipulatorModel()
+    path = SplinePath([[0.9, 0.2, 0.45], [1.4, 0.5, 0.5], [1.9, 0.5, 0.5]])
+    q0 = np.array(load_scenario("paper").q0)
+    s0 = path.project(model.ee_position(q0))
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MobileManipulatorPlant(model))
+    ctrl = builder.AddSystem(PathFollowingController(
+        model, path, s0, Kk=20.0, Lambda=2.0,
+        desired=desired_profile(s0, speed=0.05, length=path.length)))
+    for name in ("state", "ee_position", "ee_velocity"):
+        builder.Connect(plant.GetOutputPort(name), ctrl.GetInputPort(name))
+    builder.Connect(ctrl.GetOutputPort("control"), plant.GetInputPort("control"))
+    log = builder.AddSystem(VectorLogSink(3, 0.05))
+    builder.Connect(ctrl.GetOutputPort("e_xi"), log.get_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    plant.set_state(plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), q0)
+    sim.get_mutable_integrator().set_fixed_step_mode(True)
+    sim.get_mutable_integrator().set_maximum_step_size(1e-3)
+    sim.AdvanceTo(2.0)
+    e = np.linalg.norm(log.FindLog(sim.get_context()).data(), axis=0)
+    assert e[-1] < 0.05 * e[0]
+
+
+def test_monitor_stops_at_singularity():
+    """A path through the robot's reach whose centre of curvature the end-effector
+    approaches: the run stops with a message naming the singularity."""
+    arc = Helix([0.95, 0.25, 0.45], 0.06, 0.0, 0.9, start_angle=np.pi)
+    scenario = variant("paper-ideal", desired={"d3": -0.07},
+                       simulation={"min_singularity_margin": 0.5})
+    with pytest.raises(ValueError, match="singularity: 1 - k1 d2 - k2 d3"):
+        simulate(scenario, duration=1.0, path=arc)
+
+
+def test_sampled_controller_tracks():
+    scenario = variant("paper-ideal", controller={"sample_rate": 1000.0},
+                       gains={"Lambda": [2.0] * 5})
+    r = simulate(scenario, duration=3.0, log_rate=100.0)
+    e = np.linalg.norm(r.e_xi, axis=1)
+    assert e[-1] < 0.02 * e[0]
+    # the control is held between samples: piecewise constant at 1 kHz
+    assert r.summary["max_abs_d1"] < 1e-5
+
+
+def test_desired_profile_stops_smoothly_at_the_end():
+    traj = desired_profile(0.2, speed=0.1, length=1.0, stop_time=2.0)
+    t = np.linspace(0, traj.end_time() + 2, 2001)
+    s = np.array([traj.value(x)[0, 0] for x in t])
+    v = np.array([traj.EvalDerivative(x, 1)[0, 0] for x in t])
+    a = np.array([traj.EvalDerivative(x, 2)[0, 0] for x in t])
+    assert s[0] == pytest.approx(0.2) and s[-1] == pytest.approx(1.0, abs=1e-12)
+    assert np.all(np.diff(s) >= -1e-15) and s.max() <= 1.0 + 1e-12
+    assert v[0] == pytest.approx(0.1) and abs(v[-1]) < 1e-12
+    assert np.max(np.abs(np.diff(a))) < 1e-3  # continuous acceleration (C2)
+    # the cruise lasts (0.8 - 0.1) / 0.1 = 7 s, then 2 s of braking
+    assert traj.end_time() == pytest.approx(7.0 + 2.0 + 1.0)
