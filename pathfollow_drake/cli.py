@@ -97,9 +97,11 @@ def _run(args) -> int:
 
 
 def _simulate_and_write(scenario, args, staging: Path) -> list:
+    import matplotlib
     import numpy as np
     from pydrake.geometry import Meshcat, MeshcatParams
 
+    matplotlib.use("Agg")  # files only
     from .figures import save_figures
     from .simulation import simulate
 

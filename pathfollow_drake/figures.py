@@ -1,11 +1,7 @@
 """The paper's Figs. 5-8 for a run: path, path-following errors, velocity errors, controls."""
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only; notebooks display the returned figures themselves
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 __all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_velocity_errors",
            "save_figures"]

@@ -87,6 +87,9 @@ def add_visualization(builder, plant, model, path, controller, meshcat, duration
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     meshcat.Delete(f"{PREFIX}/path")
     draw_path(meshcat, path, s_range)
+    lo, hi = s_range if s_range is not None else (0.0, path.length)
+    target = path.frame(0.5 * (lo + hi)).r
+    meshcat.SetCameraPose(target + np.array([-1.2, -1.8, 1.2]), target)
     markers = builder.AddNamedSystem("path_markers", PathMarkers(
         meshcat, duration, keep_alive=(visual,)))
     builder.Connect(plant.GetOutputPort("ee_position"), markers.GetInputPort("ee_position"))

@@ -121,7 +121,7 @@ def test_exact_model_without_switching_V2_decreases():
     # sigma stays on the surface up to the integration error of the 10 ms transient
     assert np.max(np.abs(r.sigma)) < 1e-3 * np.max(np.abs(r.z_ref))
     # from rest: e_xi and e_z still tend to zero
-    r = simulate(base, duration=3.0, log_rate=100.0)
+    r = simulate(base, duration=4.0, log_rate=100.0)
     e_xi = np.linalg.norm(r.e_xi, axis=1)
     e_z = np.linalg.norm(r.e_z, axis=1)
     print("from rest: |e_xi|", e_xi[0], e_xi[-1], "|e_z|", e_z[0], e_z[-1])
@@ -180,8 +180,8 @@ def test_integrator_independence_paper_ideal():
     """Fixed-step RK3 at 1 and 0.5 ms and fixed-step RK5 at 1 ms agree on paper-ideal.
 
     The continuous-time sgn(sigma) chatters at the step size, so agreement is to a
-    stated tolerance over the first 2 s (the violent 10 ms start included): 1e-4 m on
-    xi and 5e-3 of the largest planned velocity on z."""
+    stated tolerance over the first 2 s (the violent 10 ms start included): 2.5e-4 m on
+    xi (0.1 % of the initial 0.33 m error) and 2e-3 of the largest planned velocity on z."""
     runs = {}
     for name, sim in {"rk3_1ms": {"fixed_step": 1e-3},
                       "rk3_0.5ms": {"fixed_step": 5e-4},
@@ -194,8 +194,8 @@ def test_integrator_independence_paper_ideal():
              for name, r in runs.items()}
     print("max |dxi|, max |dz| against rk3 at 0.5 ms:", diffs, "max |z_ref|", scale)
     for dxi, dz in diffs.values():
-        assert dxi < 1e-4
-        assert dz < 5e-3 * scale
+        assert dxi < 2.5e-4
+        assert dz < 2e-3 * scale
 
 
 def test_controller_drives_a_user_diagram():

@@ -1,0 +1,131 @@
+"""The command line (SPEC section 7): output files, fields, and bad input."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import matplotlib.image as mpimg
+import numpy as np
+import pytest
+
+SUMMARY_FIELDS = {
+    "scenario": str, "duration_s": float, "wall_time_s": float, "realtime_factor": float,
+    "s0": float, "final_e_xi": 3, "final_e_z_norm": float, "max_abs_d1": float,
+    "max_abs_tau": 5, "min_singularity_margin": float, "min_sigma_L": float,
+}
+LOG_SHAPES = {"t": (), "q": (8,), "z": (5,), "p": (3,), "xi": (3,), "xi_d": (3,),
+              "e_xi": (3,), "z_ref": (5,), "e_z": (5,), "sigma": (5,), "tau": (5,), "d1": ()}
+FIGURES = ["path.png", "path_errors.png", "velocity_errors.png", "controls.png"]
+
+
+def cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "pathfollow_drake.cli", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("cli") / "paper-ideal"
+    proc = cli("run", "--scenario", "paper-ideal", "--duration", "0.4", "--out", str(out),
+               "--log-rate", "100")
+    assert proc.returncode == 0, proc.stderr
+    assert "results in" in proc.stdout
+    return out
+
+
+def test_writes_every_file(run_dir):
+    names = sorted(p.name for p in run_dir.iterdir())
+    assert names == sorted(["summary.json", "log.npz", "replay.html", *FIGURES])
+    assert not [p for p in run_dir.parent.iterdir() if p.name.startswith(".")]  # no staging
+
+
+def test_summary_fields(run_dir):
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert set(summary) == set(SUMMARY_FIELDS)
+    for name, kind in SUMMARY_FIELDS.items():
+        if isinstance(kind, int):
+            assert len(summary[name]) == kind and all(np.isfinite(summary[name]))
+        else:
+            assert isinstance(summary[name], kind)
+    assert summary["scenario"] == "paper-ideal"
+    assert summary["duration_s"] == pytest.approx(0.4)
+    assert summary["realtime_factor"] == pytest.approx(0.4 / summary["wall_time_s"], rel=1e-9)
+
+
+def test_log_arrays(run_dir):
+    log = np.load(run_dir / "log.npz")
+    assert set(log.files) == set(LOG_SHAPES)
+    n = len(log["t"])
+    assert n == 41  # 0.4 s at 100 Hz, both ends
+    for name, shape in LOG_SHAPES.items():
+        assert log[name].shape == (n, *shape), name
+    np.testing.assert_allclose(log["e_xi"], log["xi"] - log["xi_d"], atol=1e-15)
+    np.testing.assert_allclose(log["e_z"], log["z"] - log["z_ref"], atol=1e-12)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    np.testing.assert_allclose(summary["final_e_xi"], log["e_xi"][-1])
+    np.testing.assert_allclose(summary["max_abs_tau"], np.abs(log["tau"]).max(axis=0))
+
+
+@pytest.mark.parametrize("name", FIGURES)
+def test_figures_are_non_empty_pngs(run_dir, name):
+    data = (run_dir / name).read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    image = mpimg.imread(run_dir / name)
+    assert image.shape[0] > 300 and image.shape[1] > 300
+    assert image[..., :3].std() > 0.05  # not a blank canvas
+
+
+def test_replay_is_self_contained(run_dir):
+    html = (run_dir / "replay.html").read_text()
+    assert len(html) > 100_000
+    assert "<script" in html and "http://" not in html.split("<script", 1)[0]
+    for marker in ("src=\"http", "src='http", "src=\"//"):
+        assert marker not in html
+
+
+def bad_yaml(tmp_path, text, name="bad.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    "make_args, message",
+    [
+        (lambda tmp: ["--scenario", "no-such-scenario"], "unknown scenario"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "name: [broken\n")], "cannot read scenario"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "name: x\nbogus_key: 1\n")], "bogus_key"),
+        (lambda tmp: ["--duration", "-1"], "--duration must be positive"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "gains: {Kd: [200, 200]}\n")],
+         "gains.Kd must have 5 entries"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "gains: {Kk: [100, -1, 100]}\n")],
+         "Kk must be symmetric with positive"),
+        (lambda tmp: ["--scenario", str(tmp / "missing.yaml")], "not found"),
+        (lambda tmp: ["--out", str(Path(bad_yaml(tmp, "x", "a_file")) / "sub")], "cannot write"),
+    ],
+)
+def test_bad_input(tmp_path, make_args, message):
+    args = make_args(tmp_path)
+    out = tmp_path / "out"
+    if "--out" not in args:
+        args = [*args, "--out", str(out)]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    proc = cli("run", *args, "--duration" if "--duration" not in args else "--log-rate",
+               "0.05" if "--duration" not in args else "200", cwd=tmp_path)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    lines = [ln for ln in lines if not ln.startswith("INFO:drake:")]
+    assert len(lines) == 1, proc.stderr
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+    assert not out.exists()
+
+
+def test_default_output_folder(tmp_path):
+    proc = cli("run", "--scenario", "paper", "--duration", "0.05", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "results" / "paper" / "summary.json").is_file()
+    assert os.listdir(tmp_path / "results") == ["paper"]
