@@ -180,6 +180,7 @@ class MobileManipulatorModel:
         self._dropped = self._parse_dropped(drop_inertia_entries)
         self._q_cache = None
         self._v_cache = None
+        self._J_cache = None
 
     # ------------------------------------------------------------------ structure
     def _read_structure(self):
@@ -262,6 +263,7 @@ class MobileManipulatorModel:
         v_idx += [j.velocity_start() for j in ordered]
         self._q_idx = np.array(q_idx)
         self._v_idx = np.array(v_idx)
+        self._vv = np.ix_(self._v_idx, self._v_idx)
         #: Names of the generalized positions and auxiliary velocities.
         self.q_names = ["x", "y", "phi", "thetaR", "thetaL", *cfg.arm_joints]
         self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
@@ -394,6 +396,8 @@ class MobileManipulatorModel:
     def ee_jacobian(self, q) -> np.ndarray:
         """dp/dq (3 x n_q); q' = v for every joint of the model."""
         self._set_q(q)
+        if self._J_cache is not None and self._J_cache[0] == self._q_cache:
+            return self._J_cache[1]
         Jv = self.plant.CalcJacobianTranslationalVelocity(
             self._context,
             JacobianWrtVariable.kV,
@@ -402,7 +406,10 @@ class MobileManipulatorModel:
             self.plant.world_frame(),
             self.plant.world_frame(),
         )
-        return Jv[:, self._v_idx]
+        J = Jv[:, self._v_idx]
+        J.setflags(write=False)
+        self._J_cache = (self._q_cache, J)
+        return J
 
     def ee_jacobian_dot(self, q, qdot) -> np.ndarray:
         """d/dt (dp/dq) along a motion with velocity qdot (3 x n_q), exactly.
@@ -419,7 +426,7 @@ class MobileManipulatorModel:
         self._set_v(qdot)
         context, world = self._context, self.plant.world_frame()
         p = self.plant.CalcPointsPositions(context, self.ee_frame, np.zeros(3), world)[:, 0]
-        p_dot = self.ee_jacobian(q) @ qdot
+        p_dot = self.ee_jacobian(q) @ qdot  # J is cached by the MultibodyPlant context
         out = np.zeros((3, self.nq))
         base = self.base_joint.frame_on_child()
         o = base.CalcPoseInWorld(context).translation()
@@ -440,9 +447,8 @@ class MobileManipulatorModel:
 
     def J_star_dot(self, q, qdot) -> np.ndarray:
         """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
-        return self.ee_jacobian_dot(q, qdot) @ self.Gbar(q) + self.ee_jacobian(q) @ self.Gbar_dot(
-            q, qdot
-        )
+        J = self.ee_jacobian(q)
+        return self.ee_jacobian_dot(q, qdot) @ self.Gbar(q) + J @ self.Gbar_dot(q, qdot)
 
     def J_star(self, q) -> np.ndarray:
         """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""
@@ -458,7 +464,7 @@ class MobileManipulatorModel:
         """M(q) of the unconstrained tree (n_q x n_q)."""
         self._set_q(q)
         M = self.plant.CalcMassMatrix(self._context)
-        return M[np.ix_(self._v_idx, self._v_idx)]
+        return M[self._vv]
 
     def bias(self, q, v) -> np.ndarray:
         """C(q, v) v of the unconstrained tree (Drake's bias term)."""

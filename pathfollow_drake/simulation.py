@@ -370,11 +370,12 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
         tau=zeros if kinematic else data("tau"), d1=data("d1")[:, 0],
         singularity_margin=data("singularity_margin")[:, 0],
         sigma_min_L=data("sigma_min_L")[:, 0], scenario=scenario, path=built.path)
+    simulated = float(context.get_time())
     r.summary = {
         "scenario": scenario.name,
-        "duration_s": float(t[-1]) if len(t) else 0.0,
+        "duration_s": simulated,
         "wall_time_s": wall,
-        "realtime_factor": (float(t[-1]) / wall) if wall > 0 and len(t) else 0.0,
+        "realtime_factor": simulated / wall if wall > 0 else 0.0,
         "s0": built.s0,
         "final_e_xi": r.e_xi[-1].tolist(),
         "final_e_z_norm": float(np.linalg.norm(r.e_z[-1])),
