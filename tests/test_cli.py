@@ -129,3 +129,28 @@ def test_default_output_folder(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert (tmp_path / "results" / "paper" / "summary.json").is_file()
     assert os.listdir(tmp_path / "results") == ["paper"]
+
+
+def test_progress_line_on_a_terminal(tmp_path):
+    """Attached to a terminal, a long run reports simulated time / total and wall time."""
+    import pty
+
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "pathfollow_drake.cli", "run", "--scenario",
+                             "paper", "--duration", "0.6", "--out", str(tmp_path / "o")],
+                            stdout=slave, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=600)
+    os.close(master)
+    text = b"".join(chunks).decode()
+    assert proc.returncode == 0
+    assert "t =   0.60 / 0.60 s" in text and "wall" in text

@@ -1,0 +1,170 @@
+"""The four LeafSystems one at a time: ports, hand values and exact identities."""
+
+import numpy as np
+import pytest
+
+from pathfollow_drake import (
+    BishopPathSource,
+    CircularArc,
+    KinematicPlanner,
+    MobileManipulatorModel,
+    MobileManipulatorPlant,
+    SlidingModeController,
+    StraightLine,
+)
+from pathfollow_drake.path_source import frame_to_vector
+
+
+def ports(system):
+    return ([system.get_input_port(i).get_name() for i in range(system.num_input_ports())],
+            [system.get_output_port(i).get_name() for i in range(system.num_output_ports())])
+
+
+def test_path_source_ports_and_eq20_on_an_arc():
+    arc = CircularArc([0.0, 0.0, 0.3], 0.5, sweep=np.pi)
+    source = BishopPathSource(arc, s0=0.4)
+    assert ports(source) == (["ee_position", "ee_velocity"],
+                             ["frame", "xi", "d1", "singularity_margin"])
+    context = source.CreateDefaultContext()
+    f = arc.frame(0.4)
+    # 0.1 m towards the centre and 0.05 m up from r(s)
+    inward = -(f.r - np.array([0.0, 0.0, 0.3])) / 0.5
+    p = f.r + 0.1 * inward + 0.05 * np.array([0, 0, 1.0])
+    p_dot = np.array([0.3, -0.2, 0.1])
+    source.GetInputPort("ee_position").FixValue(context, p)
+    source.GetInputPort("ee_velocity").FixValue(context, p_dot)
+    margin = 1 - 0.1 / 0.5  # 1 - kappa * (distance towards the centre)
+    assert source.GetOutputPort("singularity_margin").Eval(context)[0] == pytest.approx(margin)
+    assert abs(source.GetOutputPort("d1").Eval(context)[0]) < 1e-15
+    s_dot = source.EvalTimeDerivatives(context).CopyToVector()[0]
+    assert s_dot == pytest.approx(f.T @ p_dot / margin, rel=1e-13)  # Eq. 20
+    xi = source.GetOutputPort("xi").Eval(context)
+    assert xi[0] == 0.4
+    assert np.hypot(xi[1], xi[2]) == pytest.approx(np.hypot(0.1, 0.05), rel=1e-12)
+    np.testing.assert_allclose(source.GetOutputPort("frame").Eval(context), frame_to_vector(f))
+
+
+def test_path_source_initializes_s_by_projection():
+    from pydrake.systems.analysis import Simulator
+
+    line = StraightLine([1, 0.1, 0.15], [1, 1, 0.05])
+    source = BishopPathSource(line)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    p = np.array([0.9, 0.2, 0.45])
+    source.GetInputPort("ee_position").FixValue(context, p)
+    source.GetInputPort("ee_velocity").FixValue(context, np.zeros(3))
+    simulator.Initialize()
+    assert context.get_continuous_state_vector()[0] == pytest.approx(line.project(p))
+
+
+def closed_loop_point(model, seed=3):
+    """A random state with path inputs consistent with it."""
+    rng = np.random.default_rng(seed)
+    q = np.array([0.4, 0.1, 0.3, 0.0, 0.0, 0.6, 0.45, -1.0]) + rng.normal(scale=0.05, size=8)
+    z = rng.normal(scale=0.3, size=5)
+    line = StraightLine([1, 0.1, 0.15], [1, 1, 0.05])
+    p = model.ee_position(q)
+    s = line.project(p)
+    f = line.frame(s)
+    d = f.S.T @ (p - f.r)
+    return q, z, line, f, np.array([s, d[1], d[2]])
+
+
+def test_planner_ports_and_eq27():
+    model = MobileManipulatorModel()
+    planner = KinematicPlanner(model, Kk=[100, 50, 20])
+    assert ports(planner) == (["state", "frame", "xi", "d1", "singularity_margin", "desired"],
+                              ["z_ref", "z_ref_dot", "e_xi", "sigma_min_L"])
+    q, z, line, f, xi = closed_loop_point(model)
+    context = planner.CreateDefaultContext()
+    desired = np.r_[xi + [0.01, -0.02, 0.03], [0.1, 0.0, 0.0], np.zeros(3)]
+    for name, value in (("state", np.r_[q, z]), ("frame", frame_to_vector(f)), ("xi", xi),
+                        ("d1", [0.0]), ("singularity_margin", [1.0]), ("desired", desired)):
+        planner.GetInputPort(name).FixValue(context, value)
+    z_ref = planner.GetOutputPort("z_ref").Eval(context)
+    L = np.vstack([f.T, f.N1, f.N2]) @ model.J_star(q)  # F of Eq. 24 on a line (k = 0)
+    # Eq. 27 is the minimum-norm solution of L z = xi_d' - Kk e_xi
+    target = desired[3:6] - np.diag([100, 50, 20]) @ (xi - desired[:3])
+    np.testing.assert_allclose(L @ z_ref, target, atol=1e-11)
+    np.testing.assert_allclose(z_ref, np.linalg.pinv(L) @ target, atol=1e-11)
+    sv = np.linalg.svd(L, compute_uv=False)
+    assert planner.GetOutputPort("sigma_min_L").Eval(context)[0] == pytest.approx(sv.min())
+    np.testing.assert_allclose(planner.GetOutputPort("e_xi").Eval(context), xi - desired[:3])
+
+
+def test_exact_controller_on_the_surface_imposes_z_ref_dot():
+    """With the exact model, sigma = 0 (e = 0, z = z_ref) and K sgn(0) = 0, Eq. 34 makes
+    the plant accelerate exactly as planned: z' = z_ref' (Eq. 7 inverted)."""
+    model = MobileManipulatorModel()
+    controller = SlidingModeController(model, Kd=200.0, K=10.0, Lambda=0.1)
+    assert ports(controller) == (["state", "z_ref", "z_ref_dot"], ["control", "sigma"])
+    plant = MobileManipulatorPlant(model)
+    q, z, *_ = closed_loop_point(model)
+    z_ref_dot = np.array([0.5, -1.0, 0.2, 0.3, -0.4])
+    c_ctx = controller.CreateDefaultContext()
+    controller.GetInputPort("state").FixValue(c_ctx, np.r_[q, z])
+    controller.GetInputPort("z_ref").FixValue(c_ctx, z)
+    controller.GetInputPort("z_ref_dot").FixValue(c_ctx, z_ref_dot)
+    tau = controller.GetOutputPort("control").Eval(c_ctx)
+    np.testing.assert_array_equal(controller.GetOutputPort("sigma").Eval(c_ctx), np.zeros(5))
+    p_ctx = plant.CreateDefaultContext()
+    plant.set_state(p_ctx, q, z)
+    plant.GetInputPort("control").FixValue(p_ctx, tau)
+    z_dot = plant.EvalTimeDerivatives(p_ctx).CopyToVector()[8:]
+    np.testing.assert_allclose(z_dot, z_ref_dot, atol=1e-9)
+    # and the integral state follows e' = e_z (Eq. 36b)
+    controller.GetInputPort("z_ref").FixValue(c_ctx, z - 0.1)
+    np.testing.assert_allclose(controller.EvalTimeDerivatives(c_ctx).CopyToVector(),
+                               np.full(5, 0.1), atol=1e-15)
+
+
+def test_boundary_layer_and_sign():
+    model = MobileManipulatorModel(drop_gravity=True)
+    q, z, *_ = closed_loop_point(model)
+    outputs = {}
+    for phi in (0.0, 1.0):
+        controller = SlidingModeController(model, Kd=1e-9, K=10.0, boundary_layer=phi)
+        ctx = controller.CreateDefaultContext()
+        controller.GetInputPort("state").FixValue(ctx, np.r_[q, z])
+        controller.GetInputPort("z_ref").FixValue(ctx, z - np.array([0.5, -0.5, 2.0, 0, -2]))
+        controller.GetInputPort("z_ref_dot").FixValue(ctx, np.zeros(5))
+        outputs[phi] = controller.GetOutputPort("control").Eval(ctx).copy()
+    # sgn gives +-10 (0 at sigma = 0), sat(sigma / 1) gives 10 sigma inside the layer
+    np.testing.assert_allclose(outputs[1.0] - outputs[0.0],
+                               -10 * (np.clip([0.5, -0.5, 2.0, 0, -2], -1, 1)
+                                      - np.sign([0.5, -0.5, 2.0, 0, -2])), atol=1e-6)
+
+
+def test_sampled_controller_holds_between_samples():
+    from pydrake.systems.analysis import Simulator
+
+    model = MobileManipulatorModel()
+    controller = SlidingModeController(model, sample_period=0.01)
+    simulator = Simulator(controller)
+    ctx = simulator.get_mutable_context()
+    q, z, *_ = closed_loop_point(model)
+    controller.GetInputPort("state").FixValue(ctx, np.r_[q, z])
+    controller.GetInputPort("z_ref").FixValue(ctx, z - 0.2)
+    controller.GetInputPort("z_ref_dot").FixValue(ctx, np.zeros(5))
+    simulator.AdvanceTo(0.005)
+    held = controller.GetOutputPort("control").Eval(ctx).copy()
+    simulator.AdvanceTo(0.0099)
+    np.testing.assert_array_equal(controller.GetOutputPort("control").Eval(ctx), held)
+    # e integrates e_z by forward Euler at each sample: 0.01 * 0.2 after the first
+    e = ctx.get_discrete_state(0).value()[:5]
+    np.testing.assert_allclose(e, np.full(5, 0.2 * 0.01), atol=1e-15)
+    simulator.AdvanceTo(0.0101)
+    assert not np.allclose(controller.GetOutputPort("control").Eval(ctx), held)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(Kd=-1.0), "Kd must be symmetric with positive"),
+    (dict(K=[1, 2, 3]), "K must be a number, 5 numbers"),
+    (dict(Lambda=[[1, 1, 0, 0, 0]] * 5), "Lambda must be diagonal"),
+    (dict(boundary_layer=-0.1), "boundary_layer must be >= 0"),
+    (dict(sample_period=-0.01), "sample_period must be positive"),
+])
+def test_controller_bad_gains(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        SlidingModeController(MobileManipulatorModel(), **kwargs)
