@@ -180,7 +180,7 @@ class MobileManipulatorModel:
         self._dropped = self._parse_dropped(drop_inertia_entries)
         self._q_cache = None
         self._v_cache = None
-        self._J_cache = None
+        self._memo = {}
 
     # ------------------------------------------------------------------ structure
     def _read_structure(self):
@@ -343,7 +343,18 @@ class MobileManipulatorModel:
             q_plant[self._q_idx] = q
             self.plant.SetPositions(self._context, q_plant)
             self._q_cache = key
+            self._memo = {}
         return q
+
+    def _memoized(self, q, name, compute):
+        """Configuration-dependent terms, computed once per q (read-only arrays)."""
+        self._set_q(q)
+        value = self._memo.get(name)
+        if value is None:
+            value = compute()
+            value.setflags(write=False)
+            self._memo[name] = value
+        return value
 
     def _set_v(self, v):
         v = np.asarray(v, dtype=float)
@@ -374,10 +385,14 @@ class MobileManipulatorModel:
 
     def Gbar(self, q) -> np.ndarray:
         """blkdiag(G, I) so that q' = Gbar z."""
-        out = np.zeros((self.nq, self.nz))
-        out[:5, :2] = self.G(q)
-        out[5:, 2:] = np.eye(self.n_arm)
-        return out
+
+        def compute():
+            out = np.zeros((self.nq, self.nz))
+            out[:5, :2] = self.G(q)
+            out[5:, 2:] = np.eye(self.n_arm)
+            return out
+
+        return self._memoized(q, "Gbar", compute)
 
     def Gbar_dot(self, q, qdot) -> np.ndarray:
         """Time derivative of Gbar along a motion with velocity qdot (only phi enters)."""
@@ -395,21 +410,14 @@ class MobileManipulatorModel:
 
     def ee_jacobian(self, q) -> np.ndarray:
         """dp/dq (3 x n_q); q' = v for every joint of the model."""
-        self._set_q(q)
-        if self._J_cache is not None and self._J_cache[0] == self._q_cache:
-            return self._J_cache[1]
-        Jv = self.plant.CalcJacobianTranslationalVelocity(
-            self._context,
-            JacobianWrtVariable.kV,
-            self.ee_frame,
-            np.zeros(3),
-            self.plant.world_frame(),
-            self.plant.world_frame(),
-        )
-        J = Jv[:, self._v_idx]
-        J.setflags(write=False)
-        self._J_cache = (self._q_cache, J)
-        return J
+
+        def compute():
+            Jv = self.plant.CalcJacobianTranslationalVelocity(
+                self._context, JacobianWrtVariable.kV, self.ee_frame, np.zeros(3),
+                self.plant.world_frame(), self.plant.world_frame())
+            return Jv[:, self._v_idx]
+
+        return self._memoized(q, "J", compute)
 
     def ee_jacobian_dot(self, q, qdot) -> np.ndarray:
         """d/dt (dp/dq) along a motion with velocity qdot (3 x n_q), exactly.
@@ -426,7 +434,7 @@ class MobileManipulatorModel:
         self._set_v(qdot)
         context, world = self._context, self.plant.world_frame()
         p = self.plant.CalcPointsPositions(context, self.ee_frame, np.zeros(3), world)[:, 0]
-        p_dot = self.ee_jacobian(q) @ qdot  # J is cached by the MultibodyPlant context
+        p_dot = self.ee_jacobian(q) @ qdot
         out = np.zeros((3, self.nq))
         base = self.base_joint.frame_on_child()
         o = base.CalcPoseInWorld(context).translation()
@@ -462,9 +470,7 @@ class MobileManipulatorModel:
     # ------------------------------------------------------------------ full-tree dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) of the unconstrained tree (n_q x n_q)."""
-        self._set_q(q)
-        M = self.plant.CalcMassMatrix(self._context)
-        return M[self._vv]
+        return self._memoized(q, "M", lambda: self.plant.CalcMassMatrix(self._context)[self._vv])
 
     def bias(self, q, v) -> np.ndarray:
         """C(q, v) v of the unconstrained tree (Drake's bias term)."""
@@ -486,8 +492,8 @@ class MobileManipulatorModel:
 
     def gravity_forces(self, q) -> np.ndarray:
         """tau_g(q) = -dV/dq (Drake's CalcGravityGeneralizedForces, right-hand side)."""
-        self._set_q(q)
-        return self.plant.CalcGravityGeneralizedForces(self._context)[self._v_idx]
+        return self._memoized(
+            q, "tau_g", lambda: self.plant.CalcGravityGeneralizedForces(self._context)[self._v_idx])
 
     def potential_energy(self, q) -> float:
         """V(q), gravitational potential energy (zero at z = 0)."""
