@@ -36,7 +36,8 @@ def main():
         s = rng.uniform(0, path.length, 300)
         t_frame = per_call(path.frame, s)
         points = [path.frame(x).r + rng.normal(scale=0.02, size=3) for x in s[:100]]
-        t_proj = per_call(lambda ps: path.project(ps[0], s_hint=ps[1]), list(zip(points, s)))
+        t_proj = per_call(lambda ps, path=path: path.project(ps[0], s_hint=ps[1]),
+                          list(zip(points, s)))
         print(f"{n:>9} {path.length:>9.1f} {len(path._s_nodes):>7} {build:>8.2f} "
               f"{t_frame * 1e6:>9.1f} {t_proj * 1e6:>11.1f}")
 

@@ -437,7 +437,6 @@ class MobileManipulatorModel:
         p_dot = self.ee_jacobian(q) @ qdot
         out = np.zeros((3, self.nq))
         base = self.base_joint.frame_on_child()
-        o = base.CalcPoseInWorld(context).translation()
         o_dot = base.CalcSpatialVelocityInWorld(context).translational()
         out[:, 2] = _cross([0.0, 0.0, 1.0], p_dot - o_dot)
         for col, joint in zip(range(5, self.nq), self._arm_joints):

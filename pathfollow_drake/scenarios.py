@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from . import paths as _paths
 from .robot import BodyOverride, RobotConfig
@@ -157,9 +157,7 @@ class Scenario:
 
 def list_scenarios() -> list[str]:
     """Names of the scenarios shipped with the package."""
-    import yaml
-
-    return list(yaml.safe_load(_NAMED.read_text()).keys())
+    return list(yaml_load(filename=str(_NAMED)).keys())
 
 
 def _one_line(err: Exception) -> str:

@@ -146,7 +146,6 @@ class _Built:
     loggers: dict
     s0: float
     model: MobileManipulatorModel
-    nominal: MobileManipulatorModel
     path: Path
 
 
@@ -241,7 +240,7 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
                           scenario.duration, s_range)
     diagram = builder.Build()
     diagram.set_name(f"pathfollow_{scenario.name}")
-    return _Built(diagram, plant, controller, loggers, s0, model, nominal, path)
+    return _Built(diagram, plant, controller, loggers, s0, model, path)
 
 
 def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
@@ -357,7 +356,7 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
     log_state = built.loggers["state"].FindLog(context)
     t = log_state.sample_times()
     state = log_state.data().T
-    nq, nz = built.model.nq, built.model.nz
+    nq = built.model.nq
     q = state[:, :nq]
     z_ref = data("z_ref")
     kinematic = "tau" not in built.loggers
