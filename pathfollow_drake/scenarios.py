@@ -133,8 +133,8 @@ class Scenario:
     """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
 
     - ``name``; ``duration`` in s (20 s in the paper).
-    - ``model_file``: robot model ("" = the package's ``models/`` robot); ``robot``
-      names its parts.
+    - ``model_file``: robot model ("" = the package's ``models/`` robot; a relative path
+      in a scenario file is relative to that file); ``robot`` names its parts.
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
       see their classes.
@@ -189,6 +189,9 @@ def load_scenario(name_or_path) -> Scenario:
         raise ValueError(f"cannot read scenario {text}: {_one_line(err)}") from None
     if not isinstance(scenario, Scenario):
         raise ValueError(f"scenario {text} is not a mapping of scenario fields")
+    if scenario.model_file and not FilePath(scenario.model_file).is_absolute():
+        # a model file named in a scenario file is found relative to that file
+        scenario.model_file = str((path.parent / scenario.model_file).resolve())
     return scenario
 
 

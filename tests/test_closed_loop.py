@@ -256,3 +256,33 @@ def test_desired_profile_stops_smoothly_at_the_end():
     assert np.max(np.abs(np.diff(a))) < 1e-3  # continuous acceleration (C2)
     # the cruise lasts (0.8 - 0.1) / 0.1 = 7 s, then 2 s of braking
     assert traj.end_time() == pytest.approx(7.0 + 2.0 + 1.0)
+
+
+def test_scenario_file_with_its_own_robot(tmp_path):
+    """A scenario YAML naming another robot (relative to the YAML) and its parts."""
+    import shutil
+
+    data = tmp_path / "robots"
+    data.mkdir()
+    shutil.copy(__import__("pathlib").Path(__file__).parent / "data" / "mm_four_joint_arm.urdf",
+                data / "four.urdf")
+    yaml_file = tmp_path / "four.yaml"
+    yaml_file.write_text("""
+name: four-joint
+model_file: robots/four.urdf
+robot: {base_body: base, wheel_joints: [right_drive, left_drive],
+        arm_joints: [yaw, shoulder, elbow, wrist], end_effector_frame: tool}
+q0: [0, 0, 0, 0, 0, 0.3, 0.6, -1.2, 0.0]
+z0: [0, 0, 0, 0, 0, 0]
+path: {type: StraightLine, r0: [0.8, 0.1, 0.5], direction: [1, 0.3, 0]}
+gains: {Kk: [20, 20, 20], Kd: [50, 50, 50, 50, 50, 50], K: [1, 1, 1, 1, 1, 1],
+        Lambda: [2, 2, 2, 2, 2, 2]}
+nominal: {overrides: [{body: a3, mass: 4.0}]}
+simulation: {plant: kinematic}
+""")
+    scenario = load_scenario(str(yaml_file))
+    assert scenario.model_file == str((data / "four.urdf").resolve())
+    r = simulate(scenario, duration=0.3, log_rate=100.0)
+    assert r.q.shape[1] == 9 and r.z.shape[1] == 6
+    e = np.linalg.norm(r.e_xi, axis=1)
+    assert e[-1] < 0.01 * e[0]  # Theorem 1 at Kk = 20 over 0.3 s: exp(-6) = 0.0025
