@@ -22,7 +22,13 @@ from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
 from .scenarios import Scenario, list_scenarios, load_scenario
-from .simulation import PathFollowingController, Result, build_diagram, simulate
+from .simulation import (
+    PathFollowingController,
+    Result,
+    build_diagram,
+    configure_integrator,
+    simulate,
+)
 
 __all__ = [
     "BishopFrame",
@@ -33,6 +39,7 @@ __all__ = [
     "Scenario",
     "SlidingModeController",
     "build_diagram",
+    "configure_integrator",
     "desired_profile",
     "list_scenarios",
     "load_scenario",

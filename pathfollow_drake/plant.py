@@ -8,11 +8,20 @@ kinematic level (``z = z_ref`` imposed), used for Theorem 1 and fast planning.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlant", "MobileManipulatorPlant"]
+
+
+def _default_state(model, q0, z0):
+    q = np.zeros(model.nq) if q0 is None else np.asarray(q0, dtype=float)
+    z = np.zeros(model.nz) if z0 is None else np.asarray(z0, dtype=float)
+    if q.shape != (model.nq,) or z.shape != (model.nz,):
+        raise ValueError(f"state needs q of {model.nq} and z of {model.nz} entries,"
+                         f" got {q.shape} and {z.shape}")
+    return q, z
 
 
 class _RobotOutputs(LeafSystem):
@@ -83,18 +92,20 @@ class MobileManipulatorPlant(_RobotOutputs):
 
     Derivatives: ``q' = Gbar(q) z`` and ``Q* z' = B* tau + disturbance - C* z - D*``.
     The plant integrates the true model: a model with dropped terms is refused.
+    ``q0``, ``z0`` set the default state (zeros when omitted).
     """
 
     _continuous_z = True
 
-    def __init__(self, model: MobileManipulatorModel | None = None):
+    def __init__(self, model: MobileManipulatorModel | None = None, q0=None, z0=None):
         LeafSystem.__init__(self)
         model = model if model is not None else MobileManipulatorModel()
         if not model.is_exact:
             raise ValueError("the plant needs a model without dropped terms (a true model)")
         self._model = model
         nq, nz = model.nq, model.nz
-        self.DeclareContinuousState(nq + nz)  # (q, z): q is not qdot-integrable as (q, v)
+        # (q, z) as plain continuous state (z is not q'); default: (q0, z0), else zeros
+        self.DeclareContinuousState(BasicVector(np.concatenate(_default_state(model, q0, z0))))
         self._control = self.DeclareVectorInputPort("control", nz)
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
         self._declare_outputs()
@@ -115,14 +126,7 @@ class MobileManipulatorPlant(_RobotOutputs):
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""
-        q = np.asarray(q, dtype=float)
-        z = np.zeros(self._model.nz) if z is None else np.asarray(z, dtype=float)
-        if q.shape != (self._model.nq,) or z.shape != (self._model.nz,):
-            raise ValueError(
-                f"state needs q of {self._model.nq} and z of {self._model.nz} entries,"
-                f" got {q.shape} and {z.shape}"
-            )
-        context.SetContinuousState(np.concatenate([q, z]))
+        context.SetContinuousState(np.concatenate(_default_state(self._model, q, z)))
 
 
 class KinematicPlant(_RobotOutputs):
@@ -146,11 +150,11 @@ class KinematicPlant(_RobotOutputs):
 
     _continuous_z = False
 
-    def __init__(self, model: MobileManipulatorModel | None = None):
+    def __init__(self, model: MobileManipulatorModel | None = None, q0=None):
         LeafSystem.__init__(self)
         model = model if model is not None else MobileManipulatorModel()
         self._model = model
-        self.DeclareContinuousState(model.nq)
+        self.DeclareContinuousState(BasicVector(_default_state(model, q0, None)[0]))
         self._z = self.DeclareVectorInputPort("z", model.nz)
         self._declare_outputs()
 

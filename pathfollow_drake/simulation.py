@@ -18,7 +18,8 @@ from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
 
-__all__ = ["PathFollowingController", "Result", "build_diagram", "simulate"]
+__all__ = ["PathFollowingController", "Result", "build_diagram", "configure_integrator",
+           "simulate"]
 
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1")
 
@@ -199,9 +200,10 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     g = scenario.gains
     builder = DiagramBuilder()
     if kinematic:
-        plant = builder.AddNamedSystem("plant", KinematicPlant(model))
+        plant = builder.AddNamedSystem("plant", KinematicPlant(model, q0=q0))
     else:
-        plant = builder.AddNamedSystem("plant", MobileManipulatorPlant(model))
+        plant = builder.AddNamedSystem(
+            "plant", MobileManipulatorPlant(model, q0=q0, z0=scenario.z0))
     controller = builder.AddSystem(PathFollowingController(
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
@@ -251,9 +253,15 @@ def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
     (:class:`PathFollowingController`) and ``VectorLogSink`` loggers ``log_*``.  With a
     ``meshcat`` the robot, the path and the end-effector trace are drawn in it.  ``path``
     replaces the scenario's path (any :class:`~pathfollow_drake.paths.Path`, e.g. a
-    ``ParametricCurve``).
+    ``ParametricCurve``).  A default context starts at the scenario's ``q0, z0``;
+    ``configure_integrator(simulator, scenario)`` applies its integrator settings.
     """
     return _build(load_scenario(scenario), meshcat=meshcat, path=path).diagram
+
+
+def configure_integrator(simulator, scenario):
+    """Set a Simulator's integrator as the scenario's ``simulation`` section says."""
+    return _configure_integrator(simulator, load_scenario(scenario).simulation)
 
 
 def _configure_integrator(simulator, sim):

@@ -286,3 +286,21 @@ simulation: {plant: kinematic}
     assert r.q.shape[1] == 9 and r.z.shape[1] == 6
     e = np.linalg.norm(r.e_xi, axis=1)
     assert e[-1] < 0.01 * e[0]  # Theorem 1 at Kk = 20 over 0.3 s: exp(-6) = 0.0025
+
+
+def test_build_diagram_starts_at_the_scenario_state():
+    from pathfollow_drake import build_diagram, configure_integrator
+
+    scenario = load_scenario("paper")
+    diagram = build_diagram(scenario)
+    simulator = Simulator(diagram)
+    plant = diagram.GetSubsystemByName("plant")
+    context = plant.GetMyContextFromRoot(simulator.get_context())
+    np.testing.assert_array_equal(plant.GetOutputPort("state").Eval(context),
+                                  np.r_[scenario.q0, scenario.z0])
+    integrator = configure_integrator(simulator, scenario)
+    assert integrator.get_fixed_step_mode() and integrator.get_maximum_step_size() == 1e-3
+    simulator.AdvanceTo(0.01)  # and it runs
+    ctrl = diagram.GetSubsystemByName("path_following_controller")
+    xi = ctrl.GetOutputPort("xi").Eval(ctrl.GetMyContextFromRoot(simulator.get_context()))
+    assert xi[0] > 0
