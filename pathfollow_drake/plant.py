@@ -103,7 +103,7 @@ class MobileManipulatorPlant(_RobotOutputs):
         if not model.is_exact:
             raise ValueError("the plant needs a model without dropped terms (a true model)")
         self._model = model
-        nq, nz = model.nq, model.nz
+        nz = model.nz
         # (q, z) as plain continuous state (z is not q'); default: (q0, z0), else zeros
         self.DeclareContinuousState(BasicVector(np.concatenate(_default_state(model, q0, z0))))
         self._control = self.DeclareVectorInputPort("control", nz)
