@@ -6,6 +6,7 @@ output folder, all at once at the end (a failed run leaves nothing behind).
 
 import argparse
 import json
+import logging
 import shutil
 import sys
 import tempfile
@@ -107,9 +108,17 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
 
     params = MeshcatParams()
     params.host = "localhost"
-    if not args.meshcat:
+    if args.meshcat:
+        meshcat = Meshcat(params)
+    else:
         params.port = 0  # any free port: the viewer is only used for the recording
-    meshcat = Meshcat(params)
+        drake_log = logging.getLogger("drake")
+        level = drake_log.level
+        drake_log.setLevel(logging.WARNING)  # no "listening at" line for a hidden viewer
+        try:
+            meshcat = Meshcat(params)
+        finally:
+            drake_log.setLevel(level)
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}")
     duration = args.duration if args.duration is not None else scenario.duration
