@@ -101,11 +101,12 @@ def run(scenario, duration, timed=True):
 
 
 def configurations(base):
+    """Both run the scenario's integrator, fixed-step RK3 at 1 ms: for the sampled law
+    the step then coincides with the sample period (the held torque is smooth within a
+    step; error control would only add steps at every sample event)."""
     continuous = base
     sampled = dataclasses.replace(
-        base, controller=dataclasses.replace(base.controller, sample_rate=1000.0),
-        simulation=dataclasses.replace(base.simulation, fixed_step=0.0, accuracy=1e-6,
-                                       max_step=1e-3))
+        base, controller=dataclasses.replace(base.controller, sample_rate=1000.0))
     return {"continuous": continuous, "sampled_1kHz": sampled}
 
 
@@ -114,12 +115,30 @@ def main():
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--json", default="benchmarks/bench_simulation.json")
     parser.add_argument("--no-reference", action="store_true", help="skip the tight run")
+    parser.add_argument("--only", choices=["continuous", "sampled_1kHz"],
+                        help="run one configuration (the JSON keeps the other's last result)")
     args = parser.parse_args()
     base = load_scenario("paper")
-    results = {"machine": {"python": platform.python_version(), "cpu": platform.processor()
-                           or platform.machine()}, "duration_s": args.duration}
+    results = {}
+    if args.only:
+        try:
+            with open(args.json) as f:
+                results = json.load(f)
+        except (OSError, ValueError):
+            results = {}
+    results.update({"machine": {"python": platform.python_version(),
+                                "cpu": platform.processor() or platform.machine()},
+                    "duration_s": args.duration})
     for name, scenario in configurations(base).items():
+        if args.only and name != args.only:
+            continue
+        previous = results.get(name, {})
         results[name] = run(scenario, args.duration)
+        if args.no_reference and "reference_final_e_xi" in previous:  # reuse the last one
+            ref_e = previous["reference_final_e_xi"]
+            results[name]["reference_final_e_xi"] = ref_e
+            results[name]["final_e_xi_difference"] = float(np.max(np.abs(
+                np.subtract(results[name]["final_e_xi"], ref_e))))
         if not args.no_reference:
             sim = scenario.simulation
             step = (sim.fixed_step or sim.max_step) / 4
@@ -131,7 +150,8 @@ def main():
                 np.subtract(results[name]["final_e_xi"], ref["final_e_xi"]))))
     print(f"{'configuration':<14} {'wall s':>8} {'x real':>7} {'steps':>7} {'evals':>8} "
           f"{'|e_xi| end':>11} {'vs tight':>9}")
-    for name in ("continuous", "sampled_1kHz"):
+    names = [n for n in ("continuous", "sampled_1kHz") if n in results]
+    for name in names:
         r = results[name]
         diff = r.get("final_e_xi_difference")
         print(f"{name:<14} {r['wall_time_s']:>8.2f} {r['realtime_factor']:>7.2f} "
@@ -140,7 +160,7 @@ def main():
               f"{'' if diff is None else f'{diff:.1e}':>9}")
     print("\ninclusive time per call (us):")
     for cb in CALLBACKS:
-        row = [results[n]["callbacks_us_per_call"][cb] for n in ("continuous", "sampled_1kHz")]
+        row = [results[n]["callbacks_us_per_call"][cb] for n in names]
         print(f"  {cb:<24} " + " ".join("       -" if v is None else f"{v:8.1f}" for v in row))
     with open(args.json, "w") as f:
         json.dump(results, f, indent=2)
