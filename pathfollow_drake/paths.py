@@ -27,6 +27,7 @@ everywhere to the method's 4th order.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -180,6 +181,10 @@ class Path:
         """Bishop frame at arc length ``s`` (a number or an array)."""
         s_arr = np.asarray(s, dtype=float)
         scalar = s_arr.ndim == 0
+        if scalar and 0.0 <= s_arr <= self.length:
+            fast = self._frame_at(float(s_arr))
+            if fast is not None:
+                return fast
         s_flat = np.atleast_1d(s_arr).ravel()
         if not np.all(np.isfinite(s_flat)):
             raise ValueError("s must be finite")
@@ -198,6 +203,18 @@ class Path:
     def _Tpp(self, s) -> np.ndarray:
         """d2T/ds2 at s in [0, length] (shape (n, 3))."""
         return np.zeros((len(s), 3))
+
+    def _frame_at(self, s: float) -> BishopFrame | None:
+        """Optional fast path for one s in [0, length] (the controller's case)."""
+        return None
+
+    def _rotated(self, r, T, U1, U2, Tp, Tpp) -> BishopFrame:
+        """A BishopFrame from the subclass's normals U1, U2 (single s, 3-vectors)."""
+        c, sn = self._cos_beta, self._sin_beta
+        N1 = c * U1 + sn * U2
+        N2 = -sn * U1 + c * U2
+        return BishopFrame(r, T, N1, N2, float(Tp @ N1), float(Tp @ N2), float(Tpp @ N1),
+                           float(Tpp @ N2))
 
     def position(self, s) -> np.ndarray:
         """r(s)."""
@@ -437,6 +454,15 @@ class CircularArc(Path):
     def _Tpp(self, s):
         return -self._raw(s)[1] / self.radius**2
 
+    def _frame_at(self, s):
+        th = self.start_angle + self._sign * s / self.radius
+        c, sn = math.cos(th), math.sin(th)
+        radial = c * self._e1 + sn * self._e2
+        T = self._sign * (-sn * self._e1 + c * self._e2)
+        return self._rotated(self.center + self.radius * radial, T, -radial,
+                             self._sign * self.normal, -radial / self.radius,
+                             -T / self.radius**2)
+
     def _max_curvature(self):
         return 1.0 / self.radius
 
@@ -489,6 +515,19 @@ class Helix(Path):
         T, N, B = self.frenet(s)
         return self.curvature * (-self.curvature * T + self.torsion * B)  # Frenet-Serret
 
+    def _frame_at(self, s):
+        th = self.start_angle + s / self._w
+        c, sn = math.cos(th), math.sin(th)
+        r = (self.center + self.radius * (c * self._e1 + sn * self._e2)
+             + self._c * (th - self.start_angle) * self.axis)
+        T = (self.radius * (-sn * self._e1 + c * self._e2) + self._c * self.axis) / self._w
+        N = -(c * self._e1 + sn * self._e2)
+        B = np.cross(T, N)
+        ca, sa = math.cos(self.torsion * s), math.sin(self.torsion * s)
+        kappa = self.curvature
+        return self._rotated(r, T, ca * N - sa * B, sa * N + ca * B, kappa * N,
+                             kappa * (-kappa * T + self.torsion * B))
+
     def _max_curvature(self):
         return self.curvature
 
@@ -530,6 +569,7 @@ class ParametricCurve(Path):
             raise ValueError(f"u_range must be finite with u0 < u1, got ({u0}, {u1})")
         self.u_range = (u0, u1)
         self._r, self._dr, self._ddr, self._dddr = r, dr, ddr, dddr
+        self._layouts = {}
         self._breakpoints = np.asarray(breakpoints, dtype=float).ravel()
         try:
             self._build(frame_step)
@@ -539,15 +579,22 @@ class ParametricCurve(Path):
 
     # ---------------------------------------------------------------- curve access
     def _call(self, f, u):
+        """f at parameters u as an (n, 3) array, whatever layout f uses."""
         u = np.asarray(u, dtype=float)
-        try:
-            out = np.asarray(f(u), dtype=float)
-            if out.shape == (len(u), 3):
-                return out
-            if out.shape == (3, len(u)) and len(u) != 3:
-                return out.T
-        except Exception:  # noqa: BLE001 - fall back to scalar calls
-            pass
+        layout = self._layouts.get(id(f))
+        if layout is None:  # learn once from two points whether f is vectorized
+            layout = "scalar"
+            probe = np.array(self.u_range)
+            try:
+                out = np.asarray(f(probe), dtype=float)
+                layout = {(2, 3): "rows", (3, 2): "columns"}.get(out.shape, "scalar")
+            except Exception:  # noqa: BLE001 - a scalar-only function
+                pass
+            self._layouts[id(f)] = layout
+        if layout == "rows":
+            return np.asarray(f(u), dtype=float).reshape(len(u), 3)
+        if layout == "columns":
+            return np.asarray(f(u), dtype=float).reshape(3, len(u)).T
         return np.array([np.asarray(f(float(x)), dtype=float).reshape(3) for x in u])
 
     def _derivs(self, u):

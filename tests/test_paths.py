@@ -371,3 +371,15 @@ def test_curvature_derivative_matches_finite_difference(named_path):
         # (k1, k2) turns at the torsion rate: dk1 = -tau k2, dk2 = tau k1
         np.testing.assert_allclose(f.dk1, -path.torsion * f.k2, atol=1e-12)
         np.testing.assert_allclose(f.dk2, path.torsion * f.k1, atol=1e-12)
+
+
+def test_single_s_equals_vectorized(named_path):
+    """frame(s) for one s (fast paths included) is the vectorized frame."""
+    name, path = named_path
+    L = path.length if path.is_finite else 5.0
+    s = np.array([-0.2, 0.0, 0.37 * L, L, L + 0.3])
+    f = path.frame(s)
+    for i, x in enumerate(s):
+        g = path.frame(float(x))
+        for a, b in zip(g, f):
+            np.testing.assert_allclose(a, np.asarray(b)[i], rtol=0, atol=1e-13)
