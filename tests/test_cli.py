@@ -154,3 +154,11 @@ def test_progress_line_on_a_terminal(tmp_path):
     text = b"".join(chunks).decode()
     assert proc.returncode == 0
     assert "t =   0.60 / 0.60 s" in text and "wall" in text
+
+
+def test_meshcat_flag_serves_a_live_view(tmp_path):
+    proc = cli("run", "--scenario", "paper", "--duration", "0.05", "--meshcat", "--out",
+               str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    assert "Meshcat: http://localhost:" in proc.stdout
+    assert (tmp_path / "o" / "replay.html").is_file()
