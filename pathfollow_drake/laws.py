@@ -159,5 +159,5 @@ def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
     rhs = (nominal.Q_star(q) @ z_dyn_dot + nominal.C_star_times(q, qdot, z_dyn)
            + nominal.D_star(q) - Kd @ sigma - K @ switching(sigma, boundary_layer))
     # Eq. 34; B* = I for a differential drive with motors between platform and wheels
-    # (G^T B_m = I, SPEC section 2), so B*^-1 is not formed
+    # (G^T B_m = I, see MobileManipulatorModel.B_star), so B*^-1 is not formed
     return rhs, sigma, e_z

@@ -14,7 +14,7 @@ coordinates (paper Sec. 2),
   ``C* = Gbar^T (M Gbar' + C Gbar)`` (``C`` in Christoffel form) and
   ``D* = Gbar^T dV/dq``.
 
-The same class also builds the *nominal* model of a controller (SPEC section 5): body
+The same class also builds the *nominal* model of a controller (paper Sec. 7.2): body
 parameters overridden and whole terms dropped.
 
 Any robot works whose model has a planar base joint, two driven wheel joints on the base
@@ -79,7 +79,7 @@ class RobotConfig:
 
 @dataclass
 class BodyOverride:
-    """A controller's estimate of one body's parameters (SPEC section 5).
+    """A controller's estimate of one body's parameters (paper Sec. 7.2).
 
     Fields:
         body: name of the body in the model file.

@@ -1,6 +1,6 @@
 """Scenarios: everything a closed-loop run needs, as dataclasses loadable from YAML.
 
-The defaults of every field are the paper's simulation study (Sec. 7, SPEC section 6);
+The defaults of every field are the paper's simulation study (Sec. 7);
 the named scenarios live in ``scenarios.yaml`` beside this module.  A user scenario is a
 YAML file with the same fields (any field left out keeps its default)::
 
@@ -97,7 +97,7 @@ class ControllerConfig:
 
 @dataclass
 class NominalConfig:
-    """The controller's model of the robot (SPEC section 5); default: exact."""
+    """The controller's model of the robot (paper Sec. 7.2); default: exact."""
 
     overrides: list[BodyOverride] = field(default_factory=list)
     drop_gravity: bool = False

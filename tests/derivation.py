@@ -3,7 +3,7 @@
 Nothing here uses Drake: each robot is written out as rigid bodies (mass, centre of mass
 and orientation as functions of q, central inertia in the body frame), the Lagrangian
 T - V is formed, and M(q), its Christoffel symbols and dV/dq are differentiated from it.
-The numbers are typed from SPEC section 2 (the reference the model file must match).
+The numbers are typed from the paper's Table 1 (the reference the model file must match).
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import sympy as sp
 
 G_ACC = 9.81
 
-#: SPEC section 2, typed here as the independent reference.
-SPEC = dict(Mp=94.0, Iz=6.609, Irp=3.4, Mk=5.0, R=0.075, L=0.3, l=0.2, h=0.15,
+#: The paper's Table 1 (and the inertias it implies), typed here as the independent reference.
+ROBOT = dict(Mp=94.0, Iz=6.609, Irp=3.4, Mk=5.0, R=0.075, L=0.3, l=0.2, h=0.15,
             l2=0.3, m2=20.0, l3=0.2, m3=20.0)
 
 
@@ -82,7 +82,7 @@ class Lagrangian:
 
 
 def gbar(phi, R, L, n_arm):
-    """Constraint matrix written out from SPEC section 2."""
+    """Constraint matrix (Eq. 3) written out by hand."""
     Gb = np.zeros((5 + n_arm, 2 + n_arm))
     Gb[0, :2] = R / 2 * np.cos(phi)
     Gb[1, :2] = R / 2 * np.sin(phi)
@@ -113,11 +113,11 @@ def reduced(lag, q, z, R, L, params=()):
     return Q, C, D
 
 
-def spec_robot():
-    """The SPEC section 2 robot; parameters (Iz, m3) left symbolic for override tests."""
+def paper_robot():
+    """The paper's robot; parameters (Iz, m3) left symbolic for override tests."""
     x, y, phi, thR, thL, q1, q2, q3 = q = sp.symbols("x y phi thR thL q1 q2 q3")
     Iz, m3 = sp.symbols("Iz m3")
-    S = {k: sp.nsimplify(v) for k, v in SPEC.items()}
+    S = {k: sp.nsimplify(v) for k, v in ROBOT.items()}
     Mp, Irp, Mk, R, L, l, h, l2, m2, l3 = (S[k] for k in
                                           ("Mp", "Irp", "Mk", "R", "L", "l", "h", "l2", "m2", "l3"))
     o = sp.Matrix([x, y, 0])

@@ -1,4 +1,4 @@
-"""The command line (SPEC section 7): output files, fields, and bad input."""
+"""The command line: output files, fields, and bad input."""
 
 import json
 import os

@@ -1,4 +1,4 @@
-"""The controller systems in closed loop (SPEC sections 4-6, issue: paper's simulation)."""
+"""The controller systems in closed loop, and the paper's simulation study."""
 
 import dataclasses
 

@@ -1,4 +1,4 @@
-"""Bishop-frame paths (SPEC section 3) against closed forms and brute force."""
+"""Bishop-frame paths against closed forms and brute force."""
 
 import numpy as np
 import pytest

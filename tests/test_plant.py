@@ -9,7 +9,7 @@ from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 from pathfollow_drake.plant import KinematicPlant, MobileManipulatorPlant
 from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel
 
-from derivation import SPEC
+from derivation import ROBOT
 
 G_ACC = 9.81
 
@@ -39,13 +39,13 @@ def test_ports_and_state_size(plant):
 
 def test_derivatives_hand_values(plant):
     """q' from Eq. 3 by hand; z' for a state where q2 decouples (q3 = pi/2, z = 0)."""
-    R, L = SPEC["R"], SPEC["L"]
+    R, L = ROBOT["R"], ROBOT["L"]
     context = plant.CreateDefaultContext()
     phi = np.pi / 6
     q = np.array([0.3, -0.2, phi, 0.0, 0.0, 0.4, 0.5, np.pi / 2])
     plant.set_state(context, q, np.zeros(5))
     # gravity on q2 is (m2 + m3) g; 40 N more accelerates the 40 kg arm at 1 m/s^2.
-    tau = np.array([0.0, 0.0, 0.0, (SPEC["m2"] + SPEC["m3"]) * G_ACC + 40.0, 0.0])
+    tau = np.array([0.0, 0.0, 0.0, (ROBOT["m2"] + ROBOT["m3"]) * G_ACC + 40.0, 0.0])
     plant.get_input_port(0).FixValue(context, tau)
     xdot = plant.EvalTimeDerivatives(context).CopyToVector()
     np.testing.assert_allclose(xdot, np.r_[np.zeros(8), 0, 0, 0, 1.0, 0], atol=1e-12)
@@ -62,7 +62,7 @@ def test_disturbance_adds_to_control(plant):
     context = plant.CreateDefaultContext()
     q = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, np.pi / 2])
     plant.set_state(context, q)
-    tau = np.array([0.0, 0.0, 0.0, (SPEC["m2"] + SPEC["m3"]) * G_ACC, 0.0])
+    tau = np.array([0.0, 0.0, 0.0, (ROBOT["m2"] + ROBOT["m3"]) * G_ACC, 0.0])
     plant.get_input_port(0).FixValue(context, tau)
     plant.GetInputPort("disturbance").FixValue(context, [0, 0, 0, -20.0, 0])
     zdot = plant.EvalTimeDerivatives(context).CopyToVector()[8:]
@@ -130,7 +130,7 @@ def test_kinematic_plant_follows_velocity_input():
     plant.set_state(context, q)
     plant.get_input_port(0).FixValue(context, [1.0, 1.0, 0.0, 0.0, 0.0])
     qdot = plant.EvalTimeDerivatives(context).CopyToVector()
-    np.testing.assert_allclose(qdot, [SPEC["R"], 0, 0, 1, 1, 0, 0, 0], rtol=1e-14)
+    np.testing.assert_allclose(qdot, [ROBOT["R"], 0, 0, 1, 1, 0, 0, 0], rtol=1e-14)
 
 
 def test_plant_refuses_nominal_model_and_bad_state(plant):

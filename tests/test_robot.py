@@ -1,4 +1,4 @@
-"""MobileManipulatorModel against an independent sympy derivation (SPEC section 2)."""
+"""MobileManipulatorModel against an independent sympy derivation (the paper's robot)."""
 
 from pathlib import Path
 
@@ -7,7 +7,7 @@ import pytest
 
 from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel, RobotConfig
 
-from derivation import SPEC, four_joint_robot, gbar, reduced, spec_robot
+from derivation import ROBOT, four_joint_robot, gbar, reduced, paper_robot
 
 DATA = Path(__file__).parent / "data"
 FOUR_JOINT = RobotConfig(
@@ -16,7 +16,7 @@ FOUR_JOINT = RobotConfig(
     arm_joints=["yaw", "shoulder", "elbow", "wrist"],
     end_effector_frame="tool",
 )
-SPEC_PARAMS = (SPEC["Iz"], SPEC["m3"])
+PAPER_PARAMS = (ROBOT["Iz"], ROBOT["m3"])
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +25,8 @@ def model():
 
 
 @pytest.fixture(scope="module")
-def spec_lagrangian():
-    return spec_robot()
+def paper_lagrangian():
+    return paper_robot()
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +52,8 @@ def rel(a, b):
 
 
 def test_geometry_read_from_model_file(model, four):
-    assert model.wheel_radius == pytest.approx(SPEC["R"], rel=1e-15)
-    assert model.half_track == pytest.approx(SPEC["L"], rel=1e-15)
+    assert model.wheel_radius == pytest.approx(ROBOT["R"], rel=1e-15)
+    assert model.half_track == pytest.approx(ROBOT["L"], rel=1e-15)
     assert (model.nq, model.nz) == (8, 5)
     assert four.wheel_radius == pytest.approx(0.1, rel=1e-15)
     assert four.half_track == pytest.approx(0.25, rel=1e-15)
@@ -63,7 +63,7 @@ def test_geometry_read_from_model_file(model, four):
 def test_ee_position_paper_initial_state(model):
     x, y, phi, q1, q2, q3 = 0.5, 0.0, 0.0, np.pi / 4, 0.5, -np.pi / 2
     q = np.array([x, y, phi, 0.0, 0.0, q1, q2, q3])
-    l, h, l2, l3 = SPEC["l"], SPEC["h"], SPEC["l2"], SPEC["l3"]
+    l, h, l2, l3 = ROBOT["l"], ROBOT["h"], ROBOT["l2"], ROBOT["l3"]
     expected = [
         x + l * np.cos(phi) + (l2 + l3 * np.cos(q3)) * np.cos(phi + q1),
         y + l * np.sin(phi) + (l2 + l3 * np.cos(q3)) * np.sin(phi + q1),
@@ -80,35 +80,35 @@ def test_ee_jacobian_is_derivative_of_position(model):
     J_fd = np.column_stack([(model.ee_position(q + h * e) - model.ee_position(q - h * e)) / (2 * h)
                             for e in np.eye(8)])
     np.testing.assert_allclose(J, J_fd, atol=1e-9)
-    np.testing.assert_allclose(model.J_star(q), J @ gbar(q[2], SPEC["R"], SPEC["L"], 3), atol=1e-15)
+    np.testing.assert_allclose(model.J_star(q), J @ gbar(q[2], ROBOT["R"], ROBOT["L"], 3), atol=1e-15)
 
 
-def test_reduced_dynamics_match_derivation(model, spec_lagrangian):
+def test_reduced_dynamics_match_derivation(model, paper_lagrangian):
     for q, z in random_states(3, 20, seed=2):
-        Q, C, D = reduced(spec_lagrangian, q, z, SPEC["R"], SPEC["L"], SPEC_PARAMS)
+        Q, C, D = reduced(paper_lagrangian, q, z, ROBOT["R"], ROBOT["L"], PAPER_PARAMS)
         qdot = model.Gbar(q) @ z
         assert rel(model.Q_star(q), Q) < 1e-9
         assert rel(model.C_star(q, qdot), C) < 1e-9
         assert rel(model.D_star(q), D) < 1e-9
-        assert rel(model.ee_position(q), spec_lagrangian.ee(q, SPEC_PARAMS)) < 1e-12
+        assert rel(model.ee_position(q), paper_lagrangian.ee(q, PAPER_PARAMS)) < 1e-12
         np.testing.assert_allclose(model.C_star_times(q, qdot, z), C @ z, rtol=1e-9, atol=1e-9)
 
 
 def test_total_yaw_inertia_of_platform(model):
-    """SPEC check: Ip = Iz + 0.5 Mk R^2 + 2 Mk L^2 is the yaw inertia of platform + wheels."""
+    """Sec. 7.2: Ip = Iz + 0.5 Mk R^2 + 2 Mk L^2 is the yaw inertia of platform + wheels."""
     q = np.zeros(8)
     M = model.mass_matrix(q)
     arm = model.with_options(overrides=[BodyOverride("link2", mass=1e-12),
                                         BodyOverride("link3", mass=1e-12)])
-    Ip = SPEC["Iz"] + 0.5 * SPEC["Mk"] * SPEC["R"] ** 2 + 2 * SPEC["Mk"] * SPEC["L"] ** 2
+    Ip = ROBOT["Iz"] + 0.5 * ROBOT["Mk"] * ROBOT["R"] ** 2 + 2 * ROBOT["Mk"] * ROBOT["L"] ** 2
     assert arm.mass_matrix(q)[2, 2] == pytest.approx(Ip, rel=1e-9)
     assert M[2, 2] > Ip  # the arm adds to it
 
 
-@pytest.mark.parametrize("which", ["spec", "four"])
+@pytest.mark.parametrize("which", ["paper", "four"])
 def test_property1_skew_symmetry(which, model, four):
     """Property 1 (Eq. 8) with C^gamma = 0: dQ*/dt = C* + C*^T."""
-    m = model if which == "spec" else four
+    m = model if which == "paper" else four
     for q, z in random_states(m.n_arm, 5, seed=3):
         qdot = m.Gbar(q) @ z
         h = 1e-5
@@ -126,22 +126,22 @@ def test_four_joint_arm_matches_derivation(four, four_lagrangian):
         assert rel(four.ee_position(q), four_lagrangian.ee(q)) < 1e-12
 
 
-def test_mass_override_changes_Q_as_derivation_predicts(spec_lagrangian):
+def test_mass_override_changes_Q_as_derivation_predicts(paper_lagrangian):
     nominal = MobileManipulatorModel(overrides=[BodyOverride("link3", mass=33.3)])
     true = MobileManipulatorModel()
     for q, z in random_states(3, 5, seed=5):
-        Q, _, D = reduced(spec_lagrangian, q, z, SPEC["R"], SPEC["L"], (SPEC["Iz"], 33.3))
+        Q, _, D = reduced(paper_lagrangian, q, z, ROBOT["R"], ROBOT["L"], (ROBOT["Iz"], 33.3))
         assert rel(nominal.Q_star(q), Q) < 1e-9
         assert rel(nominal.D_star(q), D) < 1e-9
         assert not np.allclose(nominal.Q_star(q), true.Q_star(q))
     assert nominal.body_mass("link3") == pytest.approx(33.3)
 
 
-def test_yaw_inertia_override(spec_lagrangian):
+def test_yaw_inertia_override(paper_lagrangian):
     Iz_hat = 4.4859375
     nominal = MobileManipulatorModel(overrides=[BodyOverride("platform", yaw_inertia=Iz_hat)])
     for q, z in random_states(3, 3, seed=6):
-        Q, _, _ = reduced(spec_lagrangian, q, z, SPEC["R"], SPEC["L"], (Iz_hat, SPEC["m3"]))
+        Q, _, _ = reduced(paper_lagrangian, q, z, ROBOT["R"], ROBOT["L"], (Iz_hat, ROBOT["m3"]))
         assert rel(nominal.Q_star(q), Q) < 1e-9
 
 
@@ -151,7 +151,7 @@ def test_com_override_moves_centre_of_mass():
     np.testing.assert_allclose(M.get_com(), [0.1, 0.0, 0.0])
     # central inertia is kept: about the new centre, transverse = m2 l2^2 / 12
     I_cm = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
-    assert I_cm[2, 2] == pytest.approx(SPEC["m2"] * SPEC["l2"] ** 2 / 12, rel=1e-12)
+    assert I_cm[2, 2] == pytest.approx(ROBOT["m2"] * ROBOT["l2"] ** 2 / 12, rel=1e-12)
 
 
 def test_structural_omissions(model):
@@ -215,9 +215,9 @@ def test_parser_warning_is_an_error(tmp_path):
         MobileManipulatorModel(bad)
 
 
-@pytest.mark.parametrize("which", ["spec", "four"])
+@pytest.mark.parametrize("which", ["paper", "four"])
 def test_jacobian_time_derivative(which, model, four):
-    m = model if which == "spec" else four
+    m = model if which == "paper" else four
     for q, z in random_states(m.n_arm, 4, seed=8):
         qdot = m.Gbar(q) @ z
         h = 1e-6

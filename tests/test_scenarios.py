@@ -1,4 +1,4 @@
-"""The named scenarios are SPEC sections 5-6; scenario files load with their errors."""
+"""The named scenarios are the paper's study; scenario files load with their errors."""
 
 import numpy as np
 import pytest
@@ -27,7 +27,7 @@ def test_paper_scenario_is_the_papers_study():
 
 
 def test_paper_controller_model_errors():
-    """Sec. 7.2 / SPEC section 5: Ip_hat = 5.4 (true 7.52), m3_hat = 33.3, no gravity,
+    """Sec. 7.2: Ip_hat = 5.4 (true 7.52), m3_hat = 33.3, no gravity,
     Q*44 = Q*55 = 0, Coriolis kept."""
     scenario = load_scenario("paper")
     model, nominal = _models(scenario)
