@@ -103,7 +103,7 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     from pydrake.geometry import Meshcat, MeshcatParams
 
     matplotlib.use("Agg")  # files only
-    from .figures import save_figures
+    from .figures import FIGURES, save_figures
     from .simulation import simulate
 
     params = MeshcatParams()
@@ -137,8 +137,7 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     (staging / "replay.html").write_text(meshcat.StaticHtml())
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is showing the replay; press Enter to exit.")
-    return ["summary.json", "log.npz", "path.png", "path_errors.png", "velocity_errors.png",
-            "controls.png", "replay.html"]
+    return ["summary.json", "log.npz", *FIGURES, "replay.html"]
 
 
 if __name__ == "__main__":

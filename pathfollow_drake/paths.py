@@ -124,6 +124,31 @@ def _rows(a, b) -> np.ndarray:
     return np.einsum("ij,ij->i", a, b)
 
 
+def _rotate(c, sn, a, b):
+    """(c a + s b, -s a + c b): a normal pair (or (k1, k2)) turned about T by the angle
+    whose cosine and sine are c, s."""
+    return c * a + sn * b, -sn * a + c * b
+
+
+def _rk4_transport(h, T0, Tp0, Tm, Tpm, T1, Tp1) -> np.ndarray:
+    """The classical RK4 step of N' = K N, K = -T T'^T (Eq. 11b-c), as 3x3 matrices.
+
+    The ODE is linear, so a step of size ``h`` (shape (n,)) from s to s + h is
+    ``N(s + h) = A N(s)``; ``A`` also projects back onto the normal plane of ``T1``.
+    Arguments are (n, 3) rows at s, s + h/2 and s + h.
+    """
+    h = h[:, None, None]
+    eye = np.eye(3)
+    K0 = -np.einsum("ni,nj->nij", T0, Tp0)
+    Km = -np.einsum("ni,nj->nij", Tm, Tpm)
+    K1 = -np.einsum("ni,nj->nij", T1, Tp1)
+    B2 = Km @ (eye + 0.5 * h * K0)
+    B3 = Km @ (eye + 0.5 * h * B2)
+    B4 = K1 @ (eye + h * B3)
+    A = eye + h / 6.0 * (K0 + 2 * B2 + 2 * B3 + B4)
+    return (eye - np.einsum("ni,nj->nij", T1, T1)) @ A
+
+
 def _quintic_hermite(x, y, dy, ddy) -> BPoly:
     """Piecewise quintic matching y, y', y'' at the nodes x, as a scipy BPoly
     (the Bernstein control points of a quintic Hermite segment, all intervals at once;
@@ -168,9 +193,7 @@ class Path:
         L = self.length
         inside = np.clip(s, 0.0, L)
         r, T, U1, U2, Tp = self._raw(inside)
-        c, sn = self._cos_beta, self._sin_beta
-        N1 = c * U1 + sn * U2
-        N2 = -sn * U1 + c * U2
+        N1, N2 = _rotate(self._cos_beta, self._sin_beta, U1, U2)
         outside = s != inside
         if np.any(outside):
             r = r + (s - inside)[:, None] * T
@@ -210,9 +233,7 @@ class Path:
 
     def _rotated(self, r, T, U1, U2, Tp, Tpp) -> BishopFrame:
         """A BishopFrame from the subclass's normals U1, U2 (single s, 3-vectors)."""
-        c, sn = self._cos_beta, self._sin_beta
-        N1 = c * U1 + sn * U2
-        N2 = -sn * U1 + c * U2
+        N1, N2 = _rotate(self._cos_beta, self._sin_beta, U1, U2)
         return BishopFrame(r, T, N1, N2, float(Tp @ N1), float(Tp @ N2), float(Tpp @ N1),
                            float(Tpp @ N2))
 
@@ -397,9 +418,8 @@ class StraightLine(Path):
 
     def _eval(self, s):
         # the line and its extensions are the same line: no clipping needed
-        r, T, N1, N2, Tp = self._raw(s)
-        c, sn = self._cos_beta, self._sin_beta
-        return r, T, c * N1 + sn * N2, -sn * N1 + c * N2, Tp
+        r, T, U1, U2, Tp = self._raw(s)
+        return (r, T, *_rotate(self._cos_beta, self._sin_beta, U1, U2), Tp)
 
     def _max_curvature(self):
         return 0.0
@@ -696,19 +716,9 @@ class ParametricCurve(Path):
         self._s_nodes = s
         self._T_nodes, self._Tp_nodes = T, Tp
 
-        # parallel transport of N1 over the table, classical RK4 (Eq. 11b-c).  The ODE
-        # N' = K(s) N, K = -T T'^T, is linear, so each RK4 step is a 3x3 matrix A_i.
+        # parallel transport of N1 over the table, one RK4 matrix per interval
         _, Tm, Tpm = self._geometry(0.5 * (s[:-1] + s[1:]))
-        h = np.diff(s)[:, None, None]
-        eye = np.eye(3)
-        K0 = -np.einsum("ni,nj->nij", T[:-1], Tp[:-1])
-        Km = -np.einsum("ni,nj->nij", Tm, Tpm)
-        K1 = -np.einsum("ni,nj->nij", T[1:], Tp[1:])
-        B2 = Km @ (eye + 0.5 * h * K0)
-        B3 = Km @ (eye + 0.5 * h * B2)
-        B4 = K1 @ (eye + h * B3)
-        A = eye + h / 6.0 * (K0 + 2 * B2 + 2 * B3 + B4)
-        A = (eye - np.einsum("ni,nj->nij", T[1:], T[1:])) @ A  # back onto the normal plane
+        A = _rk4_transport(np.diff(s), T[:-1], Tp[:-1], Tm, Tpm, T[1:], Tp[1:])
         N = np.empty_like(T)
         N[0] = _default_normal(T[0])
         for i in range(len(A)):
@@ -725,20 +735,14 @@ class ParametricCurve(Path):
     def _raw(self, s):
         i = np.clip(np.searchsorted(self._s_nodes, s, side="right") - 1, 0, len(self._s_nodes) - 2)
         s0 = self._s_nodes[i]
-        h = (s - s0)[:, None]
         both = np.r_[s0 + 0.5 * (s - s0), s]
         r_all, T_all, Tp_all = self._geometry(both)
         n = len(s)
         Tm, Tpm = T_all[:n], Tp_all[:n]
         r, T, Tp = r_all[n:], T_all[n:], Tp_all[n:]
-        T0, Tp0, N = self._T_nodes[i], self._Tp_nodes[i], self._N_nodes[i]
-        # one RK4 step from the node to the left (the step that built the table)
-        k1 = -_rows(Tp0, N)[:, None] * T0
-        k2 = -_rows(Tpm, N + 0.5 * h * k1)[:, None] * Tm
-        k3 = -_rows(Tpm, N + 0.5 * h * k2)[:, None] * Tm
-        k4 = -_rows(Tp, N + h * k3)[:, None] * T
-        U1 = N + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        U1 = U1 - _rows(U1, T)[:, None] * T
+        # one RK4 step from the node to the left: the step that built the table
+        A = _rk4_transport(s - s0, self._T_nodes[i], self._Tp_nodes[i], Tm, Tpm, T, Tp)
+        U1 = np.einsum("nij,nj->ni", A, self._N_nodes[i])
         U1 /= np.linalg.norm(U1, axis=1)[:, None]
         return r, T, U1, np.cross(T, U1), Tp
 
@@ -841,13 +845,11 @@ class CompositePath(Path):
             turn = np.linalg.norm(end.T - start.T)
             if turn > tol:
                 raise ValueError(f"junction {i}: tangents differ by {turn:.3g}")
-            c0, s0 = rot[-1]
-            N1_end = c0 * end.N1 + s0 * end.N2  # previous piece's frame, as rotated
+            N1_end, _ = _rotate(*rot[-1], end.N1, end.N2)  # previous piece, as rotated
+            k_end = np.array(_rotate(*rot[-1], end.k1, end.k2))
             angle = np.arctan2(N1_end @ start.N2, N1_end @ start.N1)
             rot.append((np.cos(angle), np.sin(angle)))
-            k_end = np.array([c0 * end.k1 + s0 * end.k2, -s0 * end.k1 + c0 * end.k2])
-            c, s = rot[-1]
-            k_start = np.array([c * start.k1 + s * start.k2, -s * start.k1 + c * start.k2])
+            k_start = np.array(_rotate(*rot[-1], start.k1, start.k2))
             jump = float(np.linalg.norm(k_start - k_end))
             if jump > 1e-9:
                 jumps.append((float(self.offsets[i]), jump))
@@ -868,10 +870,8 @@ class CompositePath(Path):
         for k in np.unique(i):
             sel = i == k
             rk, Tk, N1k, N2k, Tpk = self.pieces[k]._eval(s[sel] - self.offsets[k])
-            c, sn = self._rot[k]
             r[sel], T[sel], Tp[sel] = rk, Tk, Tpk
-            U1[sel] = c * N1k + sn * N2k
-            U2[sel] = -sn * N1k + c * N2k
+            U1[sel], U2[sel] = _rotate(*self._rot[k], N1k, N2k)
         return r, T, U1, U2, Tp
 
     def _Tpp(self, s):
