@@ -1,7 +1,9 @@
 """Floor of the Drake-Python cost: four trivial Python LeafSystems wired like the closed
-loop (plant 13 states, path source 1, planner, controller 5; same port fan-out), zero
-numerics, fixed-step RK3 at 1 ms.  Prints the wall time per derivative evaluation; the
-paper scenario needs about 60 000 of them for its 20 s.
+loop (plant 13 states with its state as a C++ state port, path source 1 state and 4
+outputs, planner 6 inputs, controller 5 states or a 1 kHz discrete update), zero
+numerics, fixed-step RK3 or RK2 at 1 ms as in the benchmark.  Prints the wall time per
+derivative evaluation and for 20 s of simulated time: the floor under any pure-Python
+implementation of these four systems.
 
 Run: .venv/bin/python benchmarks/bench_framework_overhead.py
 """
@@ -9,57 +11,83 @@ Run: .venv/bin/python benchmarks/bench_framework_overhead.py
 import time
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.framework import ContinuousStateIndex, DiagramBuilder, LeafSystem
 
 
 class Trivial(LeafSystem):
-    def __init__(self, n_in, n_out, n_x):
+    def __init__(self, in_sizes, n_out, n_x, state_output=False, sample_period=None):
         LeafSystem.__init__(self)
-        self.ins = [self.DeclareVectorInputPort(f"u{i}", 5) for i in range(n_in)]
+        self.ins = [self.DeclareVectorInputPort(f"u{i}", n) for i, n in enumerate(in_sizes)]
+        self.n_x = 0
+        if sample_period:  # the sampled controller: held output = a discrete state group
+            held = self.DeclareDiscreteState(5)
+            self.DeclarePeriodicDiscreteUpdateEvent(sample_period, 0.0, self._update)
+            self.DeclareStateOutputPort("y0", held)
+            return
         self.n_x = n_x
         if n_x:
             self.DeclareContinuousState(n_x)
+        first = 0
+        if state_output:
+            self.DeclareStateOutputPort("y0", ContinuousStateIndex(0))
+            first = 1
         deps = {self.xc_ticket()} if n_x else {self.all_sources_ticket()}
-        for i in range(n_out):
+        for i in range(first, n_out):
             self.DeclareVectorOutputPort(f"y{i}", 5, self._calc, deps)
+
+    def _read_inputs(self, context):
+        for port in self.ins:
+            port.Eval(context)
+
+    def _update(self, context, discrete_state):
+        self._read_inputs(context)
+        discrete_state.get_mutable_vector(0).SetFromVector(np.zeros(5))
 
     def _calc(self, context, output):
         if not self.n_x:  # feedthrough systems read their inputs
-            for port in self.ins:
-                port.Eval(context)
+            self._read_inputs(context)
         output.SetFromVector(np.zeros(5))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        for port in self.ins:
-            port.Eval(context)
-        derivatives.get_mutable_vector().SetFromVector(np.zeros(self.n_x))
+        if self.n_x:
+            self._read_inputs(context)
+            derivatives.get_mutable_vector().SetFromVector(np.zeros(self.n_x))
 
 
-def main(duration=2.0):
+def floor(sample_period, integrator="runge_kutta2", duration=2.0):
     b = DiagramBuilder()
-    plant, source = b.AddSystem(Trivial(1, 3, 13)), b.AddSystem(Trivial(2, 4, 1))
-    planner, controller = b.AddSystem(Trivial(6, 4, 0)), b.AddSystem(Trivial(3, 2, 5))
-    b.Connect(plant.get_output_port(0), source.get_input_port(0))
-    b.Connect(plant.get_output_port(1), source.get_input_port(1))
+    plant = b.AddSystem(Trivial([5], 3, 13, state_output=True))
+    source = b.AddSystem(Trivial([5, 5], 4, 1))
+    planner = b.AddSystem(Trivial([5, 5, 5, 5, 13, 5], 4, 0))
+    controller = b.AddSystem(Trivial([13, 5, 5], 2, 5, sample_period=sample_period))
+    b.Connect(plant.get_output_port(1), source.get_input_port(0))
+    b.Connect(plant.get_output_port(2), source.get_input_port(1))
     for i in range(4):
         b.Connect(source.get_output_port(i), planner.get_input_port(i))
-    for i in (4, 5):
-        b.Connect(plant.get_output_port(2), planner.get_input_port(i))
-    b.Connect(plant.get_output_port(2), controller.get_input_port(0))
+    b.Connect(plant.get_output_port(0), planner.get_input_port(4))
+    b.Connect(plant.get_output_port(1), planner.get_input_port(5))
+    b.Connect(plant.get_output_port(0), controller.get_input_port(0))
     b.Connect(planner.get_output_port(0), controller.get_input_port(1))
     b.Connect(planner.get_output_port(1), controller.get_input_port(2))
     b.Connect(controller.get_output_port(0), plant.get_input_port(0))
     simulator = Simulator(b.Build())
-    integrator = simulator.get_mutable_integrator()
+    integrator = ResetIntegratorFromFlags(simulator, integrator, 1e-3)
     integrator.set_fixed_step_mode(True)
     integrator.set_maximum_step_size(1e-3)
     t0 = time.perf_counter()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - t0
-    per_eval = wall / integrator.get_num_derivative_evaluations()
-    print(f"{per_eval * 1e6:.1f} us per derivative evaluation; "
-          f"60 000 evaluations (paper, 20 s) = {60_000 * per_eval:.1f} s of framework alone")
+    return wall / integrator.get_num_derivative_evaluations(), wall * 20.0 / duration
+
+
+def main():
+    for name, period, integrator in (("continuous", None, "runge_kutta2"),
+                                     ("continuous", None, "runge_kutta3"),
+                                     ("sampled 1 kHz", 1e-3, "runge_kutta2")):
+        per_eval, per_20s = floor(period, integrator)
+        print(f"{name:<14} {integrator:<13} {per_eval * 1e6:6.1f} us per derivative "
+              f"evaluation; {per_20s:5.2f} s of framework alone for 20 s simulated")
 
 
 if __name__ == "__main__":

@@ -1,18 +1,28 @@
 """Speed of the `paper` scenario: continuous-time controller and controller sampled at 1 kHz.
 
 For each configuration: wall time, real-time factor, integrator steps and derivative
-evaluations, inclusive time per call of each system's callbacks, and the final e_xi next
-to that of a tight reference run (fixed-step RK5 at a quarter of the step).  Printed as a
-table and written as JSON.
+evaluations, inclusive time per call of each system's callbacks, and the accuracy next to
+a tight run (fixed-step RK5 at 0.25 ms, the same controller): the difference of the final
+e_xi, and the largest difference of e_xi over the last 10 s (with `sgn` in continuous time
+the loop chatters at the step size, so the final value alone is one sample of that noise);
+and the chattering itself, the spread of sigma over the last 5 s.  Printed as a table and
+written as JSON.
 
-Run: .venv/bin/python benchmarks/bench_simulation.py [--duration 20] [--json FILE]
-(`make bench` runs it with the defaults; the reference run takes several minutes.)
+    .venv/bin/python benchmarks/bench_simulation.py [--duration 20] [--json FILE]
+        [--no-reference] [--only NAME] [--sweep]
+
+Each configuration runs `--repeat` times (default 3) and keeps the fastest; the floor of
+four trivial Python systems wired the same way (bench_framework_overhead.py) is measured
+in the same run.  `make bench` runs it with the defaults (about ten minutes).  `--sweep`
+adds the continuous law under other explicit integrators and steps, each against the
+same tight run: the evidence behind the scenario's default integrator.
 """
 
 import argparse
 import dataclasses
 import functools
 import json
+import os
 import platform
 import time
 
@@ -26,14 +36,21 @@ from pathfollow_drake.planner import KinematicPlanner
 from pathfollow_drake.plant import MobileManipulatorPlant
 from pathfollow_drake.simulation import _build, _configure_integrator
 
+from bench_framework_overhead import floor
+
 CALLBACKS = {
     "plant.derivatives": (MobileManipulatorPlant, "DoCalcTimeDerivatives"),
     "path_source.frame": (BishopPathSource, "_calc_frame"),
     "path_source.derivatives": (BishopPathSource, "DoCalcTimeDerivatives"),
-    "planner.z_ref": (KinematicPlanner, "_calc_terms"),
-    "planner.z_ref_dot": (KinematicPlanner, "_calc_rate"),
+    "planner.plan": (KinematicPlanner, "_calc_plan"),
     "controller.law": (SlidingModeController, "_calc_law"),
     "controller.sample": (SlidingModeController, "_sample"),
+}
+TIGHT_STEP = 2.5e-4
+SWEEP = {  # (integrator, fixed step); the scenario's own RK2 at 1 ms is "continuous"
+    "rk3_1ms": ("runge_kutta3", 1e-3),
+    "rk3_1.5ms": ("runge_kutta3", 1.5e-3),
+    "rk3_2ms": ("runge_kutta3", 2e-3),
 }
 
 
@@ -86,37 +103,68 @@ def run(scenario, duration, timed=True):
     finally:
         if timed:
             timer.__exit__()
+    log = built.loggers["e_xi"].FindLog(context)
+    sigma_log = built.loggers["sigma"].FindLog(context)
+    late = sigma_log.sample_times() >= duration - 5.0
+    sigma_late = sigma_log.data().T[late]
     e_xi = built.controller.GetOutputPort("e_xi").Eval(built.controller.GetMyContextFromRoot(
         context)).copy()
-    return {
+    result = {
+        "integrator": scenario.simulation.integrator,
+        "fixed_step_s": scenario.simulation.fixed_step,
         "wall_time_s": wall,
         "realtime_factor": duration / wall,
         "steps": integrator.get_num_steps_taken(),
         "derivative_evaluations": integrator.get_num_derivative_evaluations(),
+        "us_per_evaluation": 1e6 * wall / max(integrator.get_num_derivative_evaluations(), 1),
         "final_e_xi": e_xi.tolist(),
+        # chattering: spread of sigma about its mean over the last 5 s (all components)
+        "sigma_chatter_rms_last_5s": float(np.sqrt(np.mean(
+            (sigma_late - sigma_late.mean(axis=0)) ** 2))),
         "callbacks_us_per_call": {name: (1e6 * t / n if n else None)
                                   for name, (n, t) in timer.stats.items()},
         "callback_calls": {name: n for name, (n, _) in timer.stats.items()},
     }
+    return result, (log.sample_times().copy(), log.data().T.copy())
+
+
+def with_integrator(scenario, integrator, step):
+    return dataclasses.replace(scenario, simulation=dataclasses.replace(
+        scenario.simulation, integrator=integrator, fixed_step=step))
+
+
+def compare(result, trace, reference, duration):
+    """Accuracy of a run against the tight run of the same controller."""
+    (t, e), (t_ref, e_ref) = trace, reference
+    window = t >= duration - 10.0
+    ref_on_t = np.column_stack([np.interp(t[window], t_ref, e_ref[:, i]) for i in range(3)])
+    result["tight_final_e_xi"] = e_ref[-1].tolist()
+    result["final_e_xi_difference"] = float(np.max(np.abs(
+        np.subtract(result["final_e_xi"], e_ref[-1]))))
+    result["max_e_xi_difference_last_10s"] = float(np.max(np.abs(e[window] - ref_on_t)))
 
 
 def configurations(base):
-    """Both run the scenario's integrator, fixed-step RK3 at 1 ms: for the sampled law
-    the step then coincides with the sample period (the held torque is smooth within a
-    step; error control would only add steps at every sample event)."""
-    continuous = base
+    """Both with the scenario's own integrator settings (RK2 at 1 ms).  The sampled law
+    then takes one step per sample: the held torque is smooth within it (error control
+    would only add steps at every sample event)."""
     sampled = dataclasses.replace(
         base, controller=dataclasses.replace(base.controller, sample_rate=1000.0))
-    return {"continuous": continuous, "sampled_1kHz": sampled}
+    return {"continuous": base, "sampled_1kHz": sampled}
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--json", default="benchmarks/bench_simulation.json")
-    parser.add_argument("--no-reference", action="store_true", help="skip the tight run")
+    parser.add_argument("--no-reference", action="store_true", help="skip the tight runs")
     parser.add_argument("--only", choices=["continuous", "sampled_1kHz"],
-                        help="run one configuration (the JSON keeps the other's last result)")
+                        help="run one configuration (the JSON keeps the others' last results)")
+    parser.add_argument("--sweep", action="store_true",
+                        help="also run the continuous law under the integrators of SWEEP")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="timed runs per configuration; the fastest is kept (noise on a "
+                             "shared machine only adds time)")
     args = parser.parse_args()
     base = load_scenario("paper")
     results = {}
@@ -127,40 +175,51 @@ def main():
         except (OSError, ValueError):
             results = {}
     results.update({"machine": {"python": platform.python_version(),
-                                "cpu": platform.processor() or platform.machine()},
-                    "duration_s": args.duration})
-    for name, scenario in configurations(base).items():
-        if args.only and name != args.only:
+                                "cpu": platform.processor() or platform.machine(),
+                                "cores": len(os.sched_getaffinity(0))},
+                    "duration_s": args.duration, "tight_run": f"runge_kutta5, {TIGHT_STEP} s"})
+    runs = configurations(base)
+    if args.only:
+        runs = {args.only: runs[args.only]}
+    if args.sweep:
+        runs.update({f"continuous_{name}": with_integrator(base, *spec)
+                     for name, spec in SWEEP.items()})
+    # the floor under the scenario's own integrator (both configurations use it)
+    floors = {"continuous": floor(None, base.simulation.integrator)[1],
+              "sampled_1kHz": floor(1e-3, base.simulation.integrator)[1]}
+    results["framework_floor_s"] = floors
+    tight = {}
+    for name, scenario in runs.items():
+        repeats = [run(scenario, args.duration) for _ in range(max(args.repeat, 1))]
+        results[name], trace = min(repeats, key=lambda item: item[0]["wall_time_s"])
+        results[name]["wall_time_all_runs_s"] = [r["wall_time_s"] for r, _ in repeats]
+        if name in floors:
+            results[name]["framework_floor_s"] = floors[name]
+        if args.no_reference:
             continue
-        previous = results.get(name, {})
-        results[name] = run(scenario, args.duration)
-        if args.no_reference and "reference_final_e_xi" in previous:  # reuse the last one
-            ref_e = previous["reference_final_e_xi"]
-            results[name]["reference_final_e_xi"] = ref_e
-            results[name]["final_e_xi_difference"] = float(np.max(np.abs(
-                np.subtract(results[name]["final_e_xi"], ref_e))))
-        if not args.no_reference:
-            sim = scenario.simulation
-            step = (sim.fixed_step or sim.max_step) / 4
-            tight = dataclasses.replace(scenario, simulation=dataclasses.replace(
-                sim, integrator="runge_kutta5", fixed_step=step))
-            ref = run(tight, args.duration, timed=False)
-            results[name]["reference_final_e_xi"] = ref["final_e_xi"]
-            results[name]["final_e_xi_difference"] = float(np.max(np.abs(
-                np.subtract(results[name]["final_e_xi"], ref["final_e_xi"]))))
-    print(f"{'configuration':<14} {'wall s':>8} {'x real':>7} {'steps':>7} {'evals':>8} "
-          f"{'|e_xi| end':>11} {'vs tight':>9}")
-    names = [n for n in ("continuous", "sampled_1kHz") if n in results]
+        key = scenario.controller.sample_rate
+        if key not in tight:
+            tight_scenario = with_integrator(scenario, "runge_kutta5", TIGHT_STEP)
+            tight[key] = run(tight_scenario, args.duration, timed=False)[1]
+        compare(results[name], trace, tight[key], args.duration)
+    print(f"{'configuration':<22} {'integrator':<18} {'wall s':>7} {'x real':>7} "
+          f"{'evals':>7} {'us/eval':>8} {'final vs tight':>15} {'last 10 s':>10} "
+          f"{'sigma chatter':>13}")
+    names = [n for n in results if isinstance(results[n], dict) and "wall_time_s" in results[n]]
     for name in names:
         r = results[name]
-        diff = r.get("final_e_xi_difference")
-        print(f"{name:<14} {r['wall_time_s']:>8.2f} {r['realtime_factor']:>7.2f} "
-              f"{r['steps']:>7} {r['derivative_evaluations']:>8} "
-              f"{np.linalg.norm(r['final_e_xi']):>11.3e} "
-              f"{'' if diff is None else f'{diff:.1e}':>9}")
+        diff, window = r.get("final_e_xi_difference"), r.get("max_e_xi_difference_last_10s")
+        print(f"{name:<22} {r['integrator'] + ' ' + format(r['fixed_step_s'], 'g'):<18} "
+              f"{r['wall_time_s']:>7.2f} {r['realtime_factor']:>7.2f} "
+              f"{r['derivative_evaluations']:>7} {r['us_per_evaluation']:>8.0f} "
+              f"{'' if diff is None else f'{diff:.1e}':>15} "
+              f"{'' if window is None else f'{window:.1e}':>10} "
+              f"{r['sigma_chatter_rms_last_5s']:>13.1e}")
+    print(f"\nframework floor for {args.duration:g} s (four trivial Python systems): "
+          + ", ".join(f"{k} {v * args.duration / 20.0:.2f} s" for k, v in floors.items()))
     print("\ninclusive time per call (us):")
     for cb in CALLBACKS:
-        row = [results[n]["callbacks_us_per_call"][cb] for n in names]
+        row = [results[n]["callbacks_us_per_call"].get(cb) for n in names]
         print(f"  {cb:<24} " + " ".join("       -" if v is None else f"{v:8.1f}" for v in row))
     with open(args.json, "w") as f:
         json.dump(results, f, indent=2)

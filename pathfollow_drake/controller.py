@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from .laws import as_gain_matrix, sliding_mode_control
 from .robot import MobileManipulatorModel
@@ -60,6 +60,7 @@ class SlidingModeController(LeafSystem):
         self.Kd = as_gain_matrix(Kd, nz, "Kd")
         self.K = as_gain_matrix(K, nz, "K", diagonal=True, allow_zero=True)
         self.Lambda = as_gain_matrix(Lambda, nz, "Lambda", diagonal=True)
+        self._K_diag, self._Lambda_diag = np.diag(self.K).copy(), np.diag(self.Lambda).copy()
         if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
             raise ValueError(f"boundary_layer must be >= 0, got {boundary_layer}")
         self.boundary_layer = float(boundary_layer)
@@ -81,20 +82,22 @@ class SlidingModeController(LeafSystem):
         else:
             if not (np.isfinite(self.sample_period) and self.sample_period > 0):
                 raise ValueError(f"sample_period must be positive, got {sample_period}")
-            # discrete state: e (nz), held tau (nz), held sigma (nz)
-            self._xd = self.DeclareDiscreteState(BasicVector(np.zeros(3 * nz)))
+            # discrete state groups: e, the held tau and the held sigma; the outputs are
+            # the held groups themselves (no Python callback between samples)
+            self._e = self.DeclareDiscreteState(nz)
+            self._held_tau = self.DeclareDiscreteState(nz)
+            self._held_sigma = self.DeclareDiscreteState(nz)
             self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample)
-            self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._xd).value()[nz:2 * nz]), {self.xd_ticket()})
-            self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._xd).value()[2 * nz:]), {self.xd_ticket()})
+            self.DeclareStateOutputPort("control", self._held_tau)
+            self.DeclareStateOutputPort("sigma", self._held_sigma)
 
     def _evaluate(self, context, e):
         nominal = self.nominal
         x = self._state.Eval(context)
         return sliding_mode_control(
             nominal, x[: nominal.nq], x[nominal.nq:], self._z_ref.Eval(context),
-            self._z_ref_dot.Eval(context), e, self.Kd, self.K, self.Lambda, self.boundary_layer)
+            self._z_ref_dot.Eval(context), e, self.Kd, self._K_diag, self._Lambda_diag,
+            self.boundary_layer)
 
     def _calc_law(self, context, value):
         e = context.get_continuous_state_vector().CopyToVector()
@@ -105,8 +108,8 @@ class SlidingModeController(LeafSystem):
             derivatives.get_mutable_vector().SetFromVector(self._law.Eval(context)[2])  # Eq. 36b
 
     def _sample(self, context, discrete_state):
-        nz = self.nominal.nz
-        e = context.get_discrete_state(self._xd).value()[:nz]
+        e = context.get_discrete_state(self._e).value()
         tau, sigma, e_z = self._evaluate(context, e)
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            np.concatenate([e + self.sample_period * e_z, tau, sigma]))
+        discrete_state.get_mutable_vector(self._e).SetFromVector(e + self.sample_period * e_z)
+        discrete_state.get_mutable_vector(self._held_tau).SetFromVector(tau)
+        discrete_state.get_mutable_vector(self._held_sigma).SetFromVector(sigma)

@@ -7,11 +7,13 @@ Notation as in the paper: ``d = S^T (p - r)`` (Eq. 15), ``xi = (s, d2, d3)`` (Eq
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
 from .paths import BishopFrame
+from .robot import solve_spd
 
 __all__ = [
     "KinematicTerms",
@@ -22,6 +24,7 @@ __all__ = [
     "projection_matrix",
     "s_rate",
     "sliding_mode_control",
+    "smallest_singular_value",
 ]
 
 
@@ -51,9 +54,8 @@ def as_gain_matrix(value, n: int, name: str, diagonal: bool = False,
 
 def path_coordinates(frame: BishopFrame, p) -> tuple[np.ndarray, float]:
     """``d = S^T (p - r)`` (Eq. 15) and the margin ``1 - k1 d2 - k2 d3`` (Eq. 20)."""
-    diff = np.asarray(p) - frame.r
-    d = np.array([frame.T @ diff, frame.N1 @ diff, frame.N2 @ diff])
-    return d, 1.0 - frame.k1 * d[1] - frame.k2 * d[2]
+    d = np.array([frame.T, frame.N1, frame.N2]) @ (np.asarray(p) - frame.r)
+    return d, 1.0 - float(frame.k1) * float(d[1]) - float(frame.k2) * float(d[2])
 
 
 def s_rate(frame: BishopFrame, margin: float, p_dot) -> float:
@@ -63,7 +65,32 @@ def s_rate(frame: BishopFrame, margin: float, p_dot) -> float:
 
 def projection_matrix(frame: BishopFrame, margin: float) -> np.ndarray:
     """``F = [-T^T / (k1 d2 + k2 d3 - 1); N1^T; N2^T]`` (Eq. 24-25), ``xi' = F p'``."""
-    return np.vstack([frame.T / margin, frame.N1, frame.N2])
+    return np.array([frame.T / margin, frame.N1, frame.N2])
+
+
+def smallest_singular_value(A) -> float:
+    """Smallest singular value of ``L`` from the 3 x 3 ``A = L L^T`` (Sec. 4: L must keep
+    full rank).
+
+    The smallest eigenvalue of ``A`` in closed form (trigonometric solution of the
+    characteristic cubic); LAPACK's ``eigvalsh`` when ``A`` is close to singular, where the
+    closed form loses relative accuracy.
+    """
+    (a, b, c), (_, d, e), (_, _, f) = np.asarray(A, dtype=float).tolist()
+    mean = (a + d + f) / 3.0
+    off = b * b + c * c + e * e
+    spread = math.sqrt(((a - mean) ** 2 + (d - mean) ** 2 + (f - mean) ** 2 + 2.0 * off) / 6.0)
+    if spread <= 1e-12 * abs(mean):
+        smallest = mean  # A is a multiple of the identity
+    else:
+        a, d, f = (a - mean) / spread, (d - mean) / spread, (f - mean) / spread
+        b, c, e = b / spread, c / spread, e / spread
+        half_det = 0.5 * (a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c))
+        angle = math.acos(min(1.0, max(-1.0, half_det))) / 3.0
+        smallest = mean + 2.0 * spread * math.cos(angle + 2.0 * math.pi / 3.0)
+    if smallest < 1e-6 * (3.0 * mean):
+        smallest = float(np.linalg.eigvalsh(A)[0])
+    return math.sqrt(max(smallest, 0.0))
 
 
 class KinematicTerms(NamedTuple):
@@ -71,13 +98,18 @@ class KinematicTerms(NamedTuple):
 
     z_ref: np.ndarray
     e_xi: np.ndarray
-    sigma_min_L: float
     L: np.ndarray
     F: np.ndarray
     J_star: np.ndarray
-    Gbar: np.ndarray
     A: np.ndarray  # L L^T
     y: np.ndarray  # (L L^T)^-1 w
+
+
+def _solve_LLt(A, b) -> np.ndarray:
+    try:
+        return solve_spd(A, b)
+    except ValueError:
+        raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)") from None
 
 
 def kinematic_control(model, q, frame: BishopFrame, xi, margin, desired, Kk) -> KinematicTerms:
@@ -85,19 +117,17 @@ def kinematic_control(model, q, frame: BishopFrame, xi, margin, desired, Kk) -> 
 
     .. math:: z_{ref} = L^T (L L^T)^{-1} (\\dot\\xi_d - K_k (\\xi - \\xi_d))
 
-    ``desired`` stacks ``(xi_d, xi_d', xi_d'')`` (9 numbers).
+    ``desired`` stacks ``(xi_d, xi_d', xi_d'')`` (9 numbers).  ``L L^T`` is solved by
+    Cholesky (3 x 3), no pseudo-inverse is formed.
     """
     desired = np.asarray(desired, dtype=float)
-    Gb = model.Gbar(q)
-    Js = model.ee_jacobian(q) @ Gb  # J* (Eq. 26)
+    Js = model.J_star(q)  # J* (Eq. 26)
     F = projection_matrix(frame, margin)
     L = F @ Js  # Eq. 26
     e_xi = np.asarray(xi) - desired[0:3]
-    w = desired[3:6] - Kk @ e_xi
     A = L @ L.T
-    y = np.linalg.solve(A, w)
-    sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(A)[0], 0.0)))
-    return KinematicTerms(L.T @ y, e_xi, sigma_min, L, F, Js, Gb, A, y)  # Eq. 27
+    y = _solve_LLt(A, desired[3:6] - Kk @ e_xi)
+    return KinematicTerms(L.T @ y, e_xi, L, F, Js, A, y)  # Eq. 27
 
 
 def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desired, Kk,
@@ -105,34 +135,37 @@ def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desi
     """Exact time derivative of ``z_ref`` (Eq. 27) along the motion ``q' = Gbar z``.
 
     ``z_ref' = L'^T y + L^T y'`` with ``y = (L L^T)^{-1} w``,
-    ``y' = (L L^T)^{-1} (w' - (L' L^T + L L'^T) y)``, ``L' = F' J* + F J*'``, ``s'`` from
+    ``y' = (L L^T)^{-1} (w' - L' z_ref - L L'^T y)``, ``L' = F' J* + F J*'``, ``s'`` from
     Eq. 20 and ``d'`` from Eq. 22.  Returns ``(z_ref_dot, xi_dot)``.
     """
     desired = np.asarray(desired, dtype=float)
-    xi_d_dot, xi_d_ddot = desired[3:6], desired[6:9]
     L, F, Js, y = terms.L, terms.F, terms.J_star, terms.y
-    p_dot = Js @ z
-    s_dot = s_rate(frame, margin, p_dot)  # Eq. 20
-    T, N1, N2, k1, k2 = frame.T, frame.N1, frame.N2, frame.k1, frame.k2
-    d2, d3 = xi[1], xi[2]
-    d2_dot = N1 @ p_dot - k1 * s_dot * d1  # Eq. 22b (d1 = 0 up to integration error)
-    d3_dot = N2 @ p_dot - k2 * s_dot * d1  # Eq. 22c
+    k1, k2 = float(frame.k1), float(frame.k2)
+    # (T, N1, N2) . p' in one product: the rows of F are T / margin, N1, N2
+    s_dot, n1_dot, n2_dot = (F @ (Js @ z)).tolist()  # s' from Eq. 20
+    d2, d3 = float(xi[1]), float(xi[2])
+    d2_dot = n1_dot - k1 * s_dot * d1  # Eq. 22b (d1 = 0 up to integration error)
+    d3_dot = n2_dot - k2 * s_dot * d1  # Eq. 22c
     xi_dot = np.array([s_dot, d2_dot, d3_dot])
-    T_dot = s_dot * (k1 * N1 + k2 * N2)  # Eq. 13
-    margin_dot = -(frame.dk1 * s_dot * d2 + k1 * d2_dot + frame.dk2 * s_dot * d3 + k2 * d3_dot)
-    F_dot = np.vstack([T_dot / margin - T * margin_dot / margin**2,
-                       -k1 * s_dot * T, -k2 * s_dot * T])
-    L_dot = F_dot @ Js + F @ model.J_star_dot(q, terms.Gbar @ z)
-    w_dot = xi_d_ddot - Kk @ (xi_dot - xi_d_dot)
-    A_dot = L_dot @ L.T + L @ L_dot.T
-    y_dot = np.linalg.solve(terms.A, w_dot - A_dot @ y)
-    return L_dot.T @ y + L.T @ y_dot, xi_dot
+    margin_dot = -(float(frame.dk1) * s_dot * d2 + k1 * d2_dot
+                   + float(frame.dk2) * s_dot * d3 + k2 * d3_dot)
+    # F' row by row in the basis (T/margin, N1, N2): T' = s' (k1 N1 + k2 N2) (Eq. 13),
+    # N1' = -k1 s' T, N2' = -k2 s' T (Eq. 12)
+    c = s_dot / margin
+    F_dot = np.array([[-margin_dot / margin, k1 * c, k2 * c],
+                      [-k1 * s_dot * margin, 0.0, 0.0],
+                      [-k2 * s_dot * margin, 0.0, 0.0]]) @ F
+    L_dot = F_dot @ Js + F @ model.J_star_dot(q, model.Gbar(q) @ z)
+    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
+    L_dot_T_y = L_dot.T @ y
+    y_dot = _solve_LLt(terms.A, w_dot - L_dot @ terms.z_ref - L @ L_dot_T_y)
+    return L_dot_T_y + L.T @ y_dot, xi_dot
 
 
 def switching(sigma, boundary_layer: float) -> np.ndarray:
     """``sgn(sigma)`` (paper) or, with a boundary layer ``phi > 0``, ``sat(sigma / phi)``."""
     if boundary_layer > 0:
-        return np.clip(sigma / boundary_layer, -1.0, 1.0)
+        return np.minimum(np.maximum(sigma / boundary_layer, -1.0), 1.0)
     return np.sign(sigma)
 
 
@@ -148,16 +181,16 @@ def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
         \\tau = B^{*-1} (\\hat Q^* \\dot z_{dyn} + \\hat C^*(q, \\dot q) z_{dyn} + \\hat D^*
                  - K_d \\sigma - K \\operatorname{sgn}(\\sigma))
 
-    ``nominal`` is the controller's model (hat quantities).  Returns ``(tau, sigma, e_z)``;
+    ``nominal`` is the controller's model (hat quantities); ``Kd`` a matrix, ``K`` and
+    ``Lam`` the diagonals of the diagonal gains.  Returns ``(tau, sigma, e_z)``;
     ``e' = e_z`` (Eq. 36b).
     """
     e_z = z - z_ref  # Eq. 31
-    sigma = e_z + Lam @ e  # Eq. 35
-    z_dyn = z_ref - Lam @ e  # Eq. 37
-    z_dyn_dot = z_ref_dot - Lam @ e_z
-    qdot = nominal.Gbar(q) @ z
-    rhs = (nominal.Q_star(q) @ z_dyn_dot + nominal.C_star_times(q, qdot, z_dyn)
-           + nominal.D_star(q) - Kd @ sigma - K @ switching(sigma, boundary_layer))
+    sigma = e_z + Lam * e  # Eq. 35
+    z_dyn = z_ref - Lam * e  # Eq. 37
+    z_dyn_dot = z_ref_dot - Lam * e_z
+    rhs = (nominal.reference_forces(q, z, z_dyn, z_dyn_dot)
+           - Kd @ sigma - K * switching(sigma, boundary_layer))
     # Eq. 34; B* = I for a differential drive with motors between platform and wheels
     # (G^T B_m = I, see MobileManipulatorModel.B_star), so B*^-1 is not formed
     return rhs, sigma, e_z

@@ -88,18 +88,19 @@ class BishopPathSource(LeafSystem):
         return context.get_continuous_state_vector()[0]
 
     def _calc_frame(self, context, value):
-        value.set_value(self.path.frame(self._s(context)))
+        frame = self.path.frame(self._s(context))
+        value.set_value((frame, frame_to_vector(frame)))
 
     def _calc_relative(self, context, value):
-        frame = self._frame_cache.Eval(context)
+        frame = self._frame_cache.Eval(context)[0]
         value.set_value(path_coordinates(frame, self._p.Eval(context)))
 
     def eval_frame(self, context) -> BishopFrame:
         """The Bishop frame at the current s."""
-        return self._frame_cache.Eval(context)
+        return self._frame_cache.Eval(context)[0]
 
     def _out_frame(self, context, output):
-        output.SetFromVector(frame_to_vector(self._frame_cache.Eval(context)))
+        output.SetFromVector(self._frame_cache.Eval(context)[1])
 
     def _out_xi(self, context, output):
         d, _ = self._relative.Eval(context)
@@ -112,7 +113,7 @@ class BishopPathSource(LeafSystem):
         output.SetAtIndex(0, self._relative.Eval(context)[1])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        frame = self._frame_cache.Eval(context)
+        frame = self._frame_cache.Eval(context)[0]
         margin = self._relative.Eval(context)[1]
         s_dot = s_rate(frame, margin, self._pdot.Eval(context))  # Eq. 20
         derivatives.get_mutable_vector().SetAtIndex(0, s_dot)

@@ -8,7 +8,8 @@ from pydrake.polynomial import Polynomial
 from pydrake.systems.framework import LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
-from .laws import as_gain_matrix, kinematic_control, kinematic_control_rate
+from .laws import (as_gain_matrix, kinematic_control, kinematic_control_rate,
+                   smallest_singular_value)
 from .path_source import FRAME_SIZE, frame_from_vector
 from .robot import MobileManipulatorModel
 
@@ -99,42 +100,33 @@ class KinematicPlanner(LeafSystem):
         self._d1 = self.DeclareVectorInputPort("d1", 1)
         self._margin = self.DeclareVectorInputPort("singularity_margin", 1)
         self._desired = self.DeclareVectorInputPort("desired", 9)
-        reference_inputs = {self._state.ticket(), self._frame.ticket(), self._xi.ticket(),
-                            self._margin.ticket(), self._desired.ticket()}
-        self._terms = self.DeclareCacheEntry(
-            "kinematic_terms",
-            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_terms),
-            reference_inputs,
-        )
-        self._rate = self.DeclareCacheEntry(
-            "z_ref_rate",
-            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_rate),
+        # Eq. 27 and its rate in one pass: they share L, J*, (L L^T) and the port reads
+        self._plan = self.DeclareCacheEntry(
+            "kinematic_plan",
+            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_plan),
             {self.all_input_ports_ticket()},
         )
         nz = model.nz
-        terms = {self._terms.ticket()}
+        plan = {self._plan.ticket()}
         self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
-            self._terms.Eval(c).z_ref), terms)
+            self._plan.Eval(c)[0].z_ref), plan)
         self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
-            self._rate.Eval(c)[0]), {self._rate.ticket()})
+            self._plan.Eval(c)[1]), plan)
         self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
-            self._terms.Eval(c).e_xi), terms)
+            self._plan.Eval(c)[0].e_xi), plan)
         self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
-            0, self._terms.Eval(c).sigma_min_L), terms)
+            0, smallest_singular_value(self._plan.Eval(c)[0].A)), plan)
 
-    def _calc_terms(self, context, value):
-        q = self._state.Eval(context)[: self.model.nq]
-        value.set_value(kinematic_control(
-            self.model, q, frame_from_vector(self._frame.Eval(context)),
-            self._xi.Eval(context), self._margin.Eval(context)[0],
-            self._desired.Eval(context), self.Kk))
-
-    def _calc_rate(self, context, value):
+    def _calc_plan(self, context, value):
         model = self.model
-        terms = self._terms.Eval(context)
         x = self._state.Eval(context)
+        q = x[: model.nq]
+        frame = frame_from_vector(self._frame.Eval(context))
+        xi = self._xi.Eval(context)
+        margin = self._margin.Eval(context)[0]
+        desired = self._desired.Eval(context)
+        terms = kinematic_control(model, q, frame, xi, margin, desired, self.Kk)  # Eq. 27
         z = terms.z_ref if self.kinematic else x[model.nq:]
-        value.set_value(kinematic_control_rate(
-            model, x[: model.nq], z, frame_from_vector(self._frame.Eval(context)),
-            self._xi.Eval(context), self._d1.Eval(context)[0], self._margin.Eval(context)[0],
-            self._desired.Eval(context), self.Kk, terms))
+        z_ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
+                                              margin, desired, self.Kk, terms)
+        value.set_value((terms, z_ref_dot))

@@ -8,7 +8,7 @@ kinematic level (``z = z_ref`` imposed), used for Theorem 1 and fast planning.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
 from .robot import MobileManipulatorModel
 
@@ -30,10 +30,8 @@ class _RobotOutputs(LeafSystem):
     def _declare_outputs(self):
         model = self._model
         ticket = {self.xc_ticket()} if self._continuous_z else {self.all_sources_ticket()}
-        self._state_port = self.DeclareVectorOutputPort(
-            "state", self.num_continuous_states(), self._calc_state,
-            prerequisites_of_calc={self.xc_ticket()},
-        )
+        # the state itself: copied by Drake, no Python callback
+        self._state_port = self.DeclareStateOutputPort("state", ContinuousStateIndex(0))
         self.DeclareVectorOutputPort(
             "ee_position", 3, self._calc_ee_position, prerequisites_of_calc={self.xc_ticket()}
         )
@@ -49,20 +47,17 @@ class _RobotOutputs(LeafSystem):
         """The robot model this plant integrates."""
         return self._model
 
-    def _calc_state(self, context, output):
-        output.get_mutable_value()[:] = context.get_continuous_state_vector().CopyToVector()
-
     def _calc_ee_position(self, context, output):
-        q = context.get_continuous_state_vector().CopyToVector()[: self._model.nq]
-        output.get_mutable_value()[:] = self._model.ee_position(q)
+        q = self._state_port.Eval(context)[: self._model.nq]
+        output.SetFromVector(self._model.ee_position(q))
 
     def _calc_ee_velocity(self, context, output):
         q, z = self._q_z(context)
-        output.get_mutable_value()[:] = self._model.J_star(q) @ z
+        output.SetFromVector(self._model.J_star(q) @ z)
 
     def _calc_positions(self, context, output):
-        q = context.get_continuous_state_vector().CopyToVector()[: self._model.nq]
-        output.get_mutable_value()[:] = self._model.plant_positions(q)
+        q = self._state_port.Eval(context)[: self._model.nq]
+        output.SetFromVector(self._model.plant_positions(q))
 
 
 class MobileManipulatorPlant(_RobotOutputs):
@@ -111,7 +106,7 @@ class MobileManipulatorPlant(_RobotOutputs):
         self._declare_outputs()
 
     def _q_z(self, context):
-        x = context.get_continuous_state_vector().CopyToVector()
+        x = self._state_port.Eval(context)
         return x[: self._model.nq], x[self._model.nq :]
 
     def DoCalcTimeDerivatives(self, context, derivatives):
@@ -120,9 +115,9 @@ class MobileManipulatorPlant(_RobotOutputs):
         tau = self._control.Eval(context)
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
-        qdot = model.Gbar(q) @ z  # Eq. 3
         zdot = model.forward_dynamics(q, z, tau)  # Eq. 7
-        derivatives.get_mutable_vector().SetFromVector(np.concatenate([qdot, zdot]))
+        derivatives.get_mutable_vector().SetFromVector(
+            np.concatenate([model.Gbar(q) @ z, zdot]))  # Eq. 3
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""
@@ -159,8 +154,7 @@ class KinematicPlant(_RobotOutputs):
         self._declare_outputs()
 
     def _q_z(self, context):
-        q = context.get_continuous_state_vector().CopyToVector()
-        return q, self._z.Eval(context)
+        return self._state_port.Eval(context), self._z.Eval(context)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         q, z = self._q_z(context)

@@ -23,15 +23,18 @@ serial arm of revolute/prismatic joints; the names come from :class:`RobotConfig
 """
 
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.linalg.lapack import dposv as _dposv
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
+    MultibodyForces,
     PlanarJoint,
     PrismaticJoint,
     RevoluteJoint,
@@ -47,6 +50,7 @@ __all__ = [
 ]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
+_FLOAT64 = np.dtype(np.float64)
 
 
 def default_model_file() -> Path:
@@ -96,10 +100,25 @@ class BodyOverride:
     com: list[float] | None = None
 
 
-def _cross(a, b) -> np.ndarray:
-    """Cross product of two 3-vectors (np.cross is slow on single vectors)."""
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
+# Levi-Civita symbol as a 3 x 9 matrix: cross(a, b) = _EPSILON @ (a_j b_k) for 3-vectors
+_EPSILON = np.zeros((3, 9))
+for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+    _EPSILON[_i, 3 * _j + _k] = 1.0
+    _EPSILON[_i, 3 * _k + _j] = -1.0
+
+
+def _cross_columns(a, b) -> np.ndarray:
+    """Column-wise cross products of two 3 x n arrays, in three array operations."""
+    return _EPSILON @ (a[:, None, :] * b[None, :, :]).reshape(9, -1)
+
+
+def solve_spd(A, b) -> np.ndarray:
+    """Solve A x = b for a small symmetric positive-definite A (LAPACK dposv: a Cholesky
+    solve without numpy's per-call overhead); ValueError if A is not positive definite."""
+    _, x, info = _dposv(A, b)
+    if info != 0:
+        raise ValueError("matrix is not positive definite (singular configuration)")
+    return x
 
 
 def _constraint_matrix(phi: float, R: float, L: float) -> np.ndarray:
@@ -181,6 +200,10 @@ class MobileManipulatorModel:
         self._q_cache = None
         self._v_cache = None
         self._memo = {}
+        # where p, J and Gbar are computed and memoized: this model, or the model it was
+        # derived from (with_options keeps the kinematics, so a plant and its controller
+        # evaluating the same q share one computation)
+        self._kin = self
 
     # ------------------------------------------------------------------ structure
     def _read_structure(self):
@@ -249,13 +272,16 @@ class MobileManipulatorModel:
                 f" + {self.n_arm} arm joints = {self.nq} (list every arm joint in arm_joints)"
             )
         self._arm_joints = [joints[n] for n in cfg.arm_joints]
-        self._arm_prismatic = [isinstance(j, PrismaticJoint) for j in self._arm_joints]
-        self._arm_axes = [j.translation_axis() if isinstance(j, PrismaticJoint)
-                          else j.revolute_axis() for j in self._arm_joints]
         ee_body = self.ee_frame.body().index()
         for name in cfg.wheel_joints:
             if ee_body in plant.GetBodiesKinematicallyAffectedBy([joints[name].index()]):
                 raise ValueError(f"the end-effector must not move with wheel joint '{name}'")
+        # J' (ee_jacobian_dot) walks the chain base -> tip: each arm joint must move the next
+        for inner, outer in zip(self._arm_joints, self._arm_joints[1:]):
+            if outer.child_body().index() not in plant.GetBodiesKinematicallyAffectedBy(
+                    [inner.index()]):
+                raise ValueError(f"arm_joints must run from base to tip: '{outer.name()}' "
+                                 f"does not move with '{inner.name()}'")
         ordered = [joints[n] for n in cfg.wheel_joints] + self._arm_joints
         q_idx = [base_joint.position_start() + i for i in range(3)]
         v_idx = [base_joint.velocity_start() + i for i in range(3)]
@@ -264,6 +290,15 @@ class MobileManipulatorModel:
         self._q_idx = np.array(q_idx)
         self._v_idx = np.array(v_idx)
         self._vv = np.ix_(self._v_idx, self._v_idx)
+        # the package's order is usually the plant's own: then no reordering at all
+        self._q_same = bool(np.all(self._q_idx == np.arange(self.nq)))
+        self._v_same = bool(np.all(self._v_idx == np.arange(self.nq)))
+        self._no_forces = MultibodyForces(plant)
+        template = np.zeros((self.nq, self.nz))
+        template[:5, :2] = _constraint_matrix(0.0, self.wheel_radius, self.half_track)
+        template[5:, 2:] = np.eye(self.n_arm)
+        template[:2, :2] = 0.0  # the heading-dependent rows, filled in by Gbar(q)
+        self._Gbar_template = template
         #: Names of the generalized positions and auxiliary velocities.
         self.q_names = ["x", "y", "phi", "thetaR", "thetaL", *cfg.arm_joints]
         self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
@@ -330,18 +365,20 @@ class MobileManipulatorModel:
 
     def with_options(self, **nominal_options) -> "MobileManipulatorModel":
         """A new model from the same file and config with the given nominal options."""
-        return MobileManipulatorModel(self.model_file, config=self.config, **nominal_options)
+        model = MobileManipulatorModel(self.model_file, config=self.config, **nominal_options)
+        model._kin = self._kin  # same file and joints: same kinematics (Sec. 7.2 errors are dynamic)
+        return model
 
     # ------------------------------------------------------------------ context
     def _set_q(self, q):
+        if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.tobytes() == self._q_cache:
+            return q  # the usual case: the same q as the previous call
         q = np.asarray(q, dtype=float)
         if q.shape != (self.nq,):
             raise ValueError(f"q must have {self.nq} entries, got shape {q.shape}")
         key = q.tobytes()
         if key != self._q_cache:
-            q_plant = np.empty(self.nq)
-            q_plant[self._q_idx] = q
-            self.plant.SetPositions(self._context, q_plant)
+            self.plant.SetPositions(self._context, self._to_plant_q(q))
             self._q_cache = key
             self._memo = {}
         return q
@@ -352,18 +389,31 @@ class MobileManipulatorModel:
         value = self._memo.get(name)
         if value is None:
             value = compute()
-            value.setflags(write=False)
+            for array in value if isinstance(value, tuple) else (value,):
+                array.setflags(write=False)
             self._memo[name] = value
         return value
 
     def _set_v(self, v):
-        v = np.asarray(v, dtype=float)
+        """Velocities (package order) into the model's context, if they changed."""
         key = v.tobytes()
         if key != self._v_cache:
-            v_plant = np.empty(self.nq)
-            v_plant[self._v_idx] = v
-            self.plant.SetVelocities(self._context, v_plant)
+            self.plant.SetVelocities(self._context, self._to_plant_v(v))
             self._v_cache = key
+
+    def _to_plant_q(self, q):
+        return q if self._q_same else self.plant_positions(q)
+
+    def _to_plant_v(self, v):
+        if self._v_same:
+            return v
+        out = np.empty(self.nq)
+        out[self._v_idx] = v
+        return out
+
+    def _from_plant_v(self, x):
+        """A velocity-indexed vector (or the columns of a matrix) in the package's order."""
+        return x if self._v_same else x[..., self._v_idx]
 
     def _check_z(self, z, name="z"):
         z = np.asarray(z, dtype=float)
@@ -385,14 +435,16 @@ class MobileManipulatorModel:
 
     def Gbar(self, q) -> np.ndarray:
         """blkdiag(G, I) so that q' = Gbar z."""
+        kin = self._kin
 
         def compute():
-            out = np.zeros((self.nq, self.nz))
-            out[:5, :2] = self.G(q)
-            out[5:, 2:] = np.eye(self.n_arm)
+            out = kin._Gbar_template.copy()  # constant entries set once
+            phi = float(q[2])
+            out[0, 0] = out[0, 1] = 0.5 * kin.wheel_radius * math.cos(phi)
+            out[1, 0] = out[1, 1] = 0.5 * kin.wheel_radius * math.sin(phi)
             return out
 
-        return self._memoized(q, "Gbar", compute)
+        return kin._memoized(q, "Gbar", compute)
 
     def Gbar_dot(self, q, qdot) -> np.ndarray:
         """Time derivative of Gbar along a motion with velocity qdot (only phi enters)."""
@@ -400,66 +452,74 @@ class MobileManipulatorModel:
         out[:5, :2] = _constraint_matrix_dphi(q[2], self.wheel_radius) * qdot[2]
         return out
 
+    def _Gbar_dot_times(self, q, qdot, w) -> np.ndarray:
+        """Gbar'(q, qdot) w without forming Gbar': only x'' and y'' of the base enter."""
+        rate = 0.5 * self.wheel_radius * float(qdot[2]) * float(w[0] + w[1])
+        phi = float(q[2])
+        out = np.zeros(self.nq)
+        out[0] = -rate * math.sin(phi)
+        out[1] = rate * math.cos(phi)
+        return out
+
     def ee_position(self, q) -> np.ndarray:
         """p(q): position of the end-effector point E in the world."""
-        self._set_q(q)
-        p = self.plant.CalcPointsPositions(
-            self._context, self.ee_frame, np.zeros(3), self.plant.world_frame()
-        )
-        return p[:, 0]
+
+        kin = self._kin
+        return kin._memoized(
+            q, "p", lambda: kin.ee_frame.CalcPoseInWorld(kin._context).translation())
+
+    def _spatial_jacobian(self, q):
+        """(Jw, Jv): angular and translational velocity Jacobians of E (3 x n_q each)."""
+
+        kin = self._kin
+
+        def compute():
+            world = kin.plant.world_frame()
+            Js = kin._from_plant_v(kin.plant.CalcJacobianSpatialVelocity(
+                kin._context, JacobianWrtVariable.kV, kin.ee_frame, np.zeros(3), world, world))
+            return Js[:3].copy(), Js[3:].copy()
+
+        return kin._memoized(q, "Js", compute)
 
     def ee_jacobian(self, q) -> np.ndarray:
         """dp/dq (3 x n_q); q' = v for every joint of the model."""
-
-        def compute():
-            Jv = self.plant.CalcJacobianTranslationalVelocity(
-                self._context, JacobianWrtVariable.kV, self.ee_frame, np.zeros(3),
-                self.plant.world_frame(), self.plant.world_frame())
-            return Jv[:, self._v_idx]
-
-        return self._memoized(q, "J", compute)
+        return self._spatial_jacobian(q)[1]
 
     def ee_jacobian_dot(self, q, qdot) -> np.ndarray:
         """d/dt (dp/dq) along a motion with velocity qdot (3 x n_q), exactly.
 
-        Column by column from the joint screws: a revolute joint of axis ``a`` through
-        ``o`` contributes ``a x (p - o)``, whose rate is ``(w x a) x (p - o) + a x (p' - o')``
-        (``w, o'``: angular velocity and origin velocity of the joint's parent-side frame);
-        a prismatic joint contributes ``a``, rate ``w x a``.  The planar base's yaw is a
-        revolute joint about world z through the base origin; its x, y columns are
-        constant and the wheels do not move E.
+        From the spatial Jacobian alone, walking the chain base -> tip (x, y, phi, wheels,
+        arm): column j is ``Jv_j = a_j x (p - o_j)`` (revolute) or ``a_j`` (prismatic), and
+        ``d/dt Jv_j = w_j x Jv_j + Jw_j x sum_{k >= j} Jv_k qdot_k`` with ``w_j`` the angular
+        velocity of joint j's parent, ``sum_{k < j} Jw_k qdot_k`` (the Jacobi identity
+        merges the rates of ``a_j`` and of ``p - o_j``).  Wheel columns are zero.
         """
+        Jw, Jv = self._spatial_jacobian(q)
         qdot = np.asarray(qdot, dtype=float)
-        self._set_q(q)
-        self._set_v(qdot)
-        context, world = self._context, self.plant.world_frame()
-        p = self.plant.CalcPointsPositions(context, self.ee_frame, np.zeros(3), world)[:, 0]
-        p_dot = self.ee_jacobian(q) @ qdot
-        out = np.zeros((3, self.nq))
-        base = self.base_joint.frame_on_child()
-        o_dot = base.CalcSpatialVelocityInWorld(context).translational()
-        out[:, 2] = _cross([0.0, 0.0, 1.0], p_dot - o_dot)
-        for col, joint in zip(range(5, self.nq), self._arm_joints):
-            frame = joint.frame_on_parent()
-            X_WF = frame.CalcPoseInWorld(context)
-            V_WF = frame.CalcSpatialVelocityInWorld(context)
-            a = X_WF.rotation().multiply(self._arm_axes[col - 5])
-            w_x_a = _cross(V_WF.rotational(), a)
-            if self._arm_prismatic[col - 5]:
-                out[:, col] = w_x_a
-            else:
-                r = p - X_WF.translation()
-                out[:, col] = _cross(w_x_a, r) + _cross(a, p_dot - V_WF.translational())
-        return out
+        w_cols = Jw * qdot
+        v_cols = Jv * qdot
+        parent_w = np.cumsum(w_cols, axis=1)
+        parent_w -= w_cols  # exclusive prefix sums
+        outward_v = np.cumsum(v_cols[:, ::-1], axis=1)[:, ::-1]  # inclusive suffix sums
+        n = self.nq
+        both = _cross_columns(np.concatenate((parent_w, Jw), axis=1),
+                              np.concatenate((Jv, outward_v), axis=1))
+        return both[:, :n] + both[:, n:]
 
     def J_star_dot(self, q, qdot) -> np.ndarray:
         """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
+        out = self.ee_jacobian_dot(q, qdot) @ self.Gbar(q)
+        # dp/dq Gbar': Gbar' has only the x, y rows of the wheel columns, both equal
         J = self.ee_jacobian(q)
-        return self.ee_jacobian_dot(q, qdot) @ self.Gbar(q) + J @ self.Gbar_dot(q, qdot)
+        phi, rate = float(q[2]), 0.5 * self.wheel_radius * float(qdot[2])
+        column = rate * (math.cos(phi) * J[:, 1] - math.sin(phi) * J[:, 0])
+        out[:, 0] += column
+        out[:, 1] += column
+        return out
 
     def J_star(self, q) -> np.ndarray:
         """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""
-        return self.ee_jacobian(q) @ self.Gbar(q)
+        return self._kin._memoized(q, "J_star", lambda: self.ee_jacobian(q) @ self.Gbar(q))
 
     def ee_pose(self, q) -> RigidTransform:
         """Pose X_WE of the end-effector frame."""
@@ -469,13 +529,24 @@ class MobileManipulatorModel:
     # ------------------------------------------------------------------ full-tree dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) of the unconstrained tree (n_q x n_q)."""
-        return self._memoized(q, "M", lambda: self.plant.CalcMassMatrix(self._context)[self._vv])
+
+        def compute():
+            M = self.plant.CalcMassMatrix(self._context)
+            return M if self._v_same else M[self._vv]
+
+        return self._memoized(q, "M", compute)
 
     def bias(self, q, v) -> np.ndarray:
         """C(q, v) v of the unconstrained tree (Drake's bias term)."""
         self._set_q(q)
+        self._set_v(np.asarray(v, dtype=float))
+        return self._from_plant_v(self.plant.CalcBiasTerm(self._context))
+
+    def _inverse_dynamics(self, v, vdot) -> np.ndarray:
+        """M vdot + C(q, v) v at the context's q, without gravity or other applied forces."""
         self._set_v(v)
-        return self.plant.CalcBiasTerm(self._context)[self._v_idx]
+        return self._from_plant_v(self.plant.CalcInverseDynamics(
+            self._context, self._to_plant_v(vdot), self._no_forces))
 
     def coriolis_product(self, q, v, w) -> np.ndarray:
         """C(q, v) w in Christoffel form, by polarization of the bias term:
@@ -491,8 +562,8 @@ class MobileManipulatorModel:
 
     def gravity_forces(self, q) -> np.ndarray:
         """tau_g(q) = -dV/dq (Drake's CalcGravityGeneralizedForces, right-hand side)."""
-        return self._memoized(
-            q, "tau_g", lambda: self.plant.CalcGravityGeneralizedForces(self._context)[self._v_idx])
+        return self._memoized(q, "tau_g", lambda: self._from_plant_v(
+            self.plant.CalcGravityGeneralizedForces(self._context)))
 
     def potential_energy(self, q) -> float:
         """V(q), gravitational potential energy (zero at z = 0)."""
@@ -513,8 +584,12 @@ class MobileManipulatorModel:
 
     def Q_star(self, q) -> np.ndarray:
         """Q*(q) = Gbar^T M Gbar (Eq. 7), with the dropped entries zeroed."""
-        Gb = self.Gbar(q)
-        return self._drop(Gb.T @ self.mass_matrix(q) @ Gb)
+
+        def compute():
+            Gb = self.Gbar(q)
+            return self._drop(Gb.T @ self.mass_matrix(q) @ Gb)
+
+        return self._memoized(q, "Q_star", compute)
 
     def C_star(self, q, qdot) -> np.ndarray:
         """C*(q, q') = Gbar^T (M Gbar' + C Gbar) (Eq. 7); zero if Coriolis is dropped."""
@@ -526,19 +601,28 @@ class MobileManipulatorModel:
         return Gb.T @ (M @ self.Gbar_dot(q, qdot) + self.coriolis_matrix(q, qdot) @ Gb)
 
     def C_star_times(self, q, qdot, w) -> np.ndarray:
-        """C*(q, q') w without forming C*: Gbar^T (M Gbar' w + C(q, q') Gbar w)."""
+        """C*(q, q') w without forming C*: Gbar^T (M Gbar' w + C(q, q') Gbar w).
+
+        Two inverse-dynamics calls: with ``u = Gbar w``, ``a = Gbar' w``,
+        ``M a + C(q, v) u = 1/4 (ID(v + u, 2 a) - ID(v - u, -2 a))`` (polarization of the
+        bias term, whose Christoffel form is symmetric in its two velocities).
+        """
         if self.drop_coriolis:
             return np.zeros(self.nz)
+        self._set_q(q)
         qdot = np.asarray(qdot, dtype=float)
+        w = self._check_z(w, "w")
         Gb = self.Gbar(q)
-        M = self.mass_matrix(q)
-        return Gb.T @ (M @ (self.Gbar_dot(q, qdot) @ w) + self.coriolis_product(q, qdot, Gb @ w))
+        u = Gb @ w
+        a2 = 2.0 * self._Gbar_dot_times(q, qdot, w)
+        return 0.25 * (Gb.T @ (self._inverse_dynamics(qdot + u, a2)
+                               - self._inverse_dynamics(qdot - u, -a2)))
 
     def D_star(self, q) -> np.ndarray:
         """D*(q) = Gbar^T dV/dq = -Gbar^T tau_g (Eq. 7); zero if gravity is dropped."""
         if self.drop_gravity:
             return np.zeros(self.nz)
-        return -self.Gbar(q).T @ self.gravity_forces(q)
+        return self._memoized(q, "D_star", lambda: -self.Gbar(q).T @ self.gravity_forces(q))
 
     def B_star(self, q=None) -> np.ndarray:
         """B* = I: the wheel motors act between platform and wheel, so G^T B_m = I."""
@@ -548,20 +632,40 @@ class MobileManipulatorModel:
         """Kinetic + potential energy of the true model."""
         return self.kinetic_energy(q, z) + self.potential_energy(q)
 
+    def reference_forces(self, q, z, w, w_dot) -> np.ndarray:
+        """``Q*(q) w' + C*(q, q') w + D*(q)`` at ``q' = Gbar z``: the model part of Eq. 34.
+
+        Each term as this model has it (dropped entries and terms left out); ``C* w`` as in
+        :meth:`C_star_times`.
+        """
+        q = self._set_q(q)
+        out = self.Q_star(q) @ self._check_z(w_dot, "w_dot")
+        if not self.drop_gravity:
+            out += self.D_star(q)
+        if not self.drop_coriolis:
+            Gb = self.Gbar(q)
+            v = Gb @ self._check_z(z)
+            u = Gb @ self._check_z(w, "w")
+            a2 = 2.0 * self._Gbar_dot_times(q, v, w)
+            out += 0.25 * (Gb.T @ (self._inverse_dynamics(v + u, a2)
+                                   - self._inverse_dynamics(v - u, -a2)))
+        return out
+
     def forward_dynamics(self, q, z, tau) -> np.ndarray:
         """z' from Eq. 7 with generalized forces tau (in the z coordinates).
 
-        Uses the full, undropped terms; intended for the plant (true model).
+        ``Q* z' = tau - Gbar^T (M Gbar' z + C(q, v) v - tau_g)``, ``v = Gbar z``, with one
+        inverse-dynamics call for the bracket.  Uses the full, undropped terms; intended
+        for the plant (true model).
         """
         q = self._set_q(q)
         z = self._check_z(z)
         tau = self._check_z(tau, "tau")
         Gb = self.Gbar(q)
         v = Gb @ z
-        M = self.mass_matrix(q)
-        Q = Gb.T @ M @ Gb
-        rhs = tau - Gb.T @ (M @ (self.Gbar_dot(q, v) @ z) + self.bias(q, v) - self.gravity_forces(q))
-        return np.linalg.solve(Q, rhs)
+        bracket = self._inverse_dynamics(v, self._Gbar_dot_times(q, v, z)) - self.gravity_forces(q)
+        Q = self.Q_star(q) if self.is_exact else Gb.T @ self.mass_matrix(q) @ Gb
+        return solve_spd(Q, tau - Gb.T @ bracket)
 
     def body_mass(self, name: str) -> float:
         """Mass of a named body in this model (overrides included)."""

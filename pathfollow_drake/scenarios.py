@@ -112,15 +112,19 @@ class SimulationConfig:
     - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller) or "kinematic"
       (velocity-controlled robot, z = z_ref: Theorem 1).
     - ``integrator``: a Drake integrator name (runge_kutta2, runge_kutta3, runge_kutta5,
-      bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step
-      (the default, 1 ms: ``sgn`` makes error control crawl), 0 lets it control the
-      error to ``accuracy`` with steps up to ``max_step``.
+      bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step,
+      0 lets it control the error to ``accuracy`` with steps up to ``max_step`` (an
+      integrator with an error estimate, e.g. runge_kutta3; ``sgn`` makes error control
+      crawl).  Default: RK2 at 1 ms, two derivative evaluations a step.  The stiff
+      wheel loop (eigenvalues of ``Q*^-1 Kd`` up to about 1200/s with the paper's gains)
+      bounds explicit steps: RK2 is stable below 2 / 1200 s, RK3 below 2.5 / 1200 s.
+      ``benchmarks/bench_simulation.py --sweep`` compares RK3 at 1, 1.5 and 2 ms.
     - ``min_singularity_margin``: stop when ``1 - k1 d2 - k2 d3`` falls below it;
       ``min_sigma_L``: stop when the smallest singular value of L falls below it.
     """
 
     plant: str = "dynamic"
-    integrator: str = "runge_kutta3"
+    integrator: str = "runge_kutta2"
     fixed_step: float = 1e-3
     accuracy: float = 1e-6
     max_step: float = 1e-2

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel, RobotConfig
+from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel, RobotConfig, solve_spd
 
 from derivation import ROBOT, four_joint_robot, gbar, reduced, paper_robot
 
@@ -199,6 +199,7 @@ def test_wrong_sizes(model, call, message):
         (dict(config=RobotConfig(end_effector_frame="hand")), "end-effector frame 'hand'"),
         (dict(config=RobotConfig(arm_joints=["q1", "q2"])), "8 positions"),
         (dict(config=RobotConfig(wheel_joints=["q1", "wheel_left_joint"])), "'q1' must have 'platform' as parent"),
+        (dict(config=RobotConfig(arm_joints=["q1", "q3", "q2"])), "must run from base to tip"),
     ],
 )
 def test_bad_input(kwargs, message):
@@ -223,3 +224,50 @@ def test_jacobian_time_derivative(which, model, four):
         h = 1e-6
         fd = (m.J_star(q + h * qdot) - m.J_star(q - h * qdot)) / (2 * h)
         np.testing.assert_allclose(m.J_star_dot(q, qdot), fd, atol=1e-7 * max(1, np.abs(fd).max()))
+
+
+@pytest.mark.parametrize("options", [
+    dict(),
+    dict(overrides=[BodyOverride("link3", mass=33.3)], drop_gravity=True,
+         drop_inertia_entries=[[3, 3], [4, 4]]),
+    dict(overrides=[BodyOverride("link2", com=[0.1, 0.0, 0.02])], drop_coriolis=True),
+])
+def test_reference_forces_are_the_matrix_terms(model, options):
+    """reference_forces (two inverse-dynamics calls) equals Q* w' + C* w + D* formed from
+    the matrices, which test_reduced_dynamics_match_derivation checks against sympy."""
+    nominal = model.with_options(**options)
+    rng = np.random.default_rng(11)
+    for q, z in random_states(3, 5, seed=12):
+        w, w_dot = rng.uniform(-2, 2, 5), rng.uniform(-2, 2, 5)
+        qdot = nominal.Gbar(q) @ z
+        expected = nominal.Q_star(q) @ w_dot + nominal.C_star(q, qdot) @ w + nominal.D_star(q)
+        np.testing.assert_allclose(nominal.reference_forces(q, z, w, w_dot), expected,
+                                   rtol=1e-10, atol=1e-10 * np.abs(expected).max())
+
+
+def test_forward_dynamics_inverts_the_matrix_form(model):
+    """Q* z' + C* z + D* = tau for the z' the plant integrates (Eq. 7)."""
+    rng = np.random.default_rng(13)
+    for q, z in random_states(3, 5, seed=14):
+        tau = rng.uniform(-50, 50, 5)
+        zdot = model.forward_dynamics(q, z, tau)
+        lhs = (model.Q_star(q) @ zdot + model.C_star(q, model.Gbar(q) @ z) @ z
+               + model.D_star(q))
+        np.testing.assert_allclose(lhs, tau, rtol=0, atol=1e-9 * np.abs(tau).max())
+
+
+def test_nominal_model_keeps_the_kinematics(model, paper_lagrangian):
+    """Inertial overrides leave p(q) and J(q) as the derivation has them."""
+    nominal = model.with_options(overrides=[BodyOverride("link3", mass=33.3,
+                                                         com=[0.05, 0.0, 0.0])])
+    for q, _ in random_states(3, 5, seed=15):
+        assert rel(nominal.ee_position(q), paper_lagrangian.ee(q, PAPER_PARAMS)) < 1e-12
+        np.testing.assert_array_equal(nominal.ee_jacobian(q), model.ee_jacobian(q))
+
+
+def test_solve_spd():
+    A = np.array([[4.0, 1.0, 0.0], [1.0, 3.0, 0.5], [0.0, 0.5, 2.0]])
+    b = np.array([1.0, -2.0, 0.5])
+    np.testing.assert_allclose(A @ solve_spd(A, b), b, rtol=0, atol=1e-14)
+    with pytest.raises(ValueError, match="not positive definite"):
+        solve_spd(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))

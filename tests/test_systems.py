@@ -168,3 +168,17 @@ def test_sampled_controller_holds_between_samples():
 def test_controller_bad_gains(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SlidingModeController(MobileManipulatorModel(), **kwargs)
+
+
+def test_smallest_singular_value_of_L():
+    """The closed-form eigenvalue of L L^T against numpy's SVD of L."""
+    from pathfollow_drake.laws import smallest_singular_value
+
+    rng = np.random.default_rng(21)
+    for _ in range(200):
+        L = rng.normal(size=(3, 5)) * rng.uniform(0.1, 10.0, size=(3, 1))
+        expected = np.linalg.svd(L, compute_uv=False).min()
+        assert smallest_singular_value(L @ L.T) == pytest.approx(expected, rel=1e-8)
+    assert smallest_singular_value(4.0 * np.eye(3)) == pytest.approx(2.0, rel=1e-15)
+    rank2 = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0], [1.0, 1.0, 0, 0, 0]])
+    assert smallest_singular_value(rank2 @ rank2.T) < 1e-7
