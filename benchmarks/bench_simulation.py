@@ -214,7 +214,7 @@ def main():
               f"{r['derivative_evaluations']:>7} {r['us_per_evaluation']:>8.0f} "
               f"{'' if diff is None else f'{diff:.1e}':>15} "
               f"{'' if window is None else f'{window:.1e}':>10} "
-              f"{r['sigma_chatter_rms_last_5s']:>13.1e}")
+              f"{r.get('sigma_chatter_rms_last_5s', float('nan')):>13.1e}")
     print(f"\nframework floor for {args.duration:g} s (four trivial Python systems): "
           + ", ".join(f"{k} {v * args.duration / 20.0:.2f} s" for k, v in floors.items()))
     print("\ninclusive time per call (us):")

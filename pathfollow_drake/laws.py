@@ -182,9 +182,13 @@ def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
                  - K_d \\sigma - K \\operatorname{sgn}(\\sigma))
 
     ``nominal`` is the controller's model (hat quantities); ``Kd`` a matrix, ``K`` and
-    ``Lam`` the diagonals of the diagonal gains.  Returns ``(tau, sigma, e_z)``;
-    ``e' = e_z`` (Eq. 36b).
+    ``Lam`` diagonal gains, as matrices or as their diagonals.  Returns
+    ``(tau, sigma, e_z)``; ``e' = e_z`` (Eq. 36b).
     """
+    if np.ndim(K) == 2:
+        K = np.diag(K)
+    if np.ndim(Lam) == 2:
+        Lam = np.diag(Lam)
     e_z = z - z_ref  # Eq. 31
     sigma = e_z + Lam * e  # Eq. 35
     z_dyn = z_ref - Lam * e  # Eq. 37

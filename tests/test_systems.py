@@ -182,3 +182,24 @@ def test_smallest_singular_value_of_L():
     assert smallest_singular_value(4.0 * np.eye(3)) == pytest.approx(2.0, rel=1e-15)
     rank2 = np.array([[1.0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0], [1.0, 1.0, 0, 0, 0]])
     assert smallest_singular_value(rank2 @ rank2.T) < 1e-7
+
+
+def test_sliding_mode_law_against_the_matrix_form():
+    """Eq. 34 from Q*, C*, D* matrices; gains as matrices or as their diagonals."""
+    from pathfollow_drake.laws import sliding_mode_control
+
+    nominal = MobileManipulatorModel().with_options(drop_gravity=True,
+                                                    drop_inertia_entries=[[3, 3]])
+    rng = np.random.default_rng(22)
+    q, z = rng.uniform(-1, 1, 8), rng.uniform(-1, 1, 5)
+    z_ref, z_ref_dot, e = rng.uniform(-1, 1, 5), rng.uniform(-1, 1, 5), rng.uniform(-1, 1, 5)
+    Kd, K, Lam = np.diag([200.0, 150, 100, 80, 60]), np.arange(1.0, 6.0), np.full(5, 0.3)
+    sigma = z - z_ref + Lam * e
+    z_dyn, z_dyn_dot = z_ref - Lam * e, z_ref_dot - Lam * (z - z_ref)
+    expected = (nominal.Q_star(q) @ z_dyn_dot + nominal.C_star(q, nominal.Gbar(q) @ z) @ z_dyn
+                + nominal.D_star(q) - Kd @ sigma - K * np.sign(sigma))
+    for gains in ((K, Lam), (np.diag(K), np.diag(Lam))):
+        tau, sig, e_z = sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, *gains)
+        np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(sig, sigma, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(e_z, z - z_ref, rtol=0, atol=1e-15)
