@@ -135,15 +135,6 @@ def _constraint_matrix(phi: float, R: float, L: float) -> np.ndarray:
     )
 
 
-def _constraint_matrix_dphi(phi: float, R: float) -> np.ndarray:
-    """dG/dphi, so that G' = dG/dphi * phi'."""
-    c, s = np.cos(phi), np.sin(phi)
-    out = np.zeros((5, 2))
-    out[0, :] = -0.5 * R * s
-    out[1, :] = 0.5 * R * c
-    return out
-
-
 class MobileManipulatorModel:
     """Kinematics and reduced dynamics (Eq. 7) of a differential-drive mobile manipulator.
 
@@ -297,8 +288,7 @@ class MobileManipulatorModel:
         template = np.zeros((self.nq, self.nz))
         template[:5, :2] = _constraint_matrix(0.0, self.wheel_radius, self.half_track)
         template[5:, 2:] = np.eye(self.n_arm)
-        template[:2, :2] = 0.0  # the heading-dependent rows, filled in by Gbar(q)
-        self._Gbar_template = template
+        self._Gbar_template = template  # Gbar(q) fills in the heading-dependent x, y rows
         #: Names of the generalized positions and auxiliary velocities.
         self.q_names = ["x", "y", "phi", "thetaR", "thetaL", *cfg.arm_joints]
         self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
@@ -431,7 +421,7 @@ class MobileManipulatorModel:
     # ------------------------------------------------------------------ kinematics
     def G(self, q) -> np.ndarray:
         """G(q_m) (5 x 2) of Eq. 3."""
-        return _constraint_matrix(q[2], self.wheel_radius, self.half_track)
+        return self.Gbar(q)[:5, :2].copy()
 
     def Gbar(self, q) -> np.ndarray:
         """blkdiag(G, I) so that q' = Gbar z."""
@@ -446,19 +436,22 @@ class MobileManipulatorModel:
 
         return kin._memoized(q, "Gbar", compute)
 
+    def _heading_rate(self, q, qdot) -> np.ndarray:
+        """The one non-zero column of Gbar': d/dt (R/2)(cos phi, sin phi), the x and y rows
+        of both wheel columns."""
+        phi, rate = float(q[2]), 0.5 * self.wheel_radius * float(qdot[2])
+        return np.array([-rate * math.sin(phi), rate * math.cos(phi)])
+
     def Gbar_dot(self, q, qdot) -> np.ndarray:
         """Time derivative of Gbar along a motion with velocity qdot (only phi enters)."""
         out = np.zeros((self.nq, self.nz))
-        out[:5, :2] = _constraint_matrix_dphi(q[2], self.wheel_radius) * qdot[2]
+        out[:2, 0] = out[:2, 1] = self._heading_rate(q, qdot)
         return out
 
     def _Gbar_dot_times(self, q, qdot, w) -> np.ndarray:
-        """Gbar'(q, qdot) w without forming Gbar': only x'' and y'' of the base enter."""
-        rate = 0.5 * self.wheel_radius * float(qdot[2]) * float(w[0] + w[1])
-        phi = float(q[2])
+        """Gbar'(q, qdot) w without forming Gbar'."""
         out = np.zeros(self.nq)
-        out[0] = -rate * math.sin(phi)
-        out[1] = rate * math.cos(phi)
+        out[:2] = self._heading_rate(q, qdot) * float(w[0] + w[1])
         return out
 
     def ee_position(self, q) -> np.ndarray:
@@ -509,10 +502,8 @@ class MobileManipulatorModel:
     def J_star_dot(self, q, qdot) -> np.ndarray:
         """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
         out = self.ee_jacobian_dot(q, qdot) @ self.Gbar(q)
-        # dp/dq Gbar': Gbar' has only the x, y rows of the wheel columns, both equal
-        J = self.ee_jacobian(q)
-        phi, rate = float(q[2]), 0.5 * self.wheel_radius * float(qdot[2])
-        column = rate * (math.cos(phi) * J[:, 1] - math.sin(phi) * J[:, 0])
+        # dp/dq Gbar': both wheel columns get dp/d(x, y) times Gbar's one non-zero column
+        column = self.ee_jacobian(q)[:, :2] @ self._heading_rate(q, qdot)
         out[:, 0] += column
         out[:, 1] += column
         return out
@@ -548,12 +539,19 @@ class MobileManipulatorModel:
         return self._from_plant_v(self.plant.CalcInverseDynamics(
             self._context, self._to_plant_v(vdot), self._no_forces))
 
+    def _polarized(self, v, u, a) -> np.ndarray:
+        """``M a + C(q, v) u`` at the context's q, C in Christoffel form, from two
+        inverse-dynamics calls: ``1/4 (ID(v + u, 2 a) - ID(v - u, -2 a))`` (polarization of
+        the bias term, which is symmetric in its two velocities)."""
+        return 0.25 * (self._inverse_dynamics(v + u, 2.0 * a)
+                       - self._inverse_dynamics(v - u, -2.0 * a))
+
     def coriolis_product(self, q, v, w) -> np.ndarray:
         """C(q, v) w in Christoffel form, by polarization of the bias term:
         C(q, v) w = 1/4 (b(q, v + w) - b(q, v - w))."""
-        v = np.asarray(v, dtype=float)
-        w = np.asarray(w, dtype=float)
-        return 0.25 * (self.bias(q, v + w) - self.bias(q, v - w))
+        self._set_q(q)
+        return self._polarized(np.asarray(v, dtype=float), np.asarray(w, dtype=float),
+                               np.zeros(self.nq))
 
     def coriolis_matrix(self, q, v) -> np.ndarray:
         """C(q, v) (n_q x n_q), C_ij = sum_k Gamma_ijk v_k."""
@@ -601,22 +599,15 @@ class MobileManipulatorModel:
         return Gb.T @ (M @ self.Gbar_dot(q, qdot) + self.coriolis_matrix(q, qdot) @ Gb)
 
     def C_star_times(self, q, qdot, w) -> np.ndarray:
-        """C*(q, q') w without forming C*: Gbar^T (M Gbar' w + C(q, q') Gbar w).
-
-        Two inverse-dynamics calls: with ``u = Gbar w``, ``a = Gbar' w``,
-        ``M a + C(q, v) u = 1/4 (ID(v + u, 2 a) - ID(v - u, -2 a))`` (polarization of the
-        bias term, whose Christoffel form is symmetric in its two velocities).
-        """
+        """C*(q, q') w without forming C*: Gbar^T (M Gbar' w + C(q, q') Gbar w), with two
+        inverse-dynamics calls (``_polarized``)."""
         if self.drop_coriolis:
             return np.zeros(self.nz)
-        self._set_q(q)
+        q = self._set_q(q)
         qdot = np.asarray(qdot, dtype=float)
         w = self._check_z(w, "w")
         Gb = self.Gbar(q)
-        u = Gb @ w
-        a2 = 2.0 * self._Gbar_dot_times(q, qdot, w)
-        return 0.25 * (Gb.T @ (self._inverse_dynamics(qdot + u, a2)
-                               - self._inverse_dynamics(qdot - u, -a2)))
+        return Gb.T @ self._polarized(qdot, Gb @ w, self._Gbar_dot_times(q, qdot, w))
 
     def D_star(self, q) -> np.ndarray:
         """D*(q) = Gbar^T dV/dq = -Gbar^T tau_g (Eq. 7); zero if gravity is dropped."""
@@ -643,12 +634,7 @@ class MobileManipulatorModel:
         if not self.drop_gravity:
             out += self.D_star(q)
         if not self.drop_coriolis:
-            Gb = self.Gbar(q)
-            v = Gb @ self._check_z(z)
-            u = Gb @ self._check_z(w, "w")
-            a2 = 2.0 * self._Gbar_dot_times(q, v, w)
-            out += 0.25 * (Gb.T @ (self._inverse_dynamics(v + u, a2)
-                                   - self._inverse_dynamics(v - u, -a2)))
+            out += self.C_star_times(q, self.Gbar(q) @ self._check_z(z), w)
         return out
 
     def forward_dynamics(self, q, z, tau) -> np.ndarray:
