@@ -47,6 +47,11 @@ def random_states(n_arm, count, seed):
         yield q, z
 
 
+def central_difference(f, q, direction, h):
+    """(f(q + h d) - f(q - h d)) / 2h: the rate of f along the direction d."""
+    return (f(q + h * direction) - f(q - h * direction)) / (2 * h)
+
+
 def rel(a, b):
     return np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)
 
@@ -77,8 +82,7 @@ def test_ee_jacobian_is_derivative_of_position(model):
     q = rng.uniform(-1, 1, 8)
     J = model.ee_jacobian(q)
     h = 1e-6
-    J_fd = np.column_stack([(model.ee_position(q + h * e) - model.ee_position(q - h * e)) / (2 * h)
-                            for e in np.eye(8)])
+    J_fd = np.column_stack([central_difference(model.ee_position, q, e, h) for e in np.eye(8)])
     np.testing.assert_allclose(J, J_fd, atol=1e-9)
     np.testing.assert_allclose(model.J_star(q), J @ gbar(q[2], ROBOT["R"], ROBOT["L"], 3), atol=1e-15)
 
@@ -111,8 +115,7 @@ def test_property1_skew_symmetry(which, model, four):
     m = model if which == "paper" else four
     for q, z in random_states(m.n_arm, 5, seed=3):
         qdot = m.Gbar(q) @ z
-        h = 1e-5
-        Q_dot = (m.Q_star(q + h * qdot) - m.Q_star(q - h * qdot)) / (2 * h)
+        Q_dot = central_difference(m.Q_star, q, qdot, 1e-5)
         C = m.C_star(q, qdot)
         np.testing.assert_allclose(Q_dot, C + C.T, rtol=0, atol=1e-7 * max(1.0, np.abs(Q_dot).max()))
 
@@ -221,8 +224,7 @@ def test_jacobian_time_derivative(which, model, four):
     m = model if which == "paper" else four
     for q, z in random_states(m.n_arm, 4, seed=8):
         qdot = m.Gbar(q) @ z
-        h = 1e-6
-        fd = (m.J_star(q + h * qdot) - m.J_star(q - h * qdot)) / (2 * h)
+        fd = central_difference(m.J_star, q, qdot, 1e-6)
         np.testing.assert_allclose(m.J_star_dot(q, qdot), fd, atol=1e-7 * max(1, np.abs(fd).max()))
 
 
