@@ -181,8 +181,9 @@ def test_integrator_independence_paper_ideal():
 
     The continuous-time sgn(sigma) chatters at the step size, so agreement is to a
     stated tolerance over the first 2 s (the violent 10 ms start included): 2.5e-4 m on
-    xi (0.1 % of the initial 0.33 m error) and 3e-3 of the largest planned velocity on z
-    (RK2's chattering in z reaches 2.2e-3 of it, the RK3 runs 1e-3)."""
+    xi (0.1 % of the initial 0.33 m error) and 2e-3 of the largest planned velocity on z
+    for the third- and fifth-order runs; RK2 chatters more in z (2.2e-3 of it), its own
+    bound is 3e-3."""
     runs = {}
     for name, sim in {"rk2_1ms": {"fixed_step": 1e-3},
                       "rk3_1ms": {"integrator": "runge_kutta3", "fixed_step": 1e-3},
@@ -195,9 +196,9 @@ def test_integrator_independence_paper_ideal():
     diffs = {name: (np.max(np.abs(r.xi - ref.xi)), np.max(np.abs(r.z - ref.z)))
              for name, r in runs.items()}
     print("max |dxi|, max |dz| against rk3 at 0.5 ms:", diffs, "max |z_ref|", scale)
-    for dxi, dz in diffs.values():
+    for name, (dxi, dz) in diffs.items():
         assert dxi < 2.5e-4
-        assert dz < 3e-3 * scale
+        assert dz < (3e-3 if name == "rk2_1ms" else 2e-3) * scale
 
 
 def test_controller_drives_a_user_diagram():
