@@ -28,6 +28,7 @@ from .simulation import (
     build_diagram,
     configure_integrator,
     simulate,
+    simulate_many,
 )
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "list_scenarios",
     "load_scenario",
     "simulate",
+    "simulate_many",
     "BodyOverride",
     "CircularArc",
     "CompositePath",

@@ -1,7 +1,10 @@
 """The closed loop: the controller diagram, the scenario diagram, simulation and results."""
 
 import dataclasses
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -19,7 +22,7 @@ from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
 
 __all__ = ["PathFollowingController", "Result", "build_diagram", "configure_integrator",
-           "simulate"]
+           "simulate", "simulate_many"]
 
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1")
 
@@ -355,6 +358,66 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     if progress is not None:
         progress(scenario.duration, wall)
     return _result(built, context, scenario, wall, watch)
+
+
+def simulate_many(scenarios, duration: float | None = None, processes: int | None = None,
+                  log_rate: float = 200.0) -> list[Result]:
+    """Run several scenarios in parallel processes (a sweep over gains or model errors).
+
+    Each item is what :func:`simulate` takes: a name, a YAML file or a :class:`Scenario`
+    (e.g. ``dataclasses.replace`` of a loaded one).  Every item runs as
+    ``simulate(item, duration, log_rate=log_rate)`` in a worker process, and the results
+    come back in the order of the items.  ``processes`` defaults to the CPUs this process
+    may use (at most one per item); 1 runs the items here, one after the other.  Drake's
+    ``MonteCarloSimulation`` runs serially from Python, hence processes.
+
+    All items are loaded and checked before any run starts.  A run that fails raises its
+    ``ValueError`` (e.g. :class:`SimulationStopped`) with the item's index and name; the
+    runs not yet started are cancelled.  Workers are started by ``spawn``: from a script,
+    call this under ``if __name__ == "__main__":``.
+    """
+    if isinstance(scenarios, (str, os.PathLike, Scenario)):
+        scenarios = [scenarios]
+    loaded = [load_scenario(item) for item in scenarios]
+    if duration is not None and not (np.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be positive, got {duration}")
+    if not (np.isfinite(log_rate) and log_rate > 0):
+        raise ValueError(f"log rate must be positive, got {log_rate}")
+    if processes is None:
+        processes = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+            else (os.cpu_count() or 1)
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise ValueError(f"processes must be a positive integer, got {processes!r}")
+    processes = min(processes, max(len(loaded), 1))
+
+    def failed(k, err):
+        message = f"scenario {k} ('{loaded[k].name}'): {err}"
+        try:
+            return type(err)(message)
+        except Exception:  # noqa: BLE001 - a subclass with another signature
+            return ValueError(message)
+
+    if processes == 1:
+        results = []
+        for k, scenario in enumerate(loaded):
+            try:
+                results.append(simulate(scenario, duration, log_rate=log_rate))
+            except ValueError as err:
+                raise failed(k, err) from None
+        return results
+    with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = [pool.submit(simulate, scenario, duration, log_rate=log_rate)
+                   for scenario in loaded]
+        results = []
+        for k, future in enumerate(futures):
+            try:
+                results.append(future.result())
+            except Exception as err:
+                pool.shutdown(cancel_futures=True)
+                if isinstance(err, ValueError):
+                    raise failed(k, err) from None
+                raise
+    return results
 
 
 def _result(built: _Built, context, scenario, wall, watch) -> Result:

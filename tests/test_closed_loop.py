@@ -16,9 +16,10 @@ from pathfollow_drake import (
     SplinePath,
     load_scenario,
     simulate,
+    simulate_many,
 )
 from pathfollow_drake.planner import desired_profile
-from pathfollow_drake.simulation import _build
+from pathfollow_drake.simulation import SimulationStopped, _build
 
 
 def variant(name="paper", **changes):
@@ -307,3 +308,30 @@ def test_build_diagram_starts_at_the_scenario_state():
     ctrl = diagram.GetSubsystemByName("path_following_controller")
     xi = ctrl.GetOutputPort("xi").Eval(ctrl.GetMyContextFromRoot(simulator.get_context()))
     assert xi[0] > 0
+
+
+def test_simulate_many_equals_serial_runs_in_order():
+    """Runs in worker processes give the same numbers as the same runs here, in the
+    order of the items."""
+    items = ["paper", variant("paper-ideal", gains={"K": [0.0] * 5})]
+    serial = [simulate(item, duration=0.1, log_rate=500.0) for item in items]
+    parallel = simulate_many(items, duration=0.1, processes=2, log_rate=500.0)
+    assert [r.summary["scenario"] for r in parallel] == ["paper", "paper-ideal"]
+    for mine, theirs in zip(serial, parallel):
+        for name in ("t", "q", "z", "e_xi", "tau", "sigma"):
+            np.testing.assert_array_equal(getattr(theirs, name), getattr(mine, name))
+    # the two items differ (K = 10 against K = 0), so the order is checked, not assumed
+    assert not np.allclose(parallel[0].tau, parallel[1].tau)
+
+
+def test_simulate_many_errors_name_the_item():
+    with pytest.raises(ValueError, match="unknown scenario 'no-such-scenario'"):
+        simulate_many(["paper", "no-such-scenario"], duration=0.1)
+    with pytest.raises(ValueError, match="processes must be a positive integer"):
+        simulate_many(["paper"], processes=0)
+    with pytest.raises(ValueError, match="duration must be positive"):
+        simulate_many(["paper"], duration=-1.0)
+    # a run that stops in its worker: the margin of a straight line is 1 < 1.5
+    stopped = variant("paper-ideal", simulation={"min_singularity_margin": 1.5})
+    with pytest.raises(SimulationStopped, match=r"scenario 1 \('paper-ideal'\): singularity"):
+        simulate_many(["paper", stopped], duration=0.1, processes=2)
