@@ -1,9 +1,18 @@
-"""Floor of the Drake-Python cost: four trivial Python LeafSystems wired like the closed
-loop (plant 13 states with its state as a C++ state port, path source 1 state and 4
-outputs, planner 6 inputs, controller 5 states or a 1 kHz discrete update), zero
-numerics, fixed-step RK3 or RK2 at 1 ms as in the benchmark.  Prints the wall time per
-derivative evaluation and for 20 s of simulated time: the floor under any pure-Python
-implementation of these four systems.
+"""Floors under any pure-Python implementation of the closed loop, for 20 s simulated.
+
+- Framework floor (`floor`): four trivial Python LeafSystems wired like the closed loop
+  (plant 13 states with its state as a C++ state port, path source 1 state and 4 outputs,
+  planner 6 inputs, controller 5 states or a 1 kHz discrete update), zero numerics,
+  fixed-step RK3 or RK2 at 1 ms as in the benchmark.
+- Model floor (`model_floor`): the MultibodyPlant calls alone that the loop makes per
+  derivative evaluation, with the SPEC's models (the true robot for the plant, the
+  nominal one for the controller, kinematics shared), at a new configuration each time
+  so that no Drake cache is reused.  Per evaluation of the continuous law: the plant's
+  positions and velocities, its mass matrix, one inverse dynamics and gravity; the
+  end-effector pose and spatial Jacobian (p, p' = J* z, and J*, J*' for Eq. 27); the
+  nominal model's positions, mass matrix, and two velocity settings and inverse dynamics
+  for Chat* z_dyn (polarization).  The sampled law makes the plant's share twice per
+  sample (one RK2 step per sample) and the controller's once.
 
 Run: .venv/bin/python benchmarks/bench_framework_overhead.py
 """
@@ -11,8 +20,12 @@ Run: .venv/bin/python benchmarks/bench_framework_overhead.py
 import time
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import ContinuousStateIndex, DiagramBuilder, LeafSystem
+
+from pathfollow_drake import load_scenario
+from pathfollow_drake.simulation import _models
 
 
 class Trivial(LeafSystem):
@@ -81,6 +94,51 @@ def floor(sample_period, integrator="runge_kutta2", duration=2.0):
     return wall / integrator.get_num_derivative_evaluations(), wall * 20.0 / duration
 
 
+def model_floor(n=4000, scenario="paper"):
+    """Seconds of MultibodyPlant calls alone per derivative evaluation: (plant's share,
+    controller's share).  20 s of the continuous law at RK2 1 ms costs at least
+    40 000 (plant + controller); the sampled law 20 000 (2 plant + controller)."""
+    model, nominal = _models(load_scenario(scenario))
+    rng = np.random.default_rng(0)
+    q0 = np.asarray(load_scenario(scenario).q0, dtype=float)
+    qs = [model.plant_positions(q0 + 0.01 * rng.standard_normal(q0.size)) for _ in range(n)]
+    vs = [0.1 * rng.standard_normal(q0.size) for _ in range(n)]
+    plant, context = model.plant, model._context
+    nplant, ncontext = nominal.plant, nominal._context
+    forces, nforces = MultibodyForces(plant), MultibodyForces(nplant)
+    frame, world, zero3 = model.ee_frame, plant.world_frame(), np.zeros(3)
+    vdot = np.zeros(q0.size)
+
+    def plant_share():
+        for q, v in zip(qs, vs):
+            plant.SetPositions(context, q)
+            plant.SetVelocities(context, v)
+            plant.CalcMassMatrix(context)
+            plant.CalcInverseDynamics(context, vdot, forces)
+            plant.CalcGravityGeneralizedForces(context)
+            frame.CalcPoseInWorld(context)
+            plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame, zero3,
+                                              world, world)
+
+    def controller_share():
+        for q, v in zip(qs, vs):
+            nplant.SetPositions(ncontext, q)
+            nplant.CalcMassMatrix(ncontext)
+            for sign in (1.0, -1.0):
+                nplant.SetVelocities(ncontext, sign * v)
+                nplant.CalcInverseDynamics(ncontext, vdot, nforces)
+
+    shares = []
+    for share in (plant_share, controller_share):
+        best = np.inf
+        for _ in range(3):
+            t0 = time.perf_counter()
+            share()
+            best = min(best, (time.perf_counter() - t0) / n)
+        shares.append(best)
+    return tuple(shares)
+
+
 def main():
     for name, period, integrator in (("continuous", None, "runge_kutta2"),
                                      ("continuous", None, "runge_kutta3"),
@@ -88,6 +146,11 @@ def main():
         per_eval, per_20s = floor(period, integrator)
         print(f"{name:<14} {integrator:<13} {per_eval * 1e6:6.1f} us per derivative "
               f"evaluation; {per_20s:5.2f} s of framework alone for 20 s simulated")
+    plant_s, controller_s = model_floor()
+    print(f"multibody calls: plant {plant_s * 1e6:.1f} us, controller {controller_s * 1e6:.1f} us "
+          f"per evaluation; for 20 s: continuous RK2 1 ms "
+          f"{40000 * (plant_s + controller_s):.2f} s, sampled 1 kHz "
+          f"{20000 * (2 * plant_s + controller_s):.2f} s")
 
 
 if __name__ == "__main__":

@@ -11,11 +11,13 @@ written as JSON.
     .venv/bin/python benchmarks/bench_simulation.py [--duration 20] [--json FILE]
         [--no-reference] [--only NAME] [--sweep]
 
-Each configuration runs `--repeat` times (default 3) and keeps the fastest; the floor of
-four trivial Python systems wired the same way (bench_framework_overhead.py) is measured
-in the same run.  `make bench` runs it with the defaults (about ten minutes).  `--sweep`
-adds the continuous law under other explicit integrators and steps, each against the
-same tight run: the evidence behind the scenario's default integrator.
+Each configuration runs `--repeat` times (default 3) and keeps the fastest.  Two floors
+are measured in the same run (bench_framework_overhead.py): four trivial Python systems
+wired the same way, and the multibody calls alone that the loop makes; their sum bounds
+from below any implementation as four Python systems with MultibodyPlant models.  `make bench` runs it with
+the defaults (about ten minutes).  `--sweep` adds the continuous law under other explicit
+integrators and steps (explicit Euler, RK3), each against the same tight run: the
+evidence behind the scenario's default integrator.
 """
 
 import argparse
@@ -29,14 +31,14 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from pathfollow_drake import load_scenario
+from pathfollow_drake import load_scenario, simulate, simulate_many
 from pathfollow_drake.controller import SlidingModeController
 from pathfollow_drake.path_source import BishopPathSource
 from pathfollow_drake.planner import KinematicPlanner
 from pathfollow_drake.plant import MobileManipulatorPlant
 from pathfollow_drake.simulation import _build, _configure_integrator
 
-from bench_framework_overhead import floor
+from bench_framework_overhead import floor, model_floor
 
 CALLBACKS = {
     "plant.derivatives": (MobileManipulatorPlant, "DoCalcTimeDerivatives"),
@@ -48,6 +50,7 @@ CALLBACKS = {
 }
 TIGHT_STEP = 2.5e-4
 SWEEP = {  # (integrator, fixed step); the scenario's own RK2 at 1 ms is "continuous"
+    "euler_1ms": ("explicit_euler", 1e-3),
     "rk3_1ms": ("runge_kutta3", 1e-3),
     "rk3_1.5ms": ("runge_kutta3", 1.5e-3),
     "rk3_2ms": ("runge_kutta3", 2e-3),
@@ -153,6 +156,24 @@ def configurations(base):
     return {"continuous": base, "sampled_1kHz": sampled}
 
 
+def sweep_throughput(base, runs=4, duration=5.0):
+    """Wall time of `runs` short runs of the scenario, one after the other and with
+    simulate_many on every core (a sweep over the switching gain K)."""
+    items = [dataclasses.replace(base, gains=dataclasses.replace(base.gains, K=[k] * 5))
+             for k in np.linspace(5.0, 20.0, runs)]
+    t0 = time.perf_counter()
+    for item in items:
+        simulate(item, duration)
+    serial = time.perf_counter() - t0
+    processes = len(os.sched_getaffinity(0))
+    t0 = time.perf_counter()
+    simulate_many(items, duration, processes=processes)
+    parallel = time.perf_counter() - t0
+    return {"runs": runs, "duration_s": duration, "processes": processes,
+            "serial_wall_s": serial, "parallel_wall_s": parallel,
+            "speedup": serial / parallel}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0)
@@ -188,6 +209,11 @@ def main():
     floors = {"continuous": floor(None, base.simulation.integrator)[1],
               "sampled_1kHz": floor(1e-3, base.simulation.integrator)[1]}
     results["framework_floor_s"] = floors
+    # the multibody calls alone: per evaluation (continuous), per sample (two plant
+    # evaluations and one controller sample); scaled to the configuration's evaluations below
+    plant_s, controller_s = model_floor()
+    results["model_floor_us"] = {"plant_per_evaluation": 1e6 * plant_s,
+                                 "controller_per_evaluation": 1e6 * controller_s}
     tight = {}
     for name, scenario in runs.items():
         repeats = [run(scenario, args.duration) for _ in range(max(args.repeat, 1))]
@@ -195,6 +221,10 @@ def main():
         results[name]["wall_time_all_runs_s"] = [r["wall_time_s"] for r, _ in repeats]
         if name in floors:
             results[name]["framework_floor_s"] = floors[name]
+            evals = results[name]["derivative_evaluations"] * 20.0 / args.duration
+            model_s = evals * plant_s + (evals if name == "continuous" else evals / 2) * controller_s
+            results[name]["model_floor_s"] = model_s
+            results[name]["floor_s"] = floors[name] + model_s
         if args.no_reference:
             continue
         key = scenario.controller.sample_rate
@@ -202,6 +232,8 @@ def main():
             tight_scenario = with_integrator(scenario, "runge_kutta5", TIGHT_STEP)
             tight[key] = run(tight_scenario, args.duration, timed=False)[1]
         compare(results[name], trace, tight[key], args.duration)
+    if not args.only:
+        results["sweep_throughput"] = sweep_throughput(base)
     print(f"{'configuration':<22} {'integrator':<18} {'wall s':>7} {'x real':>7} "
           f"{'evals':>7} {'us/eval':>8} {'final vs tight':>15} {'last 10 s':>10} "
           f"{'sigma chatter':>13}")
@@ -215,8 +247,18 @@ def main():
               f"{'' if diff is None else f'{diff:.1e}':>15} "
               f"{'' if window is None else f'{window:.1e}':>10} "
               f"{r.get('sigma_chatter_rms_last_5s', float('nan')):>13.1e}")
-    print(f"\nframework floor for {args.duration:g} s (four trivial Python systems): "
-          + ", ".join(f"{k} {v * args.duration / 20.0:.2f} s" for k, v in floors.items()))
+    print("\nfloors for 20 s simulated (four trivial Python systems; the multibody calls "
+          "alone; their sum):")
+    for name in floors:
+        if name in results and "floor_s" in results[name]:
+            r = results[name]
+            print(f"  {name:<14} framework {r['framework_floor_s']:.2f} s + model "
+                  f"{r['model_floor_s']:.2f} s = {r['floor_s']:.2f} s")
+    if "sweep_throughput" in results:
+        st = results["sweep_throughput"]
+        print(f"\nsweep of {st['runs']} runs of {st['duration_s']:g} s: one after the other "
+              f"{st['serial_wall_s']:.1f} s, simulate_many on {st['processes']} processes "
+              f"{st['parallel_wall_s']:.1f} s ({st['speedup']:.2f}x)")
     print("\ninclusive time per call (us):")
     for cb in CALLBACKS:
         row = [results[n]["callbacks_us_per_call"].get(cb) for n in names]
