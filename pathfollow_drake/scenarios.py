@@ -117,8 +117,10 @@ class SimulationConfig:
       integrator with an error estimate, e.g. runge_kutta3; ``sgn`` makes error control
       crawl).  Default: RK2 at 1 ms, two derivative evaluations a step.  The stiff
       wheel loop (eigenvalues of ``Q*^-1 Kd`` up to about 1200/s with the paper's gains)
-      bounds explicit steps: RK2 is stable below 2 / 1200 s, RK3 below 2.5 / 1200 s.
-      ``benchmarks/bench_simulation.py --sweep`` compares RK3 at 1, 1.5 and 2 ms.
+      bounds explicit steps: RK2 and explicit Euler are stable below 2 / 1200 s, RK3
+      below 2.5 / 1200 s.  explicit_euler at 1 ms takes half the evaluations, with more
+      chattering; ``benchmarks/bench_simulation.py --sweep`` compares it and RK3 at 1,
+      1.5 and 2 ms with the default.
     - ``min_singularity_margin``: stop when ``1 - k1 d2 - k2 d3`` falls below it;
       ``min_sigma_L``: stop when the smallest singular value of L falls below it.
     """
