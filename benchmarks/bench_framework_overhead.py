@@ -97,7 +97,7 @@ def floor(sample_period, integrator="runge_kutta2", duration=2.0):
 def model_floor(n=4000, scenario="paper"):
     """Seconds of MultibodyPlant calls alone per derivative evaluation: (plant's share,
     controller's share).  20 s of the continuous law at RK2 1 ms costs at least
-    40 000 (plant + controller); the sampled law 20 000 (2 plant + controller)."""
+    40 000 x (plant + controller); the sampled law 20 000 x (2 plant + controller)."""
     model, nominal = _models(load_scenario(scenario))
     rng = np.random.default_rng(0)
     q0 = np.asarray(load_scenario(scenario).q0, dtype=float)

@@ -13,11 +13,11 @@ written as JSON.
 
 Each configuration runs `--repeat` times (default 3) and keeps the fastest.  Two floors
 are measured in the same run (bench_framework_overhead.py): four trivial Python systems
-wired the same way, and the multibody calls alone that the loop makes; their sum bounds
-from below any implementation as four Python systems with MultibodyPlant models.  `make bench` runs it with
-the defaults (about ten minutes).  `--sweep` adds the continuous law under other explicit
-integrators and steps (explicit Euler, RK3), each against the same tight run: the
-evidence behind the scenario's default integrator.
+wired the same way, and the multibody calls alone that the loop makes.  Their sum bounds
+from below any implementation as four Python systems with MultibodyPlant models.  `make
+bench` runs it with the defaults (about ten minutes).  `--sweep` adds the continuous law
+under other explicit integrators and steps (explicit Euler, RK3), each against the same
+tight run: the evidence behind the scenario's default integrator.
 """
 
 import argparse
@@ -222,7 +222,8 @@ def main():
         if name in floors:
             results[name]["framework_floor_s"] = floors[name]
             evals = results[name]["derivative_evaluations"] * 20.0 / args.duration
-            model_s = evals * plant_s + (evals if name == "continuous" else evals / 2) * controller_s
+            law_evals = evals if name == "continuous" else evals / 2  # one law per sample
+            model_s = evals * plant_s + law_evals * controller_s
             results[name]["model_floor_s"] = model_s
             results[name]["floor_s"] = floors[name] + model_s
         if args.no_reference:

@@ -320,7 +320,8 @@ def test_simulate_many_equals_serial_runs_in_order():
     for mine, theirs in zip(serial, parallel):
         for name in ("t", "q", "z", "e_xi", "tau", "sigma"):
             np.testing.assert_array_equal(getattr(theirs, name), getattr(mine, name))
-    # the two items differ (K = 10 against K = 0), so the order is checked, not assumed
+    # the items differ (model errors and K = 10 against the exact model and K = 0), so
+    # the order is checked, not assumed
     assert not np.allclose(parallel[0].tau, parallel[1].tau)
 
 
