@@ -3,6 +3,7 @@
 import dataclasses
 import multiprocessing
 import os
+import pickle
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -361,13 +362,14 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
 
 
 def simulate_many(scenarios, duration: float | None = None, processes: int | None = None,
-                  log_rate: float = 200.0) -> list[Result]:
+                  log_rate: float = 200.0, path: Path | None = None) -> list[Result]:
     """Run several scenarios in parallel processes (a sweep over gains or model errors).
 
     Each item is what :func:`simulate` takes: a name, a YAML file or a :class:`Scenario`
     (e.g. ``dataclasses.replace`` of a loaded one).  Every item runs as
-    ``simulate(item, duration, log_rate=log_rate)`` in a worker process, and the results
-    come back in the order of the items.  ``processes`` defaults to the CPUs this process
+    ``simulate(item, duration, log_rate=log_rate, path=path)`` in a worker process, and
+    the results come back in the order of the items.  A ``path`` goes to the workers by
+    pickle: a ``ParametricCurve`` of a lambda cannot, and needs ``processes=1``.  ``processes`` defaults to the CPUs this process
     may use (at most one per item); 1 runs the items here, one after the other.  Drake's
     ``MonteCarloSimulation`` runs serially from Python, hence processes.
 
@@ -389,6 +391,14 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise ValueError(f"processes must be a positive integer, got {processes!r}")
     processes = min(processes, max(len(loaded), 1))
+    if path is not None and not isinstance(path, Path):
+        raise ValueError("path must be a pathfollow_drake.paths.Path")
+    if path is not None and processes > 1:
+        try:
+            pickle.dumps(path)
+        except Exception as err:  # noqa: BLE001 - pickle raises several kinds
+            raise ValueError(f"the path cannot be sent to worker processes ({err}); "
+                             "use processes=1") from None
 
     def failed(k, err):
         message = f"scenario {k} ('{loaded[k].name}'): {err}"
@@ -401,12 +411,12 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
         results = []
         for k, scenario in enumerate(loaded):
             try:
-                results.append(simulate(scenario, duration, log_rate=log_rate))
+                results.append(simulate(scenario, duration, log_rate=log_rate, path=path))
             except ValueError as err:
                 raise failed(k, err) from None
         return results
     with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(simulate, scenario, duration, log_rate=log_rate)
+        futures = [pool.submit(simulate, scenario, duration, log_rate=log_rate, path=path)
                    for scenario in loaded]
         results = []
         for k, future in enumerate(futures):

@@ -12,6 +12,7 @@ from pathfollow_drake import (
     Helix,
     MobileManipulatorModel,
     MobileManipulatorPlant,
+    ParametricCurve,
     PathFollowingController,
     SplinePath,
     load_scenario,
@@ -323,6 +324,20 @@ def test_simulate_many_equals_serial_runs_in_order():
     # the items differ (model errors and K = 10 against the exact model and K = 0), so
     # the order is checked, not assumed
     assert not np.allclose(parallel[0].tau, parallel[1].tau)
+
+
+def test_simulate_many_with_a_path_of_your_own():
+    """A spline path goes to the workers by pickle and gives the same run as here."""
+    spline = SplinePath([[0.95, 0.15, 0.45], [1.3, 0.45, 0.5], [1.7, 0.4, 0.6]])
+    item = variant("paper-ideal", gains={"Lambda": [2.0] * 5})
+    mine = simulate(item, duration=0.1, path=spline)
+    theirs = simulate_many([item, item], duration=0.1, processes=2, path=spline)
+    for result in theirs:
+        np.testing.assert_array_equal(result.e_xi, mine.e_xi)
+        np.testing.assert_array_equal(result.tau, mine.tau)
+    curve = ParametricCurve(lambda u: np.array([u, 0.1 * u, 0.2 + 0.0 * u]), (0.0, 2.0))
+    with pytest.raises(ValueError, match="cannot be sent to worker processes"):
+        simulate_many([item, item], duration=0.1, processes=2, path=curve)
 
 
 def test_simulate_many_errors_name_the_item():
