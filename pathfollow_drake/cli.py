@@ -110,6 +110,7 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     params.host = "localhost"
     if args.meshcat:
         meshcat = Meshcat(params)
+        print(f"Meshcat: {meshcat.web_url()}")
     else:
         params.port = 0  # any free port: the viewer is only used for the recording
         drake_log = logging.getLogger("drake")
@@ -119,8 +120,6 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
             meshcat = Meshcat(params)
         finally:
             drake_log.setLevel(level)
-    if args.meshcat:
-        print(f"Meshcat: {meshcat.web_url()}")
     duration = args.duration if args.duration is not None else scenario.duration
     progress = _progress(duration) if sys.stdout.isatty() else None
     result = simulate(scenario, duration=args.duration, meshcat=meshcat,
