@@ -30,12 +30,13 @@ Modules: :mod:`.frame` (the frame, the base class and the projection),
 """
 
 from .closed_form import CircularArc, Helix, StraightLine
-from .composite import CompositePath
+from .composite import Chain, CompositePath
 from .frame import BishopFrame, Path
 from .sampled import ParametricCurve, SplinePath
 
 __all__ = [
     "BishopFrame",
+    "Chain",
     "CircularArc",
     "CompositePath",
     "Helix",
