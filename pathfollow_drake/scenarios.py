@@ -23,6 +23,7 @@ from . import paths as _paths
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
+    "ChainPiece",
     "ControllerConfig",
     "DesiredConfig",
     "GainsConfig",
@@ -39,13 +40,30 @@ _NAMED = FilePath(__file__).with_name("scenarios.yaml")
 
 
 @dataclass
+class ChainPiece:
+    """One piece of a Chain path, in the frame at the end of the previous piece:
+    ``{type: Line, length}``, ``{type: Arc, radius, angle, turn}`` or ``{type: Helix,
+    radius, pitch, turns, turn}``; ``turn`` is left, right, up, down or an angle about
+    the tangent (see :class:`~pathfollow_drake.paths.Chain`)."""
+
+    type: str = "Line"
+    length: float | None = None
+    radius: float | None = None
+    angle: float | None = None
+    turn: float | str | None = None
+    pitch: float | None = None
+    turns: float | None = None
+
+
+@dataclass
 class PathConfig:
     """The desired path.
 
     ``type`` is one of StraightLine (r0, direction[, length]), CircularArc (center,
     radius, normal, start_angle, sweep), Helix (center, radius, pitch, turns[, axis,
-    start_angle]) or SplinePath (waypoints[, bc_type]); ``normal_angle`` rotates the
-    initial Bishop normal.  Default: the paper's line, Eq. 54.
+    start_angle]), SplinePath (waypoints[, bc_type]) or Chain (start, heading, pieces: a
+    list of :class:`ChainPiece`); ``normal_angle`` rotates the initial Bishop normal.
+    Default: the paper's line, Eq. 54.
     """
 
     type: str = "StraightLine"
@@ -63,6 +81,9 @@ class PathConfig:
     waypoints: list[list[float]] | None = None
     bc_type: str | None = None
     normal_angle: float = 0.0
+    start: list[float] | None = None
+    heading: list[float] | None = None
+    pieces: list[ChainPiece] | None = None
 
 
 @dataclass
@@ -206,12 +227,14 @@ _PATH_FIELDS = {
     "CircularArc": ("center", "radius", "normal", "start_angle", "sweep"),
     "Helix": ("center", "radius", "pitch", "turns", "axis", "start_angle"),
     "SplinePath": ("waypoints", "bc_type"),
+    "Chain": ("start", "heading", "pieces"),
 }
 _REQUIRED = {
     "StraightLine": ("r0", "direction"),
     "CircularArc": ("center", "radius"),
     "Helix": ("center", "radius", "pitch", "turns"),
     "SplinePath": ("waypoints",),
+    "Chain": ("start", "heading", "pieces"),
 }
 
 
@@ -227,4 +250,7 @@ def make_path(config: PathConfig) -> _paths.Path:
     missing = [n for n in _REQUIRED[config.type] if n not in kwargs]
     if missing:
         raise ValueError(f"path {config.type} needs {', '.join(missing)}")
+    if config.type == "Chain":  # pieces as dicts of the fields given
+        kwargs["pieces"] = [{k: v for k, v in vars(piece).items() if v is not None}
+                            for piece in config.pieces]
     return getattr(_paths, config.type)(normal_angle=config.normal_angle, **kwargs)

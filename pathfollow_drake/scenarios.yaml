@@ -21,3 +21,19 @@ paper-ideal:
   <<: *paper
   name: paper-ideal
   nominal: {}                            # the exact model in the controller
+
+# A line, a quarter arc to the left tangent to it, another line: the classic test path
+# of path following, for the package's robot from the paper's start (Eq. 53), with the
+# exact model in the controller.  The first line runs along +X at the end-effector's
+# height, 6 cm to its right.
+line-arc-line:
+  name: line-arc-line
+  duration: 14.0
+  path:
+    type: Chain
+    start: [0.85, 0.15, 0.45]
+    heading: [1.0, 0.0, 0.0]
+    pieces:
+      - {type: Line, length: 0.2}
+      - {type: Arc, radius: 0.3, angle: 1.5707963267948966, turn: left}
+      - {type: Line, length: 0.4}

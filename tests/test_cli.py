@@ -103,6 +103,9 @@ def bad_yaml(tmp_path, text, name="bad.yaml"):
         (lambda tmp: ["--scenario", bad_yaml(tmp, "gains: {Kk: [100, -1, 100]}\n")],
          "Kk must be symmetric with positive"),
         (lambda tmp: ["--scenario", str(tmp / "missing.yaml")], "not found"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "path: {type: Chain, start: [1, 0, 0.4], "
+                      "heading: [1, 0, 0], pieces: [{type: Arc, radius: 0, angle: 1}]}\n")],
+         "chain piece 0 (Arc): radius must be positive"),
         (lambda tmp: ["--out", str(Path(bad_yaml(tmp, "x", "a_file")) / "sub")], "cannot write"),
     ],
 )

@@ -1,6 +1,7 @@
 """The controller systems in closed loop, and the paper's simulation study."""
 
 import dataclasses
+from pathlib import Path as FilePath
 
 import numpy as np
 import pytest
@@ -351,3 +352,27 @@ def test_simulate_many_errors_name_the_item():
     stopped = variant("paper-ideal", simulation={"min_singularity_margin": 1.5})
     with pytest.raises(SimulationStopped, match=r"scenario 1 \('paper-ideal'\): singularity"):
         simulate_many(["paper", stopped], duration=0.1, processes=2)
+
+
+def test_line_arc_line_from_yaml_converges(tmp_path):
+    """The named chain scenario, written out as a YAML file and run from it, through the
+    arc: after the 1 s transient the end-effector stays within 5 mm of the path (its
+    distance to the closest point, by global projection of the logged positions)."""
+    from pydrake.common.yaml import yaml_dump, yaml_load
+
+    from pathfollow_drake.paths import Chain
+
+    named = FilePath(__file__).parents[1] / "pathfollow_drake" / "scenarios.yaml"
+    file = tmp_path / "line_arc_line.yaml"
+    file.write_text(yaml_dump(yaml_load(filename=str(named))["line-arc-line"]))
+    r = simulate(str(file), duration=7.0, log_rate=50.0)
+    assert r.summary["scenario"] == "line-arc-line"
+    assert isinstance(r.path, Chain) and len(r.path.pieces) == 3
+    arc_end = 0.2 + 0.3 * np.pi / 2
+    assert r.xi[-1, 0] > arc_end + 0.05  # through the arc and onto the last line
+    after = r.t >= 1.0
+    distance = [np.linalg.norm(p - r.path.frame(r.path.project(p)).r) for p in r.p[after]]
+    print("line-arc-line: max distance after 1 s", max(distance), "e_xi", r.e_xi[-1])
+    assert max(distance) < 5e-3
+    assert np.linalg.norm(r.e_xi[-1]) < 5e-3
+    assert r.summary["max_abs_d1"] < 1e-5

@@ -9,7 +9,7 @@ from pathfollow_drake.simulation import _models
 
 
 def test_named_scenarios():
-    assert list_scenarios() == ["paper", "paper-ideal"]
+    assert list_scenarios() == ["paper", "paper-ideal", "line-arc-line"]
 
 
 def test_paper_scenario_is_the_papers_study():
@@ -66,3 +66,58 @@ def test_yaml_errors(tmp_path):
 
 def test_model_default_is_models_folder():
     assert MobileManipulatorModel().model_file.parent.name == "models"
+
+
+def test_line_arc_line_scenario_is_a_chain():
+    """The named chain: a 0.2 m line along +X, a quarter circle of 0.3 m to the left, a
+    0.4 m line along +Y, checked against the corners worked out by hand."""
+    from pathfollow_drake.paths import Chain
+
+    s = load_scenario("line-arc-line")
+    path = make_path(s.path)
+    assert isinstance(path, Chain)
+    assert path.length == pytest.approx(0.2 + 0.3 * np.pi / 2 + 0.4, abs=1e-12)
+    np.testing.assert_allclose(path.frame(0.2).r, [1.05, 0.15, 0.45], atol=1e-12)
+    arc_end = path.frame(0.2 + 0.3 * np.pi / 2)
+    np.testing.assert_allclose(arc_end.r, [1.35, 0.45, 0.45], atol=1e-12)
+    np.testing.assert_allclose(arc_end.T, [0, 1, 0], atol=1e-12)
+    np.testing.assert_allclose(path.frame(path.length).r, [1.35, 0.85, 0.45], atol=1e-12)
+    assert s.q0 == load_scenario("paper").q0 and s.nominal.overrides == []
+
+
+def test_chain_from_yaml_file(tmp_path):
+    file = tmp_path / "lane_change.yaml"
+    file.write_text(
+        "path:\n"
+        "  type: Chain\n"
+        "  start: [1.0, 0.0, 0.4]\n"
+        "  heading: [1, 0, 0]\n"
+        "  normal_angle: 0.2\n"
+        "  pieces:\n"
+        "    - {type: Line, length: 0.5}\n"
+        "    - {type: Arc, radius: 0.4, angle: 0.5, turn: left}\n"
+        "    - {type: Arc, radius: 0.4, angle: 0.5, turn: 1.5707963267948966}\n"
+        "    - {type: Helix, radius: 0.2, pitch: 0.1, turns: 0.5, turn: down}\n")
+    path = make_path(load_scenario(str(file)).path)
+    assert len(path.pieces) == 4 and path.normal_angle == 0.2
+    # a lane change (left, then right = pi/2): after the two arcs the heading is +X again
+    f = path.frame(0.5 + 2 * 0.4 * 0.5)
+    np.testing.assert_allclose(f.T, [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(f.r, [1.5 + 2 * 0.4 * np.sin(0.5), 2 * 0.4 * (1 - np.cos(0.5)), 0.4],
+                               atol=1e-12)
+
+
+@pytest.mark.parametrize("pieces, message", [
+    ("[{type: Arc, radius: -1, angle: 1}]", r"chain piece 0 \(Arc\): radius must be positive"),
+    ("[{type: Line, length: 1}, {type: Spiral, length: 1}]", "chain piece 1: unknown type"),
+    ("[{type: Line, length: 1, angle: 2}]", r"chain piece 0 \(Line\) has no field angle"),
+    ("[{type: Arc, radius: 1, angle: 1, turn: sideways}]", "turn must be left, right, up, down"),
+])
+def test_chain_yaml_errors(tmp_path, pieces, message):
+    file = tmp_path / "bad_chain.yaml"
+    file.write_text(f"path: {{type: Chain, start: [0, 0, 0.4], heading: [1, 0, 0], "
+                    f"pieces: {pieces}}}\n")
+    with pytest.raises(ValueError, match=message):
+        make_path(load_scenario(str(file)).path)
+    with pytest.raises(ValueError, match="Chain needs start, heading, pieces"):
+        make_path(PathConfig(type="Chain"))
