@@ -58,9 +58,21 @@ def path_coordinates(frame: BishopFrame, p) -> tuple[np.ndarray, float]:
     return d, 1.0 - float(frame.k1) * float(d[1]) - float(frame.k2) * float(d[2])
 
 
-def s_rate(frame: BishopFrame, margin: float, p_dot) -> float:
-    """``s' = -T^T p' / (k1 d2 + k2 d3 - 1)`` (Eq. 20)."""
-    return float(frame.T @ p_dot) / margin
+def s_rate(frame: BishopFrame, margin: float, p_dot, d1: float = 0.0,
+           gamma: float = 0.0) -> float:
+    """``s' = -T^T p' / (k1 d2 + k2 d3 - 1)`` (Eq. 20), stabilised by ``gamma``.
+
+    .. math:: \\dot s = (T^T \\dot p + \\gamma d_1) / (1 - k_1 d_2 - k_2 d_3)
+
+    With ``gamma = 0`` this is Eq. 20.  With ``gamma > 0`` the constraint ``d1 = 0`` of
+    the orthogonal projection (Eq. 16) attracts: its rate ``d1' = T^T p' - margin s'``
+    (Eq. 17 with Eqs. 11a and 18) becomes ``d1' = -gamma d1``, so the integration error
+    of ``s`` decays instead of accumulating.  This is a Baumgarte-type stabilisation of
+    the constraint (J. Baumgarte, "Stabilization of constraints and integrals of motion
+    in dynamical systems", Comput. Methods Appl. Mech. Eng. 1, 1972); on ``d1 = 0`` the
+    rate is exactly Eq. 20, and ``s`` stays a continuous state.
+    """
+    return (float(frame.T @ p_dot) + gamma * d1) / margin
 
 
 def projection_matrix(frame: BishopFrame, margin: float) -> np.ndarray:
@@ -131,18 +143,22 @@ def kinematic_control(model, q, frame: BishopFrame, xi, margin, desired, Kk) -> 
 
 
 def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desired, Kk,
-                           terms: KinematicTerms) -> tuple[np.ndarray, np.ndarray]:
+                           terms: KinematicTerms, gamma: float = 0.0
+                           ) -> tuple[np.ndarray, np.ndarray]:
     """Exact time derivative of ``z_ref`` (Eq. 27) along the motion ``q' = Gbar z``.
 
     ``z_ref' = L'^T y + L^T y'`` with ``y = (L L^T)^{-1} w``,
     ``y' = (L L^T)^{-1} (w' - L' z_ref - L L'^T y)``, ``L' = F' J* + F J*'``, ``s'`` from
-    Eq. 20 and ``d'`` from Eq. 22.  Returns ``(z_ref_dot, xi_dot)``.
+    Eq. 20 (stabilised by ``gamma`` as in :func:`s_rate`, the path source's gain) and
+    ``d'`` from Eq. 22.  Returns ``(z_ref_dot, xi_dot)``.
     """
     desired = np.asarray(desired, dtype=float)
     L, F, Js, y = terms.L, terms.F, terms.J_star, terms.y
     k1, k2 = float(frame.k1), float(frame.k2)
     # (T, N1, N2) . p' in one product: the rows of F are T / margin, N1, N2
     s_dot, n1_dot, n2_dot = (F @ (Js @ z)).tolist()  # s' from Eq. 20
+    if gamma:
+        s_dot += gamma * d1 / margin  # the source's stabilising term (s_rate)
     d2, d3 = float(xi[1]), float(xi[2])
     d2_dot = n1_dot - k1 * s_dot * d1  # Eq. 22b (d1 = 0 up to integration error)
     d3_dot = n2_dot - k2 * s_dot * d1  # Eq. 22c

@@ -9,7 +9,11 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Valu
 from .laws import path_coordinates, s_rate
 from .paths import BishopFrame, Path
 
-__all__ = ["BishopPathSource", "FRAME_SIZE", "frame_from_vector", "frame_to_vector"]
+__all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "frame_from_vector",
+           "frame_to_vector"]
+
+#: Default ``gamma`` (1/s) of the stabilised Eq. 20: ``d1`` decays as ``exp(-gamma t)``.
+DEFAULT_PROJECTION_GAIN = 20.0
 
 #: Layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1, k2, dk1/ds, dk2/ds.
 FRAME_SIZE = 16
@@ -39,8 +43,13 @@ class BishopPathSource(LeafSystem):
         - d1
         - singularity_margin
 
-    Continuous state ``s``, integrated with Eq. 20,
-    ``s' = -T^T p' / (k1 d2 + k2 d3 - 1)``, which keeps ``d1 = <T, p - r> = 0``.
+    Continuous state ``s``, integrated with Eq. 20 stabilised (:func:`~.laws.s_rate`),
+
+    .. math:: \\dot s = (T^T \\dot p + \\gamma d_1) / (1 - k_1 d_2 - k_2 d_3),
+
+    which keeps ``d1 = <T, p - r> = 0``: on ``d1 = 0`` it is Eq. 20 exactly, and off it
+    ``d1' = -gamma d1``, a Baumgarte-type stabilisation of the projection constraint
+    (Eq. 16), so the integration error of ``s`` decays instead of growing with time.
     ``s(0)``: the given ``s0``, or, when ``s0`` is None, ``path.project(p(0))`` computed
     when the simulator initializes.
 
@@ -48,13 +57,25 @@ class BishopPathSource(LeafSystem):
     - ``xi``: ``(s, d2, d3)`` (Eq. 23) with ``d = S^T (p - r)`` (Eq. 15);
     - ``d1``: the tangential distance, zero up to integration error;
     - ``singularity_margin``: ``1 - k1 d2 - k2 d3``, which must stay away from 0.
+
+    ``projection_gain`` is ``gamma`` in 1/s (default :data:`DEFAULT_PROJECTION_GAIN`;
+    0 integrates Eq. 20 as the paper writes it).  Keep ``gamma h`` well below 1 for an
+    explicit integrator of step ``h``.
     """
 
-    def __init__(self, path: Path, s0: float | None = None):
+    def __init__(self, path: Path, s0: float | None = None,
+                 projection_gain: float = DEFAULT_PROJECTION_GAIN):
         LeafSystem.__init__(self)
         if not isinstance(path, Path):
             raise ValueError("BishopPathSource needs a pathfollow_drake.paths.Path")
+        try:
+            gain = float(projection_gain)
+        except (TypeError, ValueError):
+            gain = np.nan
+        if not (np.isfinite(gain) and gain >= 0):
+            raise ValueError(f"projection_gain must be >= 0, got {projection_gain}")
         self.path = path
+        self.projection_gain = gain
         self._s0 = s0
         self.DeclareContinuousState(BasicVector([0.0 if s0 is None else float(s0)]))
         self._p = self.DeclareVectorInputPort("ee_position", 3)
@@ -114,6 +135,7 @@ class BishopPathSource(LeafSystem):
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         frame = self._frame_cache.Eval(context)[0]
-        margin = self._relative.Eval(context)[1]
-        s_dot = s_rate(frame, margin, self._pdot.Eval(context))  # Eq. 20
+        d, margin = self._relative.Eval(context)
+        s_dot = s_rate(frame, margin, self._pdot.Eval(context), d1=float(d[0]),
+                       gamma=self.projection_gain)  # Eq. 20, stabilised
         derivatives.get_mutable_vector().SetAtIndex(0, s_dot)

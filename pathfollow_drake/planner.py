@@ -10,7 +10,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from .laws import (as_gain_matrix, kinematic_control, kinematic_control_rate,
                    smallest_singular_value)
-from .path_source import FRAME_SIZE, frame_from_vector
+from .path_source import DEFAULT_PROJECTION_GAIN, FRAME_SIZE, frame_from_vector
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlanner", "desired_profile"]
@@ -86,13 +86,17 @@ class KinematicPlanner(LeafSystem):
     - ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``; ``z_ref_dot`` its exact time
       derivative along the actual motion; ``e_xi = xi - xi_d``; ``sigma_min_L`` the
       smallest singular value of ``L = F J*`` (Eq. 26).
+    - ``projection_gain``: the ``gamma`` of the :class:`BishopPathSource` that feeds it,
+      so that the rate of ``s`` in ``z_ref_dot`` is the source's stabilised Eq. 20.
     """
 
-    def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False):
+    def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False,
+                 projection_gain: float = DEFAULT_PROJECTION_GAIN):
         LeafSystem.__init__(self)
         self.model = model
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
         self.kinematic = bool(kinematic)
+        self.projection_gain = float(projection_gain)
         n_state = model.nq if kinematic else model.nq + model.nz
         self._state = self.DeclareVectorInputPort("state", n_state)
         self._frame = self.DeclareVectorInputPort("frame", FRAME_SIZE)
@@ -128,5 +132,6 @@ class KinematicPlanner(LeafSystem):
         terms = kinematic_control(model, q, frame, xi, margin, desired, self.Kk)  # Eq. 27
         z = terms.z_ref if self.kinematic else x[model.nq:]
         z_ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
-                                              margin, desired, self.Kk, terms)
+                                              margin, desired, self.Kk, terms,
+                                              gamma=self.projection_gain)
         value.set_value((terms, z_ref_dot))

@@ -20,6 +20,7 @@ from pathlib import Path as FilePath
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from . import paths as _paths
+from .path_source import DEFAULT_PROJECTION_GAIN
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
@@ -110,10 +111,13 @@ class GainsConfig:
 @dataclass
 class ControllerConfig:
     """Sliding-mode options: ``boundary_layer`` 0 = the paper's sgn, phi > 0 =
-    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz."""
+    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz.
+    ``projection_gain``: ``gamma`` (1/s) of the path source's stabilised Eq. 20,
+    ``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``; 0 = Eq. 20 as written."""
 
     boundary_layer: float = 0.0
     sample_rate: float = 0.0
+    projection_gain: float = DEFAULT_PROJECTION_GAIN
 
 
 @dataclass

@@ -15,7 +15,7 @@ from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 
 from .controller import SlidingModeController
 from .laws import as_gain_matrix
-from .path_source import BishopPathSource
+from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -58,13 +58,15 @@ class PathFollowingController(Diagram):
 
     Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
     ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
-    ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``) and the
-    sliding-mode options of :class:`SlidingModeController`.
+    ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``), the
+    sliding-mode options of :class:`SlidingModeController` and the ``projection_gain``
+    of :class:`BishopPathSource` (the planner is told the same).
     """
 
     def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
-                 sample_period=None, kinematic=False):
+                 sample_period=None, kinematic=False,
+                 projection_gain=DEFAULT_PROJECTION_GAIN):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -74,11 +76,13 @@ class PathFollowingController(Diagram):
         self.path = path
         self.s0 = float(s0)
         self.desired = desired
-        source = builder.AddNamedSystem("path_source", BishopPathSource(path, s0=s0))
+        source = builder.AddNamedSystem("path_source", BishopPathSource(
+            path, s0=s0, projection_gain=projection_gain))
         profile = builder.AddNamedSystem(
             "desired", TrajectorySource(desired, output_derivative_order=2))
         planner = builder.AddNamedSystem(
-            "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic))
+            "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic,
+                                        projection_gain=source.projection_gain))
         for name in ("frame", "xi", "d1", "singularity_margin"):
             builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
         builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
@@ -188,6 +192,9 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
             raise ValueError(f"simulation.{name} must be positive")
     if scenario.controller.sample_rate < 0:
         raise ValueError("controller.sample_rate must be >= 0")
+    if not (np.isfinite(scenario.controller.projection_gain)
+            and scenario.controller.projection_gain >= 0):
+        raise ValueError("controller.projection_gain must be >= 0")
 
 
 def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0):
@@ -211,7 +218,8 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     controller = builder.AddSystem(PathFollowingController(
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
-        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic))
+        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic,
+        projection_gain=scenario.controller.projection_gain))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))

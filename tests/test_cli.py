@@ -106,6 +106,8 @@ def bad_yaml(tmp_path, text, name="bad.yaml"):
         (lambda tmp: ["--scenario", bad_yaml(tmp, "path: {type: Chain, start: [1, 0, 0.4], "
                       "heading: [1, 0, 0], pieces: [{type: Arc, radius: 0, angle: 1}]}\n")],
          "chain piece 0 (Arc): radius must be positive"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "controller: {projection_gain: -1}\n")],
+         "controller.projection_gain must be >= 0"),
         (lambda tmp: ["--out", str(Path(bad_yaml(tmp, "x", "a_file")) / "sub")], "cannot write"),
     ],
 )

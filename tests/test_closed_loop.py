@@ -376,3 +376,57 @@ def test_line_arc_line_from_yaml_converges(tmp_path):
     assert max(distance) < 5e-3
     assert np.linalg.norm(r.e_xi[-1]) < 5e-3
     assert r.summary["max_abs_d1"] < 1e-5
+
+
+def test_z_ref_dot_is_exact_off_the_projection():
+    """With s moved 5 mm off the foot of the projection (d1 = -5 mm), the stabilised
+    s' = (T^T p' + gamma d1) / margin differs from Eq. 20 by 0.1 m/s, and z_ref_dot is
+    still a central difference of z_ref along the motion."""
+    scenario = variant("paper", simulation={"fixed_step": 1e-3})
+    built = _build(scenario)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0)
+    simulator.get_mutable_integrator().set_fixed_step_mode(True)
+    simulator.get_mutable_integrator().set_maximum_step_size(1e-3)
+    simulator.AdvanceTo(0.2)
+    source = built.controller.path_source
+    source_context = source.GetMyMutableContextFromRoot(context)
+    s = source_context.get_continuous_state_vector()[0]
+    source_context.SetContinuousState([s + 0.005])
+    ctrl_context = built.controller.GetMyContextFromRoot(context)
+    d1 = built.controller.GetOutputPort("d1").Eval(ctrl_context)[0]
+    assert d1 == pytest.approx(-0.005, abs=1e-6)
+    assert source.projection_gain * abs(d1) == pytest.approx(0.1, rel=1e-3)
+    x = context.get_continuous_state_vector().CopyToVector()
+    xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
+    expected = built.controller.GetOutputPort("z_ref_dot").Eval(ctrl_context).copy()
+    h = 1e-6
+    values = []
+    for sign in (1.0, -1.0):
+        probe = built.diagram.CreateDefaultContext()
+        probe.SetTime(context.get_time() + sign * h)
+        probe.SetContinuousState(x + sign * h * xdot)
+        values.append(built.controller.GetOutputPort("z_ref").Eval(
+            built.controller.GetMyContextFromRoot(probe)).copy())
+    fd = (values[0] - values[1]) / (2 * h)
+    np.testing.assert_allclose(expected, fd, rtol=0, atol=1e-6 * np.linalg.norm(expected))
+
+
+@pytest.mark.slow
+def test_stabilised_projection_keeps_the_papers_results():
+    """20 s of `paper` with Eq. 20 as written and stabilised: d1 drifts past 1e-6 m
+    without, stays below 1e-8 m over the last 10 s with; the summary results and
+    e_xi over the last 10 s move by less than 1e-6."""
+    written = simulate(variant("paper", controller={"projection_gain": 0.0}))
+    stabilised = simulate("paper")
+    late = written.t >= 10.0
+    print("paper max |d1| over the last 10 s: Eq. 20", np.abs(written.d1[late]).max(),
+          "stabilised", np.abs(stabilised.d1[late]).max())
+    assert np.abs(written.d1[-1]) > 1e-6
+    assert np.abs(stabilised.d1[late]).max() < 1e-8
+    for name in ("s0", "final_e_xi", "final_e_z_norm", "max_abs_tau", "min_singularity_margin",
+                 "min_sigma_L"):
+        np.testing.assert_allclose(stabilised.summary[name], written.summary[name], rtol=0,
+                                   atol=1e-6, err_msg=name)
+    np.testing.assert_allclose(stabilised.e_xi[late], written.e_xi[late], rtol=0, atol=1e-6)

@@ -1,5 +1,7 @@
 """The four LeafSystems one at a time: ports, hand values and exact identities."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -203,3 +205,75 @@ def test_sliding_mode_law_against_the_matrix_form():
         np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(sig, sigma, rtol=0, atol=1e-15)
         np.testing.assert_allclose(e_z, z - z_ref, rtol=0, atol=1e-15)
+
+
+def test_path_source_stabilised_rate_and_d1_decay_rate():
+    """s' = (T^T p' + gamma d1) / margin off the constraint; along that motion
+    d1' = -gamma d1 (central difference of d1 = <T(s), p - r(s)>); gamma = 0 is Eq. 20."""
+    arc = CircularArc([0.0, 0.0, 0.3], 0.5, sweep=np.pi)
+    f = arc.frame(0.4)
+    inward = -(f.r - np.array([0.0, 0.0, 0.3])) / 0.5
+    p = f.r + 0.1 * inward + 0.05 * np.array([0, 0, 1.0]) + 0.02 * f.T  # d1 = 0.02
+    p_dot = np.array([0.3, -0.2, 0.1])
+    margin = 1 - 0.1 / 0.5
+    for gamma in (0.0, 20.0, 150.0):
+        source = BishopPathSource(arc, s0=0.4, projection_gain=gamma)
+        context = source.CreateDefaultContext()
+        source.GetInputPort("ee_position").FixValue(context, p)
+        source.GetInputPort("ee_velocity").FixValue(context, p_dot)
+        d1 = source.GetOutputPort("d1").Eval(context)[0]
+        assert d1 == pytest.approx(0.02, rel=1e-12)
+        # d1 moves the foot of the normal plane, not the margin: k1 d2 + k2 d3 as before
+        assert source.GetOutputPort("singularity_margin").Eval(context)[0] == pytest.approx(margin)
+        s_dot = source.EvalTimeDerivatives(context).CopyToVector()[0]
+        assert s_dot == pytest.approx((f.T @ p_dot + gamma * 0.02) / margin, rel=1e-13)
+        h = 1e-6
+        d1_at = [arc.frame(0.4 + k * h * s_dot).T @ (p + k * h * p_dot - arc.frame(0.4 + k * h * s_dot).r)
+                 for k in (1, -1)]
+        assert (d1_at[0] - d1_at[1]) / (2 * h) == pytest.approx(-gamma * d1, abs=1e-7)
+    with pytest.raises(ValueError, match="projection_gain must be >= 0"):
+        BishopPathSource(arc, projection_gain=-1.0)
+
+
+def test_path_source_d1_decays_exponentially():
+    """A still end-effector 3 cm ahead of s on a line: d1(t) = d1(0) exp(-gamma t)."""
+    from pydrake.systems.analysis import Simulator
+
+    line = StraightLine([1, 0.1, 0.15], [1, 1, 0.05])
+    p = line.frame(0.5).r + 0.1 * line.frame(0.5).N1
+    source = BishopPathSource(line, s0=0.47, projection_gain=20.0)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    source.GetInputPort("ee_position").FixValue(context, p)
+    source.GetInputPort("ee_velocity").FixValue(context, np.zeros(3))
+    simulator.get_mutable_integrator().set_target_accuracy(1e-12)
+    for t in (0.01, 0.05, 0.2, 0.5):
+        simulator.AdvanceTo(t)
+        d1 = source.GetOutputPort("d1").Eval(context)[0]
+        assert d1 == pytest.approx(0.03 * np.exp(-20.0 * t), rel=1e-6, abs=1e-11)
+
+
+@pytest.mark.parametrize("integrator, step", [("runge_kutta3", 3e-3), ("runge_kutta5", 1e-2)])
+def test_stabilised_projection_does_not_drift(integrator, step):
+    """The paper's start on the velocity-controlled robot, integrated with a coarse step:
+    Eq. 20 as written keeps the error the violent first 0.1 s puts into d1 (above
+    1e-5 m) for good; stabilised, |d1| is below 1e-8 m after the first second."""
+    from pathfollow_drake import load_scenario, simulate
+
+    runs = {}
+    for gamma in (0.0, None):
+        scenario = load_scenario("paper")
+        controller = scenario.controller if gamma is None else \
+            dataclasses.replace(scenario.controller, projection_gain=gamma)
+        scenario = dataclasses.replace(scenario, controller=controller, simulation=dataclasses.replace(
+            scenario.simulation, plant="kinematic", integrator=integrator, fixed_step=step))
+        runs[gamma] = simulate(scenario, duration=3.0, log_rate=100.0)
+    today, stabilised = runs[0.0], runs[None]
+    late = today.t >= 1.0
+    print(integrator, step, "max |d1| after 1 s: Eq. 20", np.abs(today.d1[late]).max(),
+          "stabilised", np.abs(stabilised.d1[late]).max())
+    assert np.abs(today.d1[late]).min() > 1e-5
+    assert np.abs(stabilised.d1[late]).max() < 1e-8
+    # both converge to the path; the stabilised s is the true foot of the projection
+    for r in runs.values():
+        assert np.linalg.norm(r.e_xi[-1]) < 1e-6
