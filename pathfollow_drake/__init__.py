@@ -8,6 +8,7 @@ equation numbers in the code (Eq. N) refer to that paper.
 
 from .paths import (
     BishopFrame,
+    Chain,
     CircularArc,
     CompositePath,
     Helix,
@@ -47,6 +48,7 @@ __all__ = [
     "simulate",
     "simulate_many",
     "BodyOverride",
+    "Chain",
     "CircularArc",
     "CompositePath",
     "Helix",
