@@ -58,9 +58,10 @@ class BishopPathSource(LeafSystem):
     - ``d1``: the tangential distance, zero up to integration error;
     - ``singularity_margin``: ``1 - k1 d2 - k2 d3``, which must stay away from 0.
 
-    ``projection_gain`` is ``gamma`` in 1/s (default :data:`DEFAULT_PROJECTION_GAIN`;
-    0 integrates Eq. 20 as the paper writes it).  Keep ``gamma h`` well below 1 for an
-    explicit integrator of step ``h``.
+    ``projection_gain`` is ``gamma`` in 1/s (default :data:`DEFAULT_PROJECTION_GAIN`,
+    20/s, a 50 ms time constant; 0 integrates Eq. 20 as the paper writes it).  Keep
+    ``gamma h`` well below 1 for an explicit integrator of step ``h``.  What remains of
+    ``d1`` is the integrator's own error, bounded and of its order in the step.
     """
 
     def __init__(self, path: Path, s0: float | None = None,
