@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from .laws import as_gain_matrix, sliding_mode_control
 from .robot import MobileManipulatorModel
@@ -50,6 +50,15 @@ class SlidingModeController(LeafSystem):
         ``control`` follows its inputs.  A period ``T > 0``: the law is evaluated every
         ``T`` seconds and ``control`` held in between (zero-order hold, as on hardware);
         ``e`` is then integrated by the forward Euler rule ``e += T e_z``.
+
+    Notes
+    -----
+    The gains are numeric parameters of the context (the constructor arguments are
+    their defaults), so a running simulation may change them between steps:
+    ``Kd`` is the whole ``n_z x n_z`` matrix, row-major (``n_z^2`` numbers), ``K`` and
+    ``Lambda`` their diagonals (``n_z`` each), ``boundary_layer`` one number.  Use
+    :meth:`set_gain` (checked like the constructor) or the indices in
+    ``parameter_index``.
     """
 
     def __init__(self, nominal: MobileManipulatorModel, Kd=200.0, K=10.0, Lambda=0.1,
@@ -57,13 +66,15 @@ class SlidingModeController(LeafSystem):
         LeafSystem.__init__(self)
         self.nominal = nominal
         nz = nominal.nz
-        self.Kd = as_gain_matrix(Kd, nz, "Kd")
-        self.K = as_gain_matrix(K, nz, "K", diagonal=True, allow_zero=True)
-        self.Lambda = as_gain_matrix(Lambda, nz, "Lambda", diagonal=True)
-        self._K_diag, self._Lambda_diag = np.diag(self.K).copy(), np.diag(self.Lambda).copy()
-        if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
-            raise ValueError(f"boundary_layer must be >= 0, got {boundary_layer}")
-        self.boundary_layer = float(boundary_layer)
+        self.Kd = self._gain_vector("Kd", Kd).reshape(nz, nz)
+        self.K = np.diag(self._gain_vector("K", K))
+        self.Lambda = np.diag(self._gain_vector("Lambda", Lambda))
+        self.boundary_layer = float(self._gain_vector("boundary_layer", boundary_layer)[0])
+        # the defaults of the context's parameters: Kd (row-major), diag K, diag Lambda, phi
+        self.parameter_index = {
+            name: self.DeclareNumericParameter(BasicVector(self._gain_vector(name, value)))
+            for name, value in (("Kd", self.Kd), ("K", self.K), ("Lambda", self.Lambda),
+                                ("boundary_layer", self.boundary_layer))}
         self._state = self.DeclareVectorInputPort("state", nominal.nq + nominal.nz)
         self._z_ref = self.DeclareVectorInputPort("z_ref", nz)
         self._z_ref_dot = self.DeclareVectorInputPort("z_ref_dot", nz)
@@ -73,7 +84,8 @@ class SlidingModeController(LeafSystem):
             self._law = self.DeclareCacheEntry(
                 "sliding_mode_law",
                 ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_law),
-                {self.all_input_ports_ticket(), self.xc_ticket()},
+                {self.all_input_ports_ticket(), self.xc_ticket(),
+                 self.all_parameters_ticket()},
             )
             self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
                 self._law.Eval(c)[0]), {self._law.ticket()})
@@ -91,13 +103,49 @@ class SlidingModeController(LeafSystem):
             self.DeclareStateOutputPort("control", self._held_tau)
             self.DeclareStateOutputPort("sigma", self._held_sigma)
 
+    def _gain_vector(self, name, value) -> np.ndarray:
+        """A gain as its parameter vector, checked as the constructor checks it."""
+        nz = self.nominal.nz
+        if name == "Kd":
+            return as_gain_matrix(value, nz, "Kd").ravel()
+        if name in ("K", "Lambda"):
+            return np.diag(as_gain_matrix(value, nz, name, diagonal=True,
+                                          allow_zero=name == "K")).copy()
+        if name == "boundary_layer":
+            if np.ndim(value) != 0:
+                raise ValueError(f"boundary_layer must be one number, got {value}")
+            if not (np.isfinite(value) and value >= 0):
+                raise ValueError(f"boundary_layer must be >= 0, got {value}")
+            return np.array([float(value)])
+        raise ValueError(f"SlidingModeController has no gain '{name}'")
+
+    def set_gain(self, context, name: str, value):
+        """Set gain ``name`` (``Kd``, ``K``, ``Lambda`` or ``boundary_layer``) in this
+        system's ``context``, given as the constructor takes it."""
+        vector = self._gain_vector(name, value)
+        context.get_mutable_numeric_parameter(self.parameter_index[name]).SetFromVector(vector)
+
+    def get_gain(self, context, name: str) -> np.ndarray:
+        """Gain ``name`` in ``context``: ``Kd``, ``K``, ``Lambda`` as matrices,
+        ``boundary_layer`` as a number."""
+        vector = context.get_numeric_parameter(self.parameter_index[name]).value()
+        if name == "Kd":
+            return vector.reshape(self.nominal.nz, -1).copy()
+        if name == "boundary_layer":
+            return float(vector[0])
+        return np.diag(vector)
+
     def _evaluate(self, context, e):
         nominal = self.nominal
         x = self._state.Eval(context)
+        index = self.parameter_index
         return sliding_mode_control(
             nominal, x[: nominal.nq], x[nominal.nq:], self._z_ref.Eval(context),
-            self._z_ref_dot.Eval(context), e, self.Kd, self._K_diag, self._Lambda_diag,
-            self.boundary_layer)
+            self._z_ref_dot.Eval(context), e,
+            context.get_numeric_parameter(index["Kd"]).value().reshape(nominal.nz, -1),
+            context.get_numeric_parameter(index["K"]).value(),
+            context.get_numeric_parameter(index["Lambda"]).value(),
+            context.get_numeric_parameter(index["boundary_layer"]).GetAtIndex(0))
 
     def _calc_law(self, context, value):
         e = context.get_continuous_state_vector().CopyToVector()

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.polynomial import Polynomial
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
 from .laws import (as_gain_matrix, kinematic_control, kinematic_control_rate,
@@ -86,12 +86,17 @@ class KinematicPlanner(LeafSystem):
     - ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``; ``z_ref_dot`` its exact time
       derivative along the actual motion; ``e_xi = xi - xi_d``; ``sigma_min_L`` the
       smallest singular value of ``L = F J*`` (Eq. 26).
+
+    ``Kk`` (a number, 3 diagonal entries or a 3x3 matrix) is the default of a numeric
+    parameter of the context, the whole 3x3 matrix row-major (9 numbers), so a running
+    simulation may change it between steps (:meth:`set_gain`).
     """
 
     def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False):
         LeafSystem.__init__(self)
         self.model = model
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
+        self.parameter_index = {"Kk": self.DeclareNumericParameter(BasicVector(self.Kk.ravel()))}
         self.kinematic = bool(kinematic)
         n_state = model.nq if kinematic else model.nq + model.nz
         self._state = self.DeclareVectorInputPort("state", n_state)
@@ -104,7 +109,7 @@ class KinematicPlanner(LeafSystem):
         self._plan = self.DeclareCacheEntry(
             "kinematic_plan",
             ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_plan),
-            {self.all_input_ports_ticket()},
+            {self.all_input_ports_ticket(), self.all_parameters_ticket()},
         )
         nz = model.nz
         plan = {self._plan.ticket()}
@@ -117,6 +122,19 @@ class KinematicPlanner(LeafSystem):
         self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
             0, smallest_singular_value(self._plan.Eval(c)[0].A)), plan)
 
+    def set_gain(self, context, name: str, value):
+        """Set gain ``name`` (``Kk``) in this system's ``context``, given as the
+        constructor takes it."""
+        if name not in self.parameter_index:
+            raise ValueError(f"KinematicPlanner has no gain '{name}'")
+        context.get_mutable_numeric_parameter(self.parameter_index[name]).SetFromVector(
+            as_gain_matrix(value, 3, name).ravel())
+
+    def get_gain(self, context, name: str) -> np.ndarray:
+        """Gain ``name`` (``Kk``) in ``context`` as a 3x3 matrix."""
+        return context.get_numeric_parameter(self.parameter_index[name]).value().reshape(
+            3, 3).copy()
+
     def _calc_plan(self, context, value):
         model = self.model
         x = self._state.Eval(context)
@@ -125,8 +143,9 @@ class KinematicPlanner(LeafSystem):
         xi = self._xi.Eval(context)
         margin = self._margin.Eval(context)[0]
         desired = self._desired.Eval(context)
-        terms = kinematic_control(model, q, frame, xi, margin, desired, self.Kk)  # Eq. 27
+        Kk = context.get_numeric_parameter(self.parameter_index["Kk"]).value().reshape(3, 3)
+        terms = kinematic_control(model, q, frame, xi, margin, desired, Kk)  # Eq. 27
         z = terms.z_ref if self.kinematic else x[model.nq:]
         z_ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
-                                              margin, desired, self.Kk, terms)
+                                              margin, desired, Kk, terms)
         value.set_value((terms, z_ref_dot))
