@@ -36,6 +36,9 @@ def _parser():
                      help="serve a live Meshcat view while running (URL printed)")
     run.add_argument("--log-rate", type=float, default=200.0,
                      help="log samples per second (default: 200)")
+    run.add_argument("--realtime", action="store_true",
+                     help="with --meshcat: run at real-time rate with live sliders for the "
+                          "gains and push/stop buttons")
     return parser
 
 
@@ -71,6 +74,8 @@ def _run(args) -> int:
         return _fail(f"--duration must be positive, got {args.duration}")
     if not (np.isfinite(args.log_rate) and args.log_rate > 0):
         return _fail(f"--log-rate must be positive, got {args.log_rate}")
+    if args.realtime and not args.meshcat:
+        return _fail("--realtime needs --meshcat (the sliders live in the viewer)")
     out = Path(args.out) if args.out else Path("results") / scenario.name
     parent = out.parent
     try:
@@ -122,8 +127,12 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
             drake_log.setLevel(level)
     duration = args.duration if args.duration is not None else scenario.duration
     progress = _progress(duration) if sys.stdout.isatty() else None
+    if args.realtime:
+        print("Live tuning: sliders for the gains, 'push' and 'stop' in the viewer's "
+              "Controls panel")
     result = simulate(scenario, duration=args.duration, meshcat=meshcat,
-                      log_rate=args.log_rate, progress=progress)
+                      log_rate=args.log_rate, progress=progress, tuning=args.realtime,
+                      realtime_rate=1.0 if args.realtime else 0.0)
     if progress is not None:
         sys.stdout.write("\n")
     s = result.summary

@@ -152,6 +152,7 @@ class _Built:
     s0: float
     model: MobileManipulatorModel
     path: Path
+    tuning: object = None
 
 
 def _models(scenario: Scenario):
@@ -190,7 +191,8 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
         raise ValueError("controller.sample_rate must be >= 0")
 
 
-def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0):
+def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0,
+           tuning: bool = False):
     model, nominal = _models(scenario)
     _check(scenario, model)
     path = path if path is not None else make_path(scenario.path)
@@ -244,12 +246,22 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
             s_range = (s0 - 0.3, s0 + d.speed * scenario.duration + 0.3)
         add_visualization(builder, plant, model, path, controller, meshcat,
                           scenario.duration, s_range)
+    tuner = None
+    if tuning:
+        if meshcat is None:
+            raise ValueError("live tuning needs a meshcat (its sliders live there)")
+        from .tuning import add_tuning
+
+        tuner = add_tuning(builder, meshcat, controller, plant)
+        if tuner.push_force is not None:
+            log("disturbance", tuner.GetOutputPort("disturbance"))
     diagram = builder.Build()
     diagram.set_name(f"pathfollow_{scenario.name}")
-    return _Built(diagram, plant, controller, loggers, s0, model, path)
+    return _Built(diagram, plant, controller, loggers, s0, model, path, tuner)
 
 
-def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
+def build_diagram(scenario, meshcat=None, path: Path | None = None,
+                  tuning: bool = False) -> Diagram:
     """The scenario's closed loop as a Drake diagram.
 
     Subsystems: ``plant`` (:class:`MobileManipulatorPlant`, or :class:`KinematicPlant`
@@ -259,8 +271,12 @@ def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
     replaces the scenario's path (any :class:`~pathfollow_drake.paths.Path`, e.g. a
     ``ParametricCurve``).  A default context starts at the scenario's ``q0, z0``;
     ``configure_integrator(simulator, scenario)`` applies its integrator settings.
+    ``tuning=True`` (needs ``meshcat``) adds live sliders and buttons, the
+    :class:`~pathfollow_drake.tuning.MeshcatTuning` subsystem ``tuning`` (its push drives
+    the plant's ``disturbance``, logged by ``log_disturbance``); attach it to the
+    simulator's context: ``diagram.GetSubsystemByName("tuning").attach(context)``.
     """
-    return _build(load_scenario(scenario), meshcat=meshcat, path=path).diagram
+    return _build(load_scenario(scenario), meshcat=meshcat, path=path, tuning=tuning).diagram
 
 
 def configure_integrator(simulator, scenario):
@@ -294,13 +310,17 @@ class SimulationStopped(ValueError):
 
 
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
-             log_rate: float = 200.0, progress=None) -> Result:
+             log_rate: float = 200.0, progress=None, tuning: bool = False,
+             realtime_rate: float = 0.0) -> Result:
     """Run a scenario (a name, a YAML file or a :class:`Scenario`) and return its logs.
 
     ``duration`` overrides the scenario's.  The run stops with ``ValueError`` naming the
     cause if ``1 - k1 d2 - k2 d3`` or the smallest singular value of ``L`` falls below
     the scenario's thresholds.  ``progress(t, wall_s)`` is called about once per wall
-    second.  With a ``meshcat`` the run is recorded for playback.
+    second.  With a ``meshcat`` the run is recorded for playback.  ``tuning=True`` adds
+    the live sliders and buttons of :mod:`pathfollow_drake.tuning` to the ``meshcat``
+    (the run ends early, with the logs so far, when "stop" is pressed);
+    ``realtime_rate > 0`` paces the run (1: real time; 0: as fast as possible).
     """
     scenario = load_scenario(scenario)
     if duration is not None:
@@ -309,10 +329,16 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         scenario = dataclasses.replace(scenario, duration=float(duration))
     if not (np.isfinite(log_rate) and log_rate > 0):
         raise ValueError(f"log rate must be positive, got {log_rate}")
-    built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate)
+    if not (np.isfinite(realtime_rate) and realtime_rate >= 0):
+        raise ValueError(f"realtime rate must be >= 0, got {realtime_rate}")
+    built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate, tuning=tuning)
     diagram, plant, controller = built.diagram, built.plant, built.controller
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
+    if built.tuning is not None:
+        built.tuning.attach(context)
+    if realtime_rate > 0:
+        simulator.set_target_realtime_rate(realtime_rate)
     plant.set_state(plant.GetMyMutableContextFromRoot(context), scenario.q0, scenario.z0)
     sim = scenario.simulation
     _configure_integrator(simulator, sim)
@@ -357,7 +383,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     if watch["why"]:
         raise SimulationStopped(watch["why"])
     if progress is not None:
-        progress(scenario.duration, wall)
+        progress(context.get_time(), wall)
     return _result(built, context, scenario, wall, watch)
 
 

@@ -1,0 +1,240 @@
+"""Live tuning: Meshcat sliders set the gains of a running loop, the push button drives
+the plant's disturbance, the stop button ends the run."""
+
+import dataclasses
+
+import msgpack
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, MeshcatParams
+from pydrake.systems.analysis import Simulator
+
+from pathfollow_drake import load_scenario
+from pathfollow_drake.simulation import _build, configure_integrator
+from pathfollow_drake.tuning import DEFAULT_PUSH, TUNABLES
+
+
+@pytest.fixture(scope="module")
+def meshcat():
+    params = MeshcatParams()
+    params.port = 0
+    params.host = "localhost"
+    return Meshcat(params)
+
+
+def variant(name="paper", **changes):
+    scenario = load_scenario(name)
+    for section, fields in changes.items():
+        fields = dataclasses.replace(getattr(scenario, section), **fields)
+        scenario = dataclasses.replace(scenario, **{section: fields})
+    return scenario
+
+
+def start(scenario, meshcat=None, tuning=True, log_rate=200.0):
+    """A built loop and its initialized simulator (tuning attached)."""
+    built = _build(scenario, meshcat=meshcat, tuning=tuning, log_rate=log_rate)
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    configure_integrator(simulator, scenario)
+    if tuning:
+        built.tuning.attach(context)
+    return built, simulator, context
+
+
+def logs(built, context, name):
+    log = built.loggers[name].FindLog(context)
+    return log.sample_times(), log.data().T
+
+
+def click(meshcat, name):
+    """What the browser sends when a button is clicked."""
+    meshcat._InjectWebsocketMessage(msgpack.packb({"type": "button", "name": name}))
+
+
+KINEMATIC = {"simulation": {"plant": "kinematic"}, "gains": {"Kk": [2.0, 2.0, 2.0]}}
+
+
+def test_controls_appear_with_the_gains_as_starting_values(meshcat):
+    scenario = load_scenario("paper")
+    built, _, _ = start(scenario, meshcat)
+    assert built.tuning.slider_names == [t.name for t in TUNABLES]
+    assert set(meshcat.GetButtonNames()) >= {"push", "stop"}
+    g = scenario.gains
+    for name, value in (("Kk", g.Kk[0]), ("Kd", g.Kd[0]), ("K", g.K[0]),
+                        ("Lambda", g.Lambda[0]), ("boundary_layer", 0.0)):
+        assert meshcat.GetSliderValue(name) == pytest.approx(value, rel=1e-12)
+    # a kinematic loop has no sliding-mode gains and no disturbance input
+    built, _, _ = start(variant(**KINEMATIC), meshcat)
+    assert built.tuning.slider_names == ["Kk"] and built.tuning.push_force is None
+    assert "push" not in meshcat.GetButtonNames()
+
+
+def test_kk_slider_sets_the_decay_rate_of_the_kinematic_level(meshcat):
+    """Theorem 1 on each side of a live change: e_xi = e_xi(t_r) exp(-Kk (t - t_r))."""
+    built, simulator, context = start(variant(**KINEMATIC), meshcat, log_rate=1000.0)
+    planner = built.controller.planner
+    period = built.tuning.period
+    simulator.AdvanceTo(0.52)
+    meshcat.SetSliderValue("Kk", 8.0)
+    simulator.AdvanceTo(0.54)  # the next read is at 0.55
+    np.testing.assert_array_equal(planner.get_gain(planner.GetMyContextFromRoot(context),
+                                                   "Kk"), 2.0 * np.eye(3))
+    simulator.AdvanceTo(0.56)
+    np.testing.assert_array_equal(planner.get_gain(planner.GetMyContextFromRoot(context),
+                                                   "Kk"), 8.0 * np.eye(3))
+    simulator.AdvanceTo(1.2)
+    t, e = logs(built, context, "e_xi")
+    t_read = 11 * period
+    i_read = int(np.argmin(np.abs(t - t_read)))
+    assert abs(t[i_read] - t_read) < 1e-9
+    assert np.linalg.norm(e[i_read]) > 0.01
+    for t_check in (0.1, 0.3, 0.5, t_read):
+        i = int(np.argmin(np.abs(t - t_check)))
+        predicted = e[0] * np.exp(-2.0 * t[i])
+        assert np.linalg.norm(e[i] - predicted) <= 1e-3 * np.linalg.norm(predicted), t_check
+    for t_check in (0.6, 0.8, 1.0, 1.2):
+        i = int(np.argmin(np.abs(t - t_check)))
+        predicted = e[i_read] * np.exp(-8.0 * (t[i] - t[i_read]))
+        assert np.linalg.norm(e[i] - predicted) <= 1e-3 * np.linalg.norm(predicted), t_check
+
+
+@pytest.mark.parametrize("case", ["kinematic_at_start", "kinematic_mid_run", "dynamic_mid_run"])
+def test_live_change_equals_a_change_made_by_other_means(meshcat, case):
+    """A slider change read at t_r gives the trajectory of a loop without tuning whose
+    gains are those values from the start (t_r = 0) or set in its context at t_r.  Both
+    draw in Meshcat, whose publish times cut the integrator's steps alike."""
+    if case.startswith("kinematic"):
+        scenario, changes, t_read, t_end = variant(**KINEMATIC), {"Kk": 8.0}, 0.0, 0.6
+        if case == "kinematic_mid_run":
+            t_read = 0.3
+    else:
+        scenario, t_read, t_end = load_scenario("paper-ideal"), 0.2, 0.45
+        changes = {"Kd": 120.0, "K": 4.0, "Lambda": 2.0, "boundary_layer": 0.01, "Kk": 60.0}
+    built, simulator, context = start(scenario, meshcat)
+    if t_read > 0:  # a read at t_read is handled at the start of the next step
+        simulator.AdvanceTo(t_read)
+    for name, value in changes.items():
+        meshcat.SetSliderValue(name, value)
+    simulator.AdvanceTo(t_end)
+
+    if t_read == 0.0:  # the reference is built with the new gains
+        gains = dataclasses.replace(scenario.gains, **{k: [v] * 3 for k, v in changes.items()})
+        reference = dataclasses.replace(scenario, gains=gains)
+        ref, ref_simulator, ref_context = start(reference, meshcat, tuning=False)
+    else:  # the reference has no tuning system; its gains are set between two AdvanceTo
+        ref, ref_simulator, ref_context = start(scenario, meshcat, tuning=False)
+        ref_simulator.AdvanceTo(t_read)
+        for name, value in changes.items():
+            system = ref.controller.planner if name == "Kk" else ref.controller.controller
+            system.set_gain(system.GetMyMutableContextFromRoot(ref_context), name, value)
+    ref_simulator.AdvanceTo(t_end)
+    for name in ("state", "e_xi", "z_ref") + (("tau", "sigma") if "tau" in ref.loggers else ()):
+        t, live = logs(built, context, name)
+        t_ref, expected = logs(ref, ref_context, name)
+        np.testing.assert_array_equal(t, t_ref)
+        after = t > t_read  # the sample at t_read is published before the read
+        assert np.any(after[:-1] != after[1:])
+        np.testing.assert_allclose(live[after], expected[after], rtol=0, atol=1e-9,
+                                   err_msg=name)
+    # the change matters: with the old gains the loop ends elsewhere
+    plain, plain_simulator, plain_context = start(scenario, tuning=False)
+    plain_simulator.AdvanceTo(t_end)
+    _, old = logs(plain, plain_context, "state")
+    _, live = logs(built, context, "state")
+    assert np.max(np.abs(old[-1] - live[-1])) > 1e-4
+
+
+def test_sliding_mode_gains_live_follow_lyapunov_and_eq35(meshcat):
+    """Exact model: V = sigma^T Q* sigma / 2 obeys V' = -sigma^T (Kd sigma + K sat(sigma /
+    phi)) (Eq. 34 with Property 1) with the gains set live, and sigma = e_z + Lambda e
+    (Eq. 35) with the new Lambda."""
+    scenario = variant("paper-ideal", controller={"boundary_layer": 0.05},
+                       simulation={"fixed_step": 2.5e-4})
+    built, simulator, context = start(scenario, meshcat, log_rate=4000.0)
+    simulator.AdvanceTo(0.2)
+    new = {"Kd": 60.0, "K": 20.0, "Lambda": 2.0, "boundary_layer": 0.02}
+    for name, value in new.items():
+        meshcat.SetSliderValue(name, value)
+    smc = built.controller.controller
+    simulator.AdvanceTo(0.3)
+    smc_context = smc.GetMyContextFromRoot(context)
+    e = smc_context.get_continuous_state_vector().CopyToVector()
+    x = built.plant.GetOutputPort("state").Eval(built.plant.GetMyContextFromRoot(context))
+    z_ref = built.controller.GetOutputPort("z_ref").Eval(
+        built.controller.GetMyContextFromRoot(context))
+    sigma = smc.GetOutputPort("sigma").Eval(smc_context)
+    np.testing.assert_allclose(sigma, x[8:] - z_ref + 2.0 * e, rtol=0, atol=1e-12)  # Eq. 35
+    assert np.linalg.norm(sigma - (x[8:] - z_ref + 0.1 * e)) > 1.0  # not the old Lambda
+    simulator.AdvanceTo(0.5)
+
+    model = built.model
+    t, state = logs(built, context, "state")
+    _, sig = logs(built, context, "sigma")
+    V = np.array([0.5 * s @ model.Q_star(x[:8]) @ s for x, s in zip(state, sig)])
+    power = np.einsum("ij,ij->i", sig, new["Kd"] * sig + new["K"] * np.clip(
+        sig / new["boundary_layer"], -1, 1))
+    for t0, t1 in ((0.21, 0.25), (0.25, 0.3), (0.3, 0.4), (0.4, 0.5)):
+        i0, i1 = (int(np.argmin(np.abs(t - tt))) for tt in (t0, t1))
+        dissipated = np.trapezoid(power[i0:i1 + 1], t[i0:i1 + 1])
+        assert dissipated > 0
+        np.testing.assert_allclose(V[i0] - V[i1], dissipated, rtol=2e-2, err_msg=str(t0))
+
+
+def test_push_button_disturbs_the_plant_and_the_loop_reconverges(meshcat):
+    """Each click: a half-sine pulse of peak |DEFAULT_PUSH| for push_duration at the
+    plant's disturbance input; the end-effector returns to the unpushed course."""
+    scenario = load_scenario("paper-ideal")
+    built, simulator, context = start(scenario, meshcat)
+    tuning = built.tuning
+    simulator.AdvanceTo(0.51)
+    click(meshcat, "push")
+    t_push = 0.55  # the next read
+    simulator.AdvanceTo(0.65)
+    plant_input = built.plant.GetInputPort("disturbance").Eval(
+        built.plant.GetMyContextFromRoot(context))
+    peak = np.asarray(DEFAULT_PUSH)
+    np.testing.assert_allclose(plant_input, peak * np.sin(np.pi * 0.1 / tuning.push_duration),
+                               rtol=1e-12)
+    simulator.AdvanceTo(1.8)
+    t, d = logs(built, context, "disturbance")
+    expected = np.zeros_like(d)
+    active = (t >= t_push) & (t <= t_push + tuning.push_duration)
+    expected[active] = np.outer(np.sin(np.pi * (t[active] - t_push) / tuning.push_duration),
+                                peak)
+    np.testing.assert_allclose(d, expected, rtol=0, atol=1e-9)
+    assert np.all(np.abs(d) <= np.abs(peak) + 1e-12)
+    assert np.max(np.abs(d)) == pytest.approx(np.max(peak), rel=1e-3)
+    assert active.sum() == pytest.approx(tuning.push_duration * 200, abs=1)
+
+    ref, ref_simulator, ref_context = start(scenario, meshcat, tuning=False)
+    ref_simulator.AdvanceTo(1.8)
+    _, p = logs(built, context, "p")
+    _, p_ref = logs(ref, ref_context, "p")
+    deviation = np.linalg.norm(p - p_ref, axis=1)
+    assert np.all(deviation[t <= t_push] < 1e-9)
+    worst = deviation.max()
+    assert worst > 0.01  # a visible shove (about 2 cm)
+    assert t[np.argmax(deviation)] < t_push + 0.4
+    assert deviation[-1] < 0.05 * worst  # back on course (Theorem 2)
+
+
+def test_stop_button_ends_the_run(meshcat):
+    built, simulator, context = start(variant(**KINEMATIC), meshcat)
+    simulator.AdvanceTo(0.12)
+    click(meshcat, "stop")
+    status = simulator.AdvanceTo(1.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert "stop pressed" in status.FormatMessage()
+    assert context.get_time() == pytest.approx(0.15, abs=1e-12)
+    t, _ = logs(built, context, "e_xi")
+    assert t[-1] == pytest.approx(0.15, abs=1e-12)
+
+
+def test_tuning_needs_a_meshcat_and_the_root_context(meshcat):
+    with pytest.raises(ValueError, match="live tuning needs a meshcat"):
+        _build(load_scenario("paper"), tuning=True)
+    built = _build(variant(**KINEMATIC), meshcat=meshcat, tuning=True)
+    simulator = Simulator(built.diagram)
+    meshcat.SetSliderValue("Kk", 5.0)
+    with pytest.raises(RuntimeError, match="attach"):
+        simulator.AdvanceTo(0.1)
