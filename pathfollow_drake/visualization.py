@@ -5,21 +5,85 @@ The caller creates the ``Meshcat`` and passes it in; nothing here opens a browse
 """
 
 import numpy as np
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Rgba, SceneGraph, Sphere
+from pydrake.geometry import (Box, Capsule, Cylinder, Ellipsoid, MeshcatVisualizer,
+                              MeshcatVisualizerParams, Rgba, Role, SceneGraph, Sphere)
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from .path_source import frame_from_vector
 
-__all__ = ["PathMarkers", "add_visualization", "draw_path", "start_recording", "stop_recording"]
+__all__ = ["PathMarkers", "add_visualization", "draw_path", "frame_camera", "start_recording",
+           "stop_recording"]
 
 PREFIX = "pathfollow"
 PATH_RGBA = Rgba(0.1, 0.6, 0.2, 1.0)
 TRACE_RGBA = Rgba(0.85, 0.1, 0.1, 0.9)
 PROJECTION_RGBA = Rgba(0.1, 0.3, 0.9, 1.0)
+CAMERA_FOV_DEG = 75.0  # Meshcat's default perspective camera (vertical field of view)
+CAMERA_ELEVATION_DEG = 30.0
+
+
+def _shape_radius(shape) -> float:
+    """Radius of a sphere about the geometry's origin that holds the shape."""
+    if isinstance(shape, Box):
+        return 0.5 * float(np.linalg.norm(shape.size()))
+    if isinstance(shape, Cylinder):
+        return float(np.hypot(shape.radius(), 0.5 * shape.length()))
+    if isinstance(shape, Sphere):
+        return float(shape.radius())
+    if isinstance(shape, Capsule):
+        return float(shape.radius() + 0.5 * shape.length())
+    if isinstance(shape, Ellipsoid):
+        return float(max(shape.a(), shape.b(), shape.c()))
+    return 0.0
+
+
+def robot_points(visual, scene_graph, positions) -> np.ndarray:
+    """Corners of the boxes that hold each illustration geometry of ``visual`` (a
+    MultibodyPlant registered with ``scene_graph``) at ``positions``, as rows."""
+    inspector = scene_graph.model_inspector()
+    context = visual.CreateDefaultContext()
+    visual.SetPositions(context, positions)
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    points = []
+    for index in range(visual.num_bodies()):
+        body = visual.get_body(BodyIndex(index))
+        frame_id = visual.GetBodyFrameIdIfExists(body.index())
+        if frame_id is None:
+            continue
+        X_WB = visual.EvalBodyPoseInWorld(context, body)
+        for geometry in inspector.GetGeometries(frame_id, Role.kIllustration):
+            p_WG = (X_WB @ inspector.GetPoseInFrame(geometry)).translation()
+            points.extend(p_WG + _shape_radius(inspector.GetShape(geometry)) * corners)
+    return np.array(points).reshape(-1, 3)
+
+
+def frame_camera(meshcat, points, margin: float = 1.15):
+    """Point Meshcat's default camera so that all ``points`` (rows) are in view.
+
+    The target is the centre of their bounding box; the camera looks across the points'
+    main horizontal direction, from ``CAMERA_ELEVATION_DEG`` above, at the distance at
+    which the box's bounding sphere (radius times ``margin``) fills the vertical field
+    of view.
+    """
+    points = np.asarray(points, dtype=float)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    target = 0.5 * (lo + hi)
+    radius = margin * max(0.5 * float(np.linalg.norm(hi - lo)), 0.05)
+    xy = points[:, :2] - points[:, :2].mean(axis=0)
+    _, vectors = np.linalg.eigh(xy.T @ xy)
+    across = vectors[:, 0]  # the horizontal direction of least spread
+    if across[1] > 0 or (across[1] == 0 and across[0] > 0):
+        across = -across  # look from the -y side (world +x to the right)
+    elevation = np.radians(CAMERA_ELEVATION_DEG)
+    direction = np.array([*(np.cos(elevation) * across), np.sin(elevation)])
+    distance = radius / np.sin(np.radians(CAMERA_FOV_DEG) / 2)
+    meshcat.SetCameraPose(target + distance * direction, target)
+    return target, distance
 
 
 def draw_path(meshcat, path, s_range=None, samples=400):
@@ -88,8 +152,10 @@ def add_visualization(builder, plant, model, path, controller, meshcat, duration
     meshcat.Delete(f"{PREFIX}/path")
     draw_path(meshcat, path, s_range)
     lo, hi = s_range if s_range is not None else (0.0, path.length)
-    target = path.frame(0.5 * (lo + hi)).r
-    meshcat.SetCameraPose(target + np.array([-1.2, -1.8, 1.2]), target)
+    # the first view holds the drawn path and the robot at its start
+    positions = plant.GetOutputPort("positions").Eval(plant.CreateDefaultContext())
+    frame_camera(meshcat, np.vstack([path.frame(np.linspace(lo, hi, 100)).r,
+                                     robot_points(visual, scene_graph, positions)]))
     markers = builder.AddNamedSystem("path_markers", PathMarkers(
         meshcat, duration, keep_alive=(visual,)))
     builder.Connect(plant.GetOutputPort("ee_position"), markers.GetInputPort("ee_position"))

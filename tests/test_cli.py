@@ -104,6 +104,7 @@ def bad_yaml(tmp_path, text, name="bad.yaml"):
          "Kk must be symmetric with positive"),
         (lambda tmp: ["--scenario", str(tmp / "missing.yaml")], "not found"),
         (lambda tmp: ["--out", str(Path(bad_yaml(tmp, "x", "a_file")) / "sub")], "cannot write"),
+        (lambda tmp: ["--realtime"], "--realtime needs --meshcat"),
     ],
 )
 def test_bad_input(tmp_path, make_args, message):
@@ -162,3 +163,24 @@ def test_meshcat_flag_serves_a_live_view(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Meshcat: http://localhost:" in proc.stdout
     assert (tmp_path / "o" / "replay.html").is_file()
+
+
+def test_realtime_run_is_paced_and_writes_the_outputs(tmp_path):
+    """--meshcat --realtime: live controls, real-time pacing (the kinematic loop alone runs
+    faster than real time), then the outputs as without it."""
+    scenario = bad_yaml(tmp_path, "name: kin\nsimulation: {plant: kinematic}\n", "kin.yaml")
+    free = cli("run", "--scenario", scenario, "--duration", "0.8", "--out", str(tmp_path / "f"))
+    assert free.returncode == 0, free.stderr
+    proc = cli("run", "--scenario", scenario, "--duration", "0.8", "--meshcat", "--realtime",
+               "--out", str(tmp_path / "o"))
+    assert proc.returncode == 0, proc.stderr
+    assert "Meshcat: http://localhost:" in proc.stdout and "push" in proc.stdout
+    names = sorted(p.name for p in (tmp_path / "o").iterdir())
+    assert names == sorted(["summary.json", "log.npz", "replay.html", *FIGURES])
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["duration_s"] == pytest.approx(0.8)
+    assert summary["wall_time_s"] >= 0.8 * 0.98
+    assert summary["realtime_factor"] <= 1.02
+    # untouched sliders: the same logs as the unpaced run without controls
+    free_log, log = np.load(tmp_path / "f" / "log.npz"), np.load(tmp_path / "o" / "log.npz")
+    np.testing.assert_allclose(log["e_xi"], free_log["e_xi"], rtol=0, atol=1e-9)
