@@ -30,6 +30,7 @@ from .simulation import (
     simulate,
     simulate_many,
 )
+from .tuning import MeshcatTuning, add_tuning
 
 __all__ = [
     "BishopFrame",
@@ -59,4 +60,6 @@ __all__ = [
     "MobileManipulatorPlant",
     "RobotConfig",
     "default_model_file",
+    "MeshcatTuning",
+    "add_tuning",
 ]

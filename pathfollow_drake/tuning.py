@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-__all__ = ["TUNABLES", "MeshcatTuning", "Tunable", "add_tuning"]
+__all__ = ["DEFAULT_PUSH", "TUNABLES", "MeshcatTuning", "Tunable", "add_tuning"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +43,11 @@ TUNABLES = (
     Tunable("Lambda", "controller", 0.01, 10.0, 0.01),         # Eq. 35
     Tunable("boundary_layer", "controller", 0.0, 0.5, 0.001),  # sat(sigma / phi)
 )
+
+#: The default push: a shove on the arm, 500 N m about q1, 1000 N along q2, 200 N m
+#: about q3 (wheels untouched), for the package's ``z = (omegaR, omegaL, q1', q2', q3')``;
+#: in the ``paper-ideal`` loop it moves the end-effector about 2 cm off its course.
+DEFAULT_PUSH = (0.0, 0.0, 500.0, 1000.0, 200.0)
 
 PUSH_BUTTON = "push"
 STOP_BUTTON = "stop"
@@ -228,8 +233,3 @@ def add_tuning(builder, meshcat, controller, plant=None, push_force=None,
         builder.Connect(tuning.GetOutputPort("disturbance"), plant.GetInputPort("disturbance"))
     return tuning
 
-
-#: The default push: a shove on the arm, 500 N m about q1, 1000 N along q2, 200 N m
-#: about q3 (wheels untouched), for the package's ``z = (omegaR, omegaL, q1', q2', q3')``;
-#: in the ``paper-ideal`` loop it moves the end-effector about 2 cm off its course.
-DEFAULT_PUSH = (0.0, 0.0, 500.0, 1000.0, 200.0)
