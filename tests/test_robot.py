@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel, RobotConfig, solve_spd
+from pathfollow_drake.robot import (BodyOverride, MobileManipulatorModel, ModelFileWarning,
+                                    RobotConfig, solve_spd)
 
 from derivation import ROBOT, four_joint_robot, gbar, reduced, paper_robot
 
@@ -211,12 +212,18 @@ def test_bad_input(kwargs, message):
 
 
 def test_parser_warning_is_an_error(tmp_path):
-    """An inertia failing the triangle inequality is refused, not silently replaced."""
+    """An inertia failing the triangle inequality is refused with strict=True, not silently
+    replaced; by default it is one warning naming the file, and the model loads."""
     text = (Path(MobileManipulatorModel().model_file)).read_text()
     bad = tmp_path / "bad.urdf"
     bad.write_text(text.replace('izz="6.609"', 'izz="9.0"'))
-    with pytest.raises(ValueError, match="cannot parse model file"):
+    with pytest.raises(ValueError, match="cannot parse model file") as err:
+        MobileManipulatorModel(bad, strict=True)
+    assert "\n" not in str(err.value)
+    with pytest.warns(ModelFileWarning) as record:
         MobileManipulatorModel(bad)
+    assert len(record) == 1 and str(bad) in str(record[0].message)
+    assert "triangle inequality" in str(record[0].message)
 
 
 @pytest.mark.parametrize("which", ["paper", "four"])

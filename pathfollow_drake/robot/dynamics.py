@@ -1,8 +1,8 @@
-"""The robot model: a differential-drive mobile manipulator and its reduced dynamics.
+"""The reduced dynamics of a differential-drive mobile manipulator (Eq. 7).
 
-The robot is read from a URDF/SDFormat file into a :class:`MultibodyPlant` that is used
-as a *model only* (never time-stepped).  From it this module computes, in the package's
-coordinates (paper Sec. 2),
+The robot is read from a URDF/SDFormat file (:mod:`.loading`) into a
+:class:`MultibodyPlant` that is used as a *model only* (never time-stepped).  From it
+this module computes, in the package's coordinates (paper Sec. 2),
 
 - generalized positions ``q = (x, y, phi, thetaR, thetaL, q_r)`` (``n_q = 5 + n_arm``),
 - auxiliary velocities ``z = (omegaR, omegaL, q_r')`` (``n_z = 2 + n_arm``),
@@ -17,68 +17,38 @@ coordinates (paper Sec. 2),
 The same class also builds the *nominal* model of a controller (paper Sec. 7.2): body
 parameters overridden and whole terms dropped.
 
-Any robot works whose model has a planar base joint, two driven wheel joints on the base
-body (about its y axis, on the axle through the base origin, at the same height) and a
-serial arm of revolute/prismatic joints; the names come from :class:`RobotConfig`.
+Joint damping declared in the file acts as the generalized force ``-Gbar^T diag(d) q'``.
+Any robot works whose model has a base body (moved by a planar joint, or the file's root),
+two driven wheel joints on the base on one axle parallel to its y axis and a serial arm of
+revolute/prismatic joints; the names come from :class:`~.loading.RobotConfig`, and every
+other joint is locked.
 """
 
 
 import math
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.linalg.lapack import dposv as _dposv
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
     MultibodyForces,
-    PlanarJoint,
-    PrismaticJoint,
-    RevoluteJoint,
     RotationalInertia,
     SpatialInertia,
 )
 
+from .loading import ModelFileWarning, RobotConfig, default_model_file, load_robot
+
 __all__ = [
     "BodyOverride",
     "MobileManipulatorModel",
-    "RobotConfig",
-    "default_model_file",
+    "solve_spd",
 ]
 
-_PACKAGE_DIR = Path(__file__).resolve().parent
 _FLOAT64 = np.dtype(np.float64)
-
-
-def default_model_file() -> Path:
-    """Path of the robot model shipped with the package (``models/`` in the repo)."""
-    for candidate in (_PACKAGE_DIR / "models", _PACKAGE_DIR.parent / "models"):
-        path = candidate / "mobile_manipulator.urdf"
-        if path.is_file():
-            return path
-    raise ValueError("the default model file models/mobile_manipulator.urdf is missing")
-
-
-@dataclass
-class RobotConfig:
-    """Names in the model file of the parts the controller needs.
-
-    Fields:
-        base_body: the platform body, moved by a planar joint.
-        wheel_joints: the right and the left driven wheel joints (in that order).
-        arm_joints: the arm's joints from base to tip (revolute or prismatic).
-        end_effector_frame: the frame whose origin is the controlled point E.
-    """
-
-    base_body: str = "platform"
-    wheel_joints: list[str] = field(
-        default_factory=lambda: ["wheel_right_joint", "wheel_left_joint"]
-    )
-    arm_joints: list[str] = field(default_factory=lambda: ["q1", "q2", "q3"])
-    end_effector_frame: str = "end_effector"
 
 
 @dataclass
@@ -143,7 +113,11 @@ class MobileManipulatorModel:
     model_file : str or Path, optional
         URDF or SDFormat file; ``None`` loads the package's robot (``models/``).
     config : RobotConfig, optional
-        Names of the base body, wheel joints, arm joints and end-effector frame.
+        Names of the base body, wheel joints, arm joints and end-effector frame; the
+        wheel radius and the positions of locked joints.
+    strict : bool
+        Refuse a file with any parser warning (``ValueError``); by default each warning
+        is issued as a :class:`~.loading.ModelFileWarning` and the model loads.
     overrides : sequence of BodyOverride, optional
         Parameter estimates of a nominal model (the plant never uses these implicitly).
     drop_gravity : bool
@@ -154,6 +128,8 @@ class MobileManipulatorModel:
         ``[[3, 3], [4, 4]]``.
     drop_coriolis : bool
         Nominal model without ``C*``.
+    drop_damping : bool
+        Nominal model without the joint damping of the file.
 
     All methods take and return numpy arrays in the package's coordinates (module
     docstring); the MultibodyPlant's own order is used only by :meth:`plant_positions`.
@@ -164,29 +140,25 @@ class MobileManipulatorModel:
         model_file=None,
         *,
         config: RobotConfig | None = None,
+        strict: bool = False,
         overrides=(),
         drop_gravity: bool = False,
         drop_inertia_entries=(),
         drop_coriolis: bool = False,
+        drop_damping: bool = False,
+        _warn: bool = True,
     ):
         self.model_file = Path(model_file) if model_file is not None else default_model_file()
-        if not self.model_file.is_file():
-            raise ValueError(f"model file not found: {self.model_file}")
         self.config = config if config is not None else RobotConfig()
-        self.plant = MultibodyPlant(time_step=0.0)
-        parser = Parser(self.plant)
-        parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
-        try:
-            parser.AddModels(str(self.model_file))
-        except RuntimeError as err:
-            message = " ".join(str(err).split())
-            raise ValueError(f"cannot parse model file {self.model_file}: {message}") from None
-        self.plant.Finalize()
+        self.strict = bool(strict)
+        self._loaded = load_robot(self.model_file, self.config, strict=self.strict, warn=_warn)
+        self.plant = self._loaded.plant
         self._context = self.plant.CreateDefaultContext()
         self._read_structure()
         self._apply_overrides(list(overrides))
         self.drop_gravity = bool(drop_gravity)
         self.drop_coriolis = bool(drop_coriolis)
+        self.drop_damping = bool(drop_damping)
         self._dropped = self._parse_dropped(drop_inertia_entries)
         self._q_cache = None
         self._v_cache = None
@@ -198,93 +170,25 @@ class MobileManipulatorModel:
 
     # ------------------------------------------------------------------ structure
     def _read_structure(self):
-        plant, cfg = self.plant, self.config
-        if not plant.HasBodyNamed(cfg.base_body):
-            raise ValueError(f"base body '{cfg.base_body}' not found in {self.model_file.name}")
-        self.base_body = plant.GetBodyByName(cfg.base_body)
-        if len(cfg.wheel_joints) != 2:
-            raise ValueError("wheel_joints must name exactly two joints (right, left)")
-        joints = {}
-        for name in [*cfg.wheel_joints, *cfg.arm_joints]:
-            if not plant.HasJointNamed(name):
-                raise ValueError(f"joint '{name}' not found in {self.model_file.name}")
-            joints[name] = plant.GetJointByName(name)
-        base_joint = None
-        for index in plant.GetJointIndices():
-            joint = plant.get_joint(index)
-            if joint.child_body().index() == self.base_body.index():
-                base_joint = joint
-        if not isinstance(base_joint, PlanarJoint):
-            raise ValueError(f"base body '{cfg.base_body}' must be moved by a planar joint")
-        self.base_joint = base_joint
-
-        # Wheels: revolute about the base's +y axis, on the axle through the base origin.
-        heights, lateral = [], []
-        for name in cfg.wheel_joints:
-            joint = joints[name]
-            if not isinstance(joint, RevoluteJoint):
-                raise ValueError(f"wheel joint '{name}' must be revolute")
-            if joint.parent_body().index() != self.base_body.index():
-                raise ValueError(f"wheel joint '{name}' must have '{cfg.base_body}' as parent")
-            X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
-            axis_P = X_PF.rotation().multiply(joint.revolute_axis())
-            if not np.allclose(axis_P, [0.0, 1.0, 0.0], atol=1e-12):
-                raise ValueError(f"wheel joint '{name}' must turn about the base's +y axis")
-            p = X_PF.translation()
-            if abs(p[0]) > 1e-12:
-                raise ValueError(f"wheel joint '{name}' must lie on the axle x = 0 of the base")
-            heights.append(p[2])
-            lateral.append(p[1])
-        if not (np.isclose(heights[0], heights[1], rtol=0, atol=1e-12) and heights[0] > 0):
-            raise ValueError("the two wheel axles must be at the same positive height")
-        if not (np.isclose(lateral[0], -lateral[1], rtol=0, atol=1e-12) and lateral[0] < 0):
-            raise ValueError("wheels must be symmetric, the right one at negative y")
-        #: Wheel radius R: height of the axle above the floor (base origin on the floor).
-        self.wheel_radius = float(heights[0])
+        loaded, cfg = self._loaded, self.config
+        self.base_body = loaded.base_body
+        self.base_joint = loaded.base_joint
+        #: Wheel radius R (m): given, a wheel's collision radius, or the axle height.
+        self.wheel_radius = loaded.wheel_radius
         #: Half track L: half the distance between the wheel centres.
-        self.half_track = float(-lateral[0])
-
-        for name in cfg.arm_joints:
-            if not isinstance(joints[name], (RevoluteJoint, PrismaticJoint)):
-                raise ValueError(f"arm joint '{name}' must be revolute or prismatic")
-        try:
-            self.ee_frame = plant.GetFrameByName(cfg.end_effector_frame)
-        except RuntimeError:
-            raise ValueError(
-                f"end-effector frame '{cfg.end_effector_frame}' not found in {self.model_file.name}"
-            ) from None
-
+        self.half_track = loaded.half_track
+        self.ee_frame = loaded.ee_frame
         self.n_arm = len(cfg.arm_joints)
         self.nq = 5 + self.n_arm
         self.nz = 2 + self.n_arm
-        if plant.num_positions() != self.nq or plant.num_velocities() != self.nq:
-            raise ValueError(
-                f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
-                f" + {self.n_arm} arm joints = {self.nq} (list every arm joint in arm_joints)"
-            )
-        self._arm_joints = [joints[n] for n in cfg.arm_joints]
-        ee_body = self.ee_frame.body().index()
-        for name in cfg.wheel_joints:
-            if ee_body in plant.GetBodiesKinematicallyAffectedBy([joints[name].index()]):
-                raise ValueError(f"the end-effector must not move with wheel joint '{name}'")
-        # J' (ee_jacobian_dot) walks the chain base -> tip: each arm joint must move the next
-        for inner, outer in zip(self._arm_joints, self._arm_joints[1:]):
-            if outer.child_body().index() not in plant.GetBodiesKinematicallyAffectedBy(
-                    [inner.index()]):
-                raise ValueError(f"arm_joints must run from base to tip: '{outer.name()}' "
-                                 f"does not move with '{inner.name()}'")
-        ordered = [joints[n] for n in cfg.wheel_joints] + self._arm_joints
-        q_idx = [base_joint.position_start() + i for i in range(3)]
-        v_idx = [base_joint.velocity_start() + i for i in range(3)]
-        q_idx += [j.position_start() for j in ordered]
-        v_idx += [j.velocity_start() for j in ordered]
-        self._q_idx = np.array(q_idx)
-        self._v_idx = np.array(v_idx)
+        self._arm_joints = loaded.arm_joints
+        self._q_idx = loaded.q_index
+        self._v_idx = loaded.v_index
         self._vv = np.ix_(self._v_idx, self._v_idx)
         # the package's order is usually the plant's own: then no reordering at all
         self._q_same = bool(np.all(self._q_idx == np.arange(self.nq)))
         self._v_same = bool(np.all(self._v_idx == np.arange(self.nq)))
-        self._no_forces = MultibodyForces(plant)
+        self._no_forces = MultibodyForces(self.plant)
         template = np.zeros((self.nq, self.nz))
         template[:5, :2] = _constraint_matrix(0.0, self.wheel_radius, self.half_track)
         template[5:, 2:] = np.eye(self.n_arm)
@@ -292,6 +196,82 @@ class MobileManipulatorModel:
         #: Names of the generalized positions and auxiliary velocities.
         self.q_names = ["x", "y", "phi", "thetaR", "thetaL", *cfg.arm_joints]
         self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
+        # viscous joint damping d over the velocities: -Gbar^T diag(d) q' in Eq. 7
+        self._damping = loaded.damping if np.any(loaded.damping != 0) else None
+
+    # ------------------------------------------------------------------ read from the file
+    @property
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` over ``q`` from the file (``inf`` where none: x, y, phi,
+        continuous joints)."""
+        return self._loaded.position_lower.copy(), self._loaded.position_upper.copy()
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Largest ``|z_i|`` the file allows (wheel rates, arm joint rates; ``inf``: none)."""
+        return self._loaded.velocity_limits.copy()
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Largest ``|tau_i|`` from the file: URDF ``<limit effort>``, or the actuator's
+        effort limit (SDFormat, URDF transmissions); ``inf`` where none."""
+        return self._loaded.effort_limits.copy()
+
+    @property
+    def locked_joints(self) -> dict[str, float]:
+        """Joints that are neither wheels nor arm joints, welded at these positions."""
+        return dict(self._loaded.locked_joints)
+
+    @property
+    def damping(self) -> np.ndarray:
+        """Viscous damping of the file's joints over the velocities ``q'`` (package order)."""
+        return self._loaded.damping.copy()
+
+    @property
+    def parser_warnings(self) -> list[str]:
+        """Drake's parser warnings for the file, one line each."""
+        return list(self._loaded.warnings)
+
+    def describe(self) -> str:
+        """The structure read from the file: base, wheels, arm, locked joints and limits."""
+        loaded, cfg = self._loaded, self.config
+        base = (f"planar joint added, P at {np.round(self._P_in_base(), 6).tolist()} in "
+                f"'{cfg.base_body}'" if loaded.base_joint_added
+                else f"planar joint '{loaded.base_joint.name()}' from the file")
+        lines = [
+            f"robot {self.model_file.name}: n_q = {self.nq}, n_z = {self.nz}",
+            f"  base body '{cfg.base_body}': {base}",
+            f"  wheels: right '{cfg.wheel_joints[0]}', left '{cfg.wheel_joints[1]}'; "
+            f"R = {self.wheel_radius:.6g} m ({loaded.wheel_radius_source}), "
+            f"L = {self.half_track:.6g} m",
+            f"  arm: {', '.join(f'{j.name()} ({j.type_name()})' for j in loaded.arm_joints)}",
+            f"  end effector: '{cfg.end_effector_frame}' on '{self.ee_frame.body().name()}'",
+            "  locked: " + (", ".join(f"{n} = {v:g}" for n, v in loaded.locked_joints.items())
+                            or "none"),
+            f"  {'q':<22}{'lower':>10}{'upper':>10}   {'z':<26}{'velocity':>10}{'effort':>10}",
+        ]
+        lower, upper = self.position_limits
+        for i in range(self.nq):
+            row = f"  {self.q_names[i]:<22}{lower[i]:>10.4g}{upper[i]:>10.4g}"
+            k = i - 3
+            if 0 <= k < self.nz:
+                row += (f"   {self.z_names[k]:<26}{self.velocity_limits[k]:>10.4g}"
+                        f"{self.effort_limits[k]:>10.4g}")
+            lines.append(row)
+        return "\n".join(lines)
+
+    def __str__(self):
+        return self.describe()
+
+    def _P_in_base(self) -> np.ndarray:
+        frame = self._loaded.base_joint.frame_on_child()
+        return frame.CalcPoseInBodyFrame(self._context).translation()
+
+    def build_plant(self, scene_graph=None):
+        """A new finalized MultibodyPlant of the same file and structure (same position
+        order as :meth:`plant_positions`), e.g. registered with a SceneGraph to draw it."""
+        return load_robot(self.model_file, self.config, strict=self.strict,
+                          scene_graph=scene_graph, warn=False).plant
 
     def _apply_overrides(self, overrides):
         plant, context = self.plant, self._context
@@ -351,11 +331,13 @@ class MobileManipulatorModel:
     @property
     def is_exact(self) -> bool:
         """True when no term of the dynamics is dropped (parameters may be overridden)."""
-        return not (self.drop_gravity or self.drop_coriolis or self._dropped)
+        return not (self.drop_gravity or self.drop_coriolis or self._dropped
+                    or (self.drop_damping and self._damping is not None))
 
     def with_options(self, **nominal_options) -> "MobileManipulatorModel":
         """A new model from the same file and config with the given nominal options."""
-        model = MobileManipulatorModel(self.model_file, config=self.config, **nominal_options)
+        model = MobileManipulatorModel(self.model_file, config=self.config, strict=self.strict,
+                                       _warn=False, **nominal_options)
         model._kin = self._kin  # same file and joints: same kinematics (Sec. 7.2 errors are dynamic)
         return model
 
@@ -623,8 +605,17 @@ class MobileManipulatorModel:
         """Kinetic + potential energy of the true model."""
         return self.kinetic_energy(q, z) + self.potential_energy(q)
 
+    def damping_forces(self, q, z) -> np.ndarray:
+        """``Gbar^T diag(d) q'`` at ``q' = Gbar z``: the file's joint damping on the left of
+        Eq. 7 (zero for a file without damping)."""
+        if self._damping is None:
+            return np.zeros(self.nz)
+        Gb = self.Gbar(q)
+        return Gb.T @ (self._damping * (Gb @ self._check_z(z)))
+
     def reference_forces(self, q, z, w, w_dot) -> np.ndarray:
-        """``Q*(q) w' + C*(q, q') w + D*(q)`` at ``q' = Gbar z``: the model part of Eq. 34.
+        """``Q*(q) w' + C*(q, q') w + D*(q)`` at ``q' = Gbar z``: the model part of Eq. 34,
+        plus the joint damping ``Gbar^T diag(d) q'`` of the file.
 
         Each term as this model has it (dropped entries and terms left out); ``C* w`` as in
         :meth:`C_star_times`.
@@ -635,14 +626,16 @@ class MobileManipulatorModel:
             out += self.D_star(q)
         if not self.drop_coriolis:
             out += self.C_star_times(q, self.Gbar(q) @ self._check_z(z), w)
+        if self._damping is not None and not self.drop_damping:
+            out += self.damping_forces(q, z)
         return out
 
     def forward_dynamics(self, q, z, tau) -> np.ndarray:
         """z' from Eq. 7 with generalized forces tau (in the z coordinates).
 
-        ``Q* z' = tau - Gbar^T (M Gbar' z + C(q, v) v - tau_g)``, ``v = Gbar z``, with one
-        inverse-dynamics call for the bracket.  Uses the full, undropped terms; intended
-        for the plant (true model).
+        ``Q* z' = tau - Gbar^T (M Gbar' z + C(q, v) v - tau_g + diag(d) v)``, ``v = Gbar z``,
+        with one inverse-dynamics call for the bracket (``d``: the file's joint damping).
+        Uses the full, undropped terms; intended for the plant (true model).
         """
         q = self._set_q(q)
         z = self._check_z(z)
@@ -650,6 +643,8 @@ class MobileManipulatorModel:
         Gb = self.Gbar(q)
         v = Gb @ z
         bracket = self._inverse_dynamics(v, self._Gbar_dot_times(q, v, z)) - self.gravity_forces(q)
+        if self._damping is not None:
+            bracket = bracket + self._damping * v
         Q = self.Q_star(q) if self.is_exact else Gb.T @ self.mass_matrix(q) @ Gb
         return solve_spd(Q, tau - Gb.T @ bracket)
 

@@ -1,0 +1,449 @@
+"""Loading a robot file: parsing, the planar base joint, wheels, arm, locked joints, limits.
+
+The file is parsed into a :class:`MultibodyPlant` that is then given the package's
+structure (paper Sec. 2, conventions of the package):
+
+- parsing is lenient: each of Drake's parser warnings (e.g. an inertia it had to repair)
+  becomes one :class:`ModelFileWarning`; ``strict=True`` turns them into a ``ValueError``;
+- frame P of the platform is on the floor below the wheel-axle midpoint, ``Xp`` along the
+  base body's +x axis; when the base body has no joint from the world, a
+  ``FixedOffsetFrame`` at P and a ``PlanarJoint`` from the world to it are added, so
+  ``(x, y, phi)`` are always P's pose;
+- the wheels are two revolute joints on the base body on one axle line parallel to its y
+  axis (a wheel turning about -y is re-added about +y, so a positive wheel angle always
+  rolls forward);
+- every other joint that is neither a wheel nor an arm joint is welded at its locked
+  position (``RemoveJoint`` + ``WeldFrames``), so its body stays in the dynamics;
+- position, velocity and effort limits are read from the file, in the package's
+  coordinates.
+"""
+
+import logging
+import math
+import warnings
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.geometry import Cylinder, SceneGraph, Sphere
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    FixedOffsetFrame,
+    PlanarJoint,
+    PrismaticJoint,
+    RevoluteJoint,
+    WeldJoint,
+)
+
+__all__ = [
+    "LoadedRobot",
+    "ModelFileWarning",
+    "RobotConfig",
+    "default_model_file",
+    "load_robot",
+]
+
+_PACKAGE_DIR = Path(__file__).resolve().parent.parent
+_AXIS_TOL = 1e-9  # wheel axes parallel to y, wheels on one axle line
+
+
+def default_model_file() -> Path:
+    """Path of the robot model shipped with the package (``models/`` in the repo)."""
+    for candidate in (_PACKAGE_DIR / "models", _PACKAGE_DIR.parent / "models"):
+        path = candidate / "mobile_manipulator.urdf"
+        if path.is_file():
+            return path
+    raise ValueError("the default model file models/mobile_manipulator.urdf is missing")
+
+
+class ModelFileWarning(UserWarning):
+    """A problem Drake's parser found (and repaired) in a model file."""
+
+
+@dataclass
+class RobotConfig:
+    """Names in the model file of the parts the controller needs.
+
+    Fields:
+        base_body: the platform body: moved by a planar joint from the world, or the
+            file's root body with no joint to the world (the planar joint is then added).
+        wheel_joints: the right and the left driven wheel joints (in that order).
+        arm_joints: the arm's joints from base to tip (revolute or prismatic); fixed
+            joints may lie between them.
+        end_effector_frame: the frame (or link) whose origin is the controlled point E.
+        wheel_radius: wheel radius R in m; None: the radius of the wheel's collision
+            cylinder or sphere, else the axle's height above the base origin.
+        locked_joints: positions of joints that are neither wheels nor arm joints
+            (m or rad); every such joint is locked, where not named here at 0 clamped
+            into its limits.
+    """
+
+    base_body: str = "platform"
+    wheel_joints: list[str] = field(
+        default_factory=lambda: ["wheel_right_joint", "wheel_left_joint"]
+    )
+    arm_joints: list[str] = field(default_factory=lambda: ["q1", "q2", "q3"])
+    end_effector_frame: str = "end_effector"
+    wheel_radius: float | None = None
+    locked_joints: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class LoadedRobot:
+    """A finalized plant with the package's structure, and what was read from the file.
+
+    Fields: ``plant``; ``base_body``, ``base_joint`` (the planar joint) and
+    ``base_joint_added``; ``wheel_joints`` (right, left) and ``arm_joints`` (joint
+    objects); ``ee_frame``; ``wheel_radius``, ``wheel_radius_source`` (how R was found),
+    ``half_track``; ``locked_joints`` (name -> position); over ``q``: ``q_index``
+    (plant position index of each), ``position_lower``, ``position_upper``, ``damping``
+    (viscous damping of each velocity); over ``z``: ``velocity_limits``,
+    ``effort_limits``; ``warnings`` (the parser's, one line each).
+    """
+
+    plant: MultibodyPlant
+    base_body: object
+    base_joint: PlanarJoint
+    base_joint_added: bool
+    wheel_joints: list
+    arm_joints: list
+    ee_frame: object
+    wheel_radius: float
+    wheel_radius_source: str
+    half_track: float
+    locked_joints: dict
+    q_index: np.ndarray
+    v_index: np.ndarray
+    position_lower: np.ndarray
+    position_upper: np.ndarray
+    damping: np.ndarray
+    velocity_limits: np.ndarray
+    effort_limits: np.ndarray
+    warnings: list = field(default_factory=list)
+
+
+class _Collect(logging.Filter):
+    """Takes Drake's log records of warnings (and worse) off the 'drake' logger."""
+
+    def __init__(self):
+        super().__init__()
+        self.messages = []
+
+    def filter(self, record):
+        if record.levelno >= logging.WARNING:
+            self.messages.append(" ".join(record.getMessage().split()))
+            return False
+        return True
+
+
+def _parse(plant, model_file: Path, strict: bool) -> list[str]:
+    parser = Parser(plant)
+    if strict:
+        parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
+    collect = _Collect()
+    logger = logging.getLogger("drake")
+    logger.addFilter(collect)
+    try:
+        parser.AddModels(str(model_file))
+    except RuntimeError as err:
+        message = " ".join(str(err).split())
+        raise ValueError(f"cannot parse model file {model_file}: {message}") from None
+    finally:
+        logger.removeFilter(collect)
+    return collect.messages
+
+
+def _joint(plant, name, file_name, role):
+    if not plant.HasJointNamed(name):
+        raise ValueError(f"{role} '{name}' not found in {file_name}")
+    return plant.GetJointByName(name)
+
+
+def _inboard_joints(plant) -> dict:
+    """Child body index -> the joint that carries it (before Finalize)."""
+    return {plant.get_joint(i).child_body().index(): plant.get_joint(i)
+            for i in plant.GetJointIndices()}
+
+
+def _pose_in_body(frame) -> RigidTransform:
+    """Pose of a frame in its body's frame (before Finalize: body or fixed-offset frame)."""
+    if frame.index() == frame.body().body_frame().index():
+        return RigidTransform()
+    return frame.GetFixedPoseInBodyFrame()
+
+
+def _collision_radius(plant, scene_graph, body):
+    """Radius of the body's first collision cylinder or sphere, or None."""
+    inspector = scene_graph.model_inspector()
+    for geometry in plant.GetCollisionGeometriesForBody(body):
+        shape = inspector.GetShape(geometry)
+        if isinstance(shape, (Cylinder, Sphere)):
+            return float(shape.radius())
+    return None
+
+
+def _urdf_efforts(model_file: Path) -> dict:
+    """``<limit effort>`` of each joint of a URDF file (Drake drops it without a
+    transmission); a zero effort means none, as for Drake's transmissions."""
+    if model_file.suffix.lower() != ".urdf":
+        return {}
+    efforts = {}
+    for joint in ET.parse(model_file).getroot().findall("joint"):
+        limit = joint.find("limit")
+        if limit is not None and limit.get("effort") is not None:
+            value = float(limit.get("effort"))
+            if value > 0:
+                efforts[joint.get("name")] = value
+    return efforts
+
+
+def _locked_pose(joint, position) -> RigidTransform:
+    """X_FM of a one-dof joint at a position."""
+    if isinstance(joint, RevoluteJoint):
+        return RigidTransform(AngleAxis(position, joint.revolute_axis()), np.zeros(3))
+    return RigidTransform(position * joint.translation_axis())
+
+
+def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_graph=None,
+               warn: bool = True) -> LoadedRobot:
+    """Parse a robot file into a finalized MultibodyPlant with the package's structure.
+
+    Parameters
+    ----------
+    model_file : str or Path
+        URDF or SDFormat file.
+    config : RobotConfig
+        Names of the base body, wheels, arm joints, end-effector frame; wheel radius and
+        locked positions.
+    strict : bool
+        Refuse the file (``ValueError``) on any parser warning.
+    scene_graph : SceneGraph, optional
+        Register the plant's geometry there (e.g. for visualization); otherwise a
+        private one is used.
+    warn : bool
+        Issue each parser warning as a :class:`ModelFileWarning`.
+
+    Raises ``ValueError`` with one line naming the joint, body or frame for a file or
+    configuration that does not describe a differential-drive mobile manipulator.
+    """
+    model_file = Path(model_file)
+    name = model_file.name
+    if not model_file.is_file():
+        raise ValueError(f"model file not found: {model_file}")
+    cfg = config
+    plant = MultibodyPlant(time_step=0.0)
+    scene_graph = scene_graph if scene_graph is not None else SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    messages = _parse(plant, model_file, strict)
+    if warn:
+        for message in messages:
+            where = "" if str(model_file) in message else f"{model_file}: "
+            warnings.warn(f"{where}{message}", ModelFileWarning, stacklevel=3)
+
+    # ---- names
+    if not plant.HasBodyNamed(cfg.base_body):
+        raise ValueError(f"base body '{cfg.base_body}' not found in {name}")
+    base = plant.GetBodyByName(cfg.base_body)
+    if len(cfg.wheel_joints) != 2:
+        raise ValueError("wheel_joints must name exactly two joints (right, left)")
+    wheels = [_joint(plant, n, name, "joint") for n in cfg.wheel_joints]
+    arm_names = list(cfg.arm_joints)
+    for n in arm_names:
+        _joint(plant, n, name, "joint")
+    try:
+        ee_frame = plant.GetFrameByName(cfg.end_effector_frame)
+    except RuntimeError:
+        ee_frame = None
+    if ee_frame is None:
+        raise ValueError(f"end-effector frame '{cfg.end_effector_frame}' not found in {name}")
+    for n in cfg.locked_joints:
+        if not plant.HasJointNamed(n):
+            raise ValueError(f"locked_joints: joint '{n}' not found in {name}")
+        if n in cfg.wheel_joints or n in arm_names:
+            raise ValueError(f"locked_joints: '{n}' is a wheel or arm joint and cannot be locked")
+
+    # ---- base joint: the file's planar joint, or none (added below)
+    inboard = _inboard_joints(plant)
+    base_joint = inboard.get(base.index())
+    if base_joint is not None and not isinstance(base_joint, PlanarJoint):
+        raise ValueError(f"base body '{cfg.base_body}' must be moved by a planar joint from "
+                         f"the world or have no joint to the world, not by "
+                         f"'{base_joint.name()}'")
+    if base_joint is not None and base_joint.parent_body().index() != plant.world_body().index():
+        raise ValueError(f"the planar joint '{base_joint.name()}' of base body "
+                         f"'{cfg.base_body}' must come from the world")
+
+    # ---- wheels: revolute, on the base, one axle line parallel to the base's y axis
+    centres = []
+    for k, joint in enumerate(wheels):
+        n = joint.name()
+        if not isinstance(joint, RevoluteJoint):
+            raise ValueError(f"wheel joint '{n}' must be revolute")
+        if joint.parent_body().index() != base.index():
+            raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
+        X_BF = _pose_in_body(joint.frame_on_parent())
+        axis_B = X_BF.rotation().multiply(joint.revolute_axis())
+        if np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])) > _AXIS_TOL:
+            raise ValueError(f"wheel joint '{n}' must turn about an axis parallel to the y axis"
+                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)})")
+        if axis_B[1] < 0:  # re-add about +y: a positive angle rolls forward
+            replacement = RevoluteJoint(
+                n, joint.frame_on_parent(), joint.frame_on_child(), -joint.revolute_axis(),
+                -joint.position_upper_limits()[0], -joint.position_lower_limits()[0],
+                joint.default_damping())
+            replacement.set_velocity_limits(-joint.velocity_upper_limits(),
+                                            -joint.velocity_lower_limits())
+            for index in plant.GetJointActuatorIndices():
+                if plant.get_joint_actuator(index).joint().index() == joint.index():
+                    raise ValueError(f"wheel joint '{n}' turns about -y and has an actuator: "
+                                     "flip its axis in the file")
+            plant.RemoveJoint(joint)
+            wheels[k] = plant.AddJoint(replacement)
+        centres.append(X_BF.translation())
+    right, left = centres
+    if abs(right[0] - left[0]) > _AXIS_TOL or abs(right[2] - left[2]) > _AXIS_TOL:
+        raise ValueError(f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' "
+                         f"must lie on one axle line parallel to y (centres {right}, {left})")
+    if not right[1] < left[1]:
+        raise ValueError(f"the right wheel '{cfg.wheel_joints[0]}' must be at negative y of "
+                         f"the left one '{cfg.wheel_joints[1]}'")
+    midpoint = 0.5 * (right + left)
+    half_track = 0.5 * float(left[1] - right[1])
+
+    # wheel radius: given, else a collision cylinder or sphere, else the axle height
+    if cfg.wheel_radius is not None:
+        radius, source = cfg.wheel_radius, "wheel_radius"
+        if not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"wheel_radius must be positive, got {radius}")
+    else:
+        radii = [_collision_radius(plant, scene_graph, j.child_body()) for j in wheels]
+        if radii[0] is not None:
+            if radii[1] is not None and abs(radii[0] - radii[1]) > 1e-12:
+                raise ValueError(f"the wheels' collision radii differ ({radii[0]}, {radii[1]}):"
+                                 " give wheel_radius")
+            radius = radii[0]
+            source = f"collision geometry of '{wheels[0].child_body().name()}'"
+        elif radii[1] is not None:
+            radius = radii[1]
+            source = f"collision geometry of '{wheels[1].child_body().name()}'"
+        else:
+            radius, source = float(midpoint[2]), "axle height above the base origin"
+        if not radius > 0:
+            raise ValueError(f"wheel radius must be positive, got {radius} ({source})")
+    radius = float(radius)
+
+    if base_joint is None:
+        # P on the floor below the axle midpoint, axes of the base (paper Sec. 2)
+        X_BP = RigidTransform(np.array([midpoint[0], midpoint[1], midpoint[2] - radius]))
+        frame_P = plant.AddFrame(FixedOffsetFrame(f"{cfg.base_body}_floor", base.body_frame(),
+                                                  X_BP))
+        base_joint = plant.AddJoint(PlanarJoint(f"{cfg.base_body}_planar", plant.world_frame(),
+                                                frame_P, np.zeros(3)))
+        added = True
+    else:
+        # the file's planar joint: its child frame is P, the axle midpoint on its z axis
+        X_BP = _pose_in_body(base_joint.frame_on_child())
+        p_P = X_BP.inverse().multiply(midpoint)
+        if abs(p_P[0]) > _AXIS_TOL or abs(p_P[1]) > _AXIS_TOL:
+            raise ValueError(f"the wheel-axle midpoint must lie above the origin of the planar "
+                             f"joint '{base_joint.name()}' (it is at x = {p_P[0]:.6g}, "
+                             f"y = {p_P[1]:.6g})")
+        added = False
+
+    # ---- the chain from the base to the end-effector frame
+    chain = []  # non-weld joints from the end-effector body inwards
+    body = ee_frame.body()
+    while body.index() != base.index():
+        joint = inboard.get(body.index())
+        if joint is None:
+            raise ValueError(f"end-effector frame '{cfg.end_effector_frame}' is not carried by"
+                             f" base body '{cfg.base_body}'")
+        if joint.name() in cfg.wheel_joints:
+            raise ValueError(f"the end-effector must not move with wheel joint '{joint.name()}'")
+        if not isinstance(joint, WeldJoint):
+            chain.append(joint.name())
+        body = joint.parent_body()
+    chain.reverse()
+    total = 3 + sum(plant.get_joint(i).num_positions() for i in plant.GetJointIndices()
+                    if i != base_joint.index())
+    for n in arm_names:
+        joint = plant.GetJointByName(n)
+        if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+            raise ValueError(f"arm joint '{n}' must be revolute or prismatic")
+        if n not in chain:
+            raise ValueError(f"arm joint '{n}' is not on the chain from '{cfg.base_body}' to "
+                             f"the end-effector frame '{cfg.end_effector_frame}'")
+    for n in chain:
+        if n not in arm_names and n not in cfg.locked_joints:
+            raise ValueError(f"joint '{n}' moves the end-effector but is not in arm_joints (the "
+                             f"model has {total} positions: list it in arm_joints, or in "
+                             f"locked_joints to lock it)")
+    if [n for n in chain if n in arm_names] != arm_names:
+        raise ValueError(f"arm_joints must run from base to tip: "
+                         f"{', '.join(n for n in chain if n in arm_names)}")
+
+    # ---- lock every other joint: a weld at its locked position
+    keep = {base_joint.name(), *cfg.wheel_joints, *arm_names}
+    locked = {}
+    for index in list(plant.GetJointIndices()):
+        joint = plant.get_joint(index)
+        n = joint.name()
+        if n in keep or isinstance(joint, WeldJoint):
+            continue
+        if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+            raise ValueError(f"joint '{n}' ({joint.type_name()}) is neither a wheel nor an arm "
+                             "joint and only revolute or prismatic joints can be locked")
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if n in cfg.locked_joints:
+            position = float(cfg.locked_joints[n])
+            if not (np.isfinite(position) and lower <= position <= upper):
+                raise ValueError(f"locked_joints: {position} for '{n}' is outside its limits "
+                                 f"[{lower:g}, {upper:g}]")
+        else:
+            position = float(min(max(0.0, lower), upper))
+        for a in list(plant.GetJointActuatorIndices()):
+            if plant.get_joint_actuator(a).joint().index() == index:
+                plant.RemoveJointActuator(plant.get_joint_actuator(a))
+        frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
+        X_FM = _locked_pose(joint, position)
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(frame_F, frame_M, X_FM)
+        locked[n] = position
+
+    plant.Finalize()
+    arm = [plant.GetJointByName(n) for n in arm_names]
+    nq = 5 + len(arm)
+    if plant.num_positions() != nq or plant.num_velocities() != nq:
+        raise ValueError(
+            f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
+            f" + {len(arm)} arm joints = {nq} (a body not attached to '{cfg.base_body}'?)")
+
+    # ---- indices, limits and damping in the package's coordinates
+    ordered = [*wheels, *arm]
+    q_index = np.array([base_joint.position_start() + i for i in range(3)]
+                       + [j.position_start() for j in ordered])
+    v_index = np.array([base_joint.velocity_start() + i for i in range(3)]
+                       + [j.velocity_start() for j in ordered])
+    inf = np.full(3, np.inf)
+    position_lower = np.r_[-inf, [j.position_lower_limits()[0] for j in ordered]]
+    position_upper = np.r_[inf, [j.position_upper_limits()[0] for j in ordered]]
+    velocity = np.array([min(-j.velocity_lower_limits()[0], j.velocity_upper_limits()[0])
+                         for j in ordered])
+    efforts = _urdf_efforts(model_file)
+    actuated = {plant.get_joint_actuator(a).joint().name(): plant.get_joint_actuator(a)
+                for a in plant.GetJointActuatorIndices()}
+    effort = np.array([actuated[j.name()].effort_limit() if j.name() in actuated
+                       else efforts.get(j.name(), math.inf) for j in ordered])
+    damping = np.r_[base_joint.default_damping_vector(),
+                    [j.default_damping_vector()[0] for j in ordered]]
+    return LoadedRobot(
+        plant=plant, base_body=base, base_joint=base_joint, base_joint_added=added,
+        wheel_joints=wheels, arm_joints=arm, ee_frame=ee_frame, wheel_radius=radius,
+        wheel_radius_source=source, half_track=half_track, locked_joints=locked,
+        q_index=q_index, v_index=v_index, position_lower=position_lower,
+        position_upper=position_upper, damping=damping, velocity_limits=np.abs(velocity),
+        effort_limits=np.abs(effort), warnings=messages)
