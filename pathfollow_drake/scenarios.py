@@ -78,12 +78,16 @@ class DesiredConfig:
 
 @dataclass
 class GainsConfig:
-    """Diagonal gains (paper Sec. 7.2): Kk (3), Kd, K, Lambda (one per velocity)."""
+    """Diagonal gains (paper Sec. 7.2): Kk (3), Kd, K, Lambda (one per velocity).
 
-    Kk: list[float] = field(default_factory=lambda: [100.0] * 3)
-    Kd: list[float] = field(default_factory=lambda: [200.0] * 5)
-    K: list[float] = field(default_factory=lambda: [10.0] * 5)
-    Lambda: list[float] = field(default_factory=lambda: [0.1] * 5)
+    Each is a list of diagonal entries or one number for every entry (so the defaults
+    fit any robot: Kk = 100 I3, Kd = 200 I, K = 10 I, Lambda = 0.1 I).
+    """
+
+    Kk: list[float] | float | int = field(default_factory=lambda: [100.0] * 3)
+    Kd: list[float] | float | int = 200.0
+    K: list[float] | float | int = 10.0
+    Lambda: list[float] | float | int = 0.1
 
 
 @dataclass
@@ -103,6 +107,7 @@ class NominalConfig:
     drop_gravity: bool = False
     drop_inertia_entries: list[list[int]] = field(default_factory=list)
     drop_coriolis: bool = False
+    drop_damping: bool = False
 
 
 @dataclass
@@ -140,8 +145,10 @@ class Scenario:
 
     - ``name``; ``duration`` in s (20 s in the paper).
     - ``model_file``: robot model ("" = the package's ``models/`` robot; a relative path
-      in a scenario file is relative to that file); ``robot`` names its parts.
-    - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
+      in a scenario file is relative to that file); ``robot`` names its parts (and may
+      give ``wheel_radius`` and ``locked_joints``).
+    - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2);
+      ``z0`` left out is zero (of the model's size).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
       see their classes.
     """
@@ -152,7 +159,7 @@ class Scenario:
     robot: RobotConfig = field(default_factory=RobotConfig)
     q0: list[float] = field(
         default_factory=lambda: [0.5, 0.0, 0.0, 0.0, 0.0, math.pi / 4, 0.5, -math.pi / 2])
-    z0: list[float] = field(default_factory=lambda: [0.0] * 5)
+    z0: list[float] | None = None
     path: PathConfig = field(default_factory=PathConfig)
     desired: DesiredConfig = field(default_factory=DesiredConfig)
     gains: GainsConfig = field(default_factory=GainsConfig)

@@ -5,6 +5,9 @@
 
 paper: &paper
   name: paper
+  z0: [0, 0, 0, 0, 0]                    # Eq. 53
+  gains: {Kk: [100, 100, 100], Kd: [200, 200, 200, 200, 200], K: [10, 10, 10, 10, 10],
+          Lambda: [0.1, 0.1, 0.1, 0.1, 0.1]}
   # The controller's model errors of Sec. 7.2 (the plant always uses the true model).
   nominal:
     overrides:

@@ -160,7 +160,7 @@ def _models(scenario: Scenario):
     n = scenario.nominal
     nominal = model.with_options(overrides=n.overrides, drop_gravity=n.drop_gravity,
                                  drop_inertia_entries=n.drop_inertia_entries,
-                                 drop_coriolis=n.drop_coriolis)
+                                 drop_coriolis=n.drop_coriolis, drop_damping=n.drop_damping)
     return model, nominal
 
 
@@ -168,13 +168,15 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
     if not (np.isfinite(scenario.duration) and scenario.duration > 0):
         raise ValueError(f"duration must be positive, got {scenario.duration}")
     for name, value, size in (("q0", scenario.q0, model.nq), ("z0", scenario.z0, model.nz)):
+        if value is None and name == "z0":
+            continue  # zeros of the model's size
         arr = np.asarray(value, dtype=float)
         if arr.shape != (size,) or not np.all(np.isfinite(arr)):
             raise ValueError(f"{name} must be {size} finite numbers, got {list(value)}")
     g = scenario.gains
     for name, value, size in (("Kk", g.Kk, 3), ("Kd", g.Kd, model.nz), ("K", g.K, model.nz),
                               ("Lambda", g.Lambda, model.nz)):
-        if len(value) != size:
+        if np.ndim(value) == 1 and len(value) != size:  # or one number for every entry
             raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
         as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
     sim = scenario.simulation

@@ -7,8 +7,6 @@ The caller creates the ``Meshcat`` and passes it in; nothing here opens a browse
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Rgba, SceneGraph, Sphere
 from pydrake.math import RigidTransform
-from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
@@ -74,10 +72,7 @@ def add_visualization(builder, plant, model, path, controller, meshcat, duration
                       s_range=None):
     """Add SceneGraph + MeshcatVisualizer for the robot and the path markers."""
     scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    visual = MultibodyPlant(time_step=0.0)
-    visual.RegisterAsSourceForSceneGraph(scene_graph)
-    Parser(visual).AddModels(str(model.model_file))
-    visual.Finalize()
+    visual = model.build_plant(scene_graph)  # the model's structure: same position order
     to_pose = builder.AddNamedSystem("to_pose", MultibodyPositionToGeometryPose(visual))
     builder.Connect(plant.GetOutputPort("positions"), to_pose.get_input_port())
     builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(
