@@ -340,3 +340,50 @@ def test_vendor_scenario_converges():
     assert np.all(r.q >= lower) and np.all(r.q <= upper)
     assert np.all(np.abs(r.z) <= model.velocity_limits)
     assert np.all(np.abs(r.tau) <= model.effort_limits)
+
+
+SDF = """<?xml version="1.0"?>
+<sdf version="1.7"><model name="sdf_mm">
+  <link name="chassis"><inertial><mass>30</mass>
+    <inertia><ixx>1</ixx><iyy>1</iyy><izz>1.5</izz></inertia></inertial></link>
+  <link name="wr"><pose>0.02 -0.2 0.09 0 0 0</pose><inertial><mass>2</mass>
+    <inertia><ixx>0.004</ixx><iyy>0.008</iyy><izz>0.004</izz></inertia></inertial></link>
+  <joint name="wr_joint" type="revolute"><parent>chassis</parent><child>wr</child>
+    <axis><xyz>0 1 0</xyz><limit><effort>5.5</effort><velocity>12</velocity></limit></axis>
+  </joint>
+  <link name="wl"><pose>0.02 0.2 0.09 0 0 0</pose><inertial><mass>2</mass>
+    <inertia><ixx>0.004</ixx><iyy>0.008</iyy><izz>0.004</izz></inertia></inertial></link>
+  <joint name="wl_joint" type="revolute"><parent>chassis</parent><child>wl</child>
+    <axis><xyz>0 1 0</xyz><limit><effort>5.5</effort><velocity>12</velocity></limit></axis>
+  </joint>
+  <link name="upper"><pose>0.1 0 0.3 0 0 0</pose><inertial><mass>3</mass>
+    <inertia><ixx>0.01</ixx><iyy>0.01</iyy><izz>0.01</izz></inertia></inertial></link>
+  <joint name="yaw" type="revolute"><parent>chassis</parent><child>upper</child>
+    <axis><xyz>0 0 1</xyz><limit><lower>-2</lower><upper>2</upper><effort>20</effort>
+      <velocity>1.5</velocity></limit></axis></joint>
+  <link name="lower"><pose>0.4 0 0.3 0 0 0</pose><inertial><mass>1</mass>
+    <inertia><ixx>0.005</ixx><iyy>0.005</iyy><izz>0.005</izz></inertia></inertial></link>
+  <joint name="pitch" type="revolute"><parent>upper</parent><child>lower</child>
+    <axis><xyz>0 1 0</xyz></axis></joint>
+  <frame name="tip" attached_to="lower"><pose>0.2 0 0 0 0 0</pose></frame>
+</model></sdf>
+"""
+
+
+def test_sdformat_efforts_come_from_its_actuators(tmp_path):
+    """An SDFormat file: the planar joint is added on its root link, the effort limits are
+    Drake's actuator limits (inf for a joint without <effort>), the radius is the axle
+    height above the chassis origin."""
+    path = tmp_path / "robot.sdf"
+    path.write_text(SDF)
+    model = MobileManipulatorModel(path, config=RobotConfig(
+        base_body="chassis", wheel_joints=["wr_joint", "wl_joint"], arm_joints=["yaw", "pitch"],
+        end_effector_frame="tip"))
+    assert model.plant.num_actuators() == 4
+    np.testing.assert_array_equal(model.effort_limits, [5.5, 5.5, 20.0, np.inf])
+    np.testing.assert_array_equal(model.velocity_limits, [12.0, 12.0, 1.5, np.inf])
+    lower, upper = model.position_limits
+    assert (lower[5], upper[5]) == (-2.0, 2.0)
+    assert model.wheel_radius == 0.09 and model.half_track == 0.2
+    np.testing.assert_allclose(model._P_in_base(), [0.02, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(model.ee_position(np.zeros(7)), [0.58, 0.0, 0.3], atol=1e-15)

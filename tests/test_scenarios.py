@@ -66,3 +66,39 @@ def test_yaml_errors(tmp_path):
 
 def test_model_default_is_models_folder():
     assert MobileManipulatorModel().model_file.parent.name == "models"
+
+
+def test_gains_as_one_number_and_z0_left_out(tmp_path):
+    """One number is that gain on every joint and z0 left out is zeros: the same run, bit
+    for bit, as the paper's lists."""
+    import dataclasses
+
+    from pathfollow_drake import simulate
+    from pathfollow_drake.scenarios import GainsConfig
+
+    yaml_file = tmp_path / "scalar.yaml"
+    yaml_file.write_text("gains: {Kk: 100, Kd: 200, K: 10, Lambda: 0.1}\n"
+                         "robot: {wheel_radius: 0.075, locked_joints: {}}\n")
+    scalar = load_scenario(str(yaml_file))
+    assert scalar.z0 is None and scalar.gains == GainsConfig(Kk=100, Kd=200, K=10, Lambda=0.1)
+    assert scalar.robot.wheel_radius == 0.075
+    lists = dataclasses.replace(load_scenario("paper-ideal"), name="custom")
+    np.testing.assert_array_equal(lists.z0, np.zeros(5))
+    a = simulate(scalar, duration=0.1)
+    b = simulate(lists, duration=0.1)
+    for name in ("q", "z", "tau", "sigma", "e_xi"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("gains: {Lambda: [1, 2]}\n")
+    with pytest.raises(ValueError, match="gains.Lambda must have 5 entries"):
+        simulate(str(bad), duration=0.1)
+
+
+def test_robot_fields_in_yaml(tmp_path):
+    yaml_file = tmp_path / "robot.yaml"
+    yaml_file.write_text("robot: {base_body: base_link, wheel_radius: 0.0613,\n"
+                         "        locked_joints: {head_tilt_joint: 0.3, bellows_joint: 0.1}}\n"
+                         "nominal: {drop_damping: true}\n")
+    scenario = load_scenario(str(yaml_file))
+    assert scenario.robot.locked_joints == {"head_tilt_joint": 0.3, "bellows_joint": 0.1}
+    assert scenario.robot.wheel_radius == 0.0613 and scenario.nominal.drop_damping
