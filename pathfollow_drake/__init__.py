@@ -21,6 +21,7 @@ from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
+from .robot import ModelFileWarning
 from .scenarios import Scenario, list_scenarios, load_scenario
 from .simulation import (
     PathFollowingController,
@@ -57,6 +58,7 @@ __all__ = [
     "KinematicPlant",
     "MobileManipulatorModel",
     "MobileManipulatorPlant",
+    "ModelFileWarning",
     "RobotConfig",
     "default_model_file",
 ]

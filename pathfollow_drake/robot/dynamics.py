@@ -26,7 +26,6 @@ other joint is locked.
 
 
 import math
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +39,7 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
-from .loading import ModelFileWarning, RobotConfig, default_model_file, load_robot
+from .loading import RobotConfig, default_model_file, load_robot
 
 __all__ = [
     "BodyOverride",
