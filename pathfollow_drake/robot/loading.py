@@ -208,6 +208,163 @@ def _locked_pose(joint, position) -> RigidTransform:
     return RigidTransform(position * joint.translation_axis())
 
 
+def _wheels(plant, base, cfg):
+    """The two wheel joints (a wheel about -y re-added about +y), the axle midpoint in the
+    base frame and the half track."""
+    wheels, centres = [], []
+    for n in cfg.wheel_joints:
+        joint = plant.GetJointByName(n)
+        if not isinstance(joint, RevoluteJoint):
+            raise ValueError(f"wheel joint '{n}' must be revolute")
+        if joint.parent_body().index() != base.index():
+            raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
+        X_BF = _pose_in_body(joint.frame_on_parent())
+        axis_B = X_BF.rotation().multiply(joint.revolute_axis())
+        if np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])) > _AXIS_TOL:
+            raise ValueError(f"wheel joint '{n}' must turn about an axis parallel to the y axis"
+                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)})")
+        if axis_B[1] < 0:  # re-add about +y: a positive angle rolls forward
+            joint = _flipped(plant, joint)
+        wheels.append(joint)
+        centres.append(X_BF.translation())
+    right, left = centres
+    if abs(right[0] - left[0]) > _AXIS_TOL or abs(right[2] - left[2]) > _AXIS_TOL:
+        raise ValueError(f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' "
+                         f"must lie on one axle line parallel to y (centres {right}, {left})")
+    if not right[1] < left[1]:
+        raise ValueError(f"the right wheel '{cfg.wheel_joints[0]}' must be at negative y of "
+                         f"the left one '{cfg.wheel_joints[1]}'")
+    return wheels, 0.5 * (right + left), 0.5 * float(left[1] - right[1])
+
+
+def _flipped(plant, joint):
+    """The same revolute joint about the opposite axis (angles and rates change sign)."""
+    for index in plant.GetJointActuatorIndices():
+        if plant.get_joint_actuator(index).joint().index() == joint.index():
+            raise ValueError(f"wheel joint '{joint.name()}' turns about -y and has an actuator:"
+                             " flip its axis in the file")
+    replacement = RevoluteJoint(
+        joint.name(), joint.frame_on_parent(), joint.frame_on_child(), -joint.revolute_axis(),
+        -joint.position_upper_limits()[0], -joint.position_lower_limits()[0],
+        joint.default_damping())
+    replacement.set_velocity_limits(-joint.velocity_upper_limits(),
+                                    -joint.velocity_lower_limits())
+    plant.RemoveJoint(joint)
+    return plant.AddJoint(replacement)
+
+
+def _wheel_radius(plant, scene_graph, wheels, midpoint, cfg):
+    """R and where it came from: given, a collision cylinder or sphere, the axle height."""
+    if cfg.wheel_radius is not None:
+        radius = cfg.wheel_radius
+        if not (np.isfinite(radius) and radius > 0):
+            raise ValueError(f"wheel_radius must be positive, got {radius}")
+        return float(radius), "wheel_radius"
+    radii = [_collision_radius(plant, scene_graph, j.child_body()) for j in wheels]
+    if radii[0] is not None and radii[1] is not None and abs(radii[0] - radii[1]) > 1e-12:
+        raise ValueError(f"the wheels' collision radii differ ({radii[0]}, {radii[1]}):"
+                         " give wheel_radius")
+    for joint, radius in zip(wheels, radii):
+        if radius is not None:
+            source = f"collision geometry of '{joint.child_body().name()}'"
+            break
+    else:
+        radius, source = float(midpoint[2]), "axle height above the base origin"
+    if not radius > 0:
+        raise ValueError(f"wheel radius must be positive, got {radius} ({source})")
+    return float(radius), source
+
+
+def _base_joint(plant, base, base_joint, midpoint, radius, cfg):
+    """The planar joint of P: the file's, or one added at the floor under the axle
+    midpoint (a FixedOffsetFrame on the base, the base's axes)."""
+    if base_joint is None:
+        X_BP = RigidTransform(np.array([midpoint[0], midpoint[1], midpoint[2] - radius]))
+        frame_P = plant.AddFrame(FixedOffsetFrame(f"{cfg.base_body}_floor", base.body_frame(),
+                                                  X_BP))
+        return plant.AddJoint(PlanarJoint(f"{cfg.base_body}_planar", plant.world_frame(),
+                                          frame_P, np.zeros(3))), True
+    if not isinstance(base_joint, PlanarJoint):
+        raise ValueError(f"base body '{cfg.base_body}' must be moved by a planar joint from "
+                         f"the world or have no joint to the world, not by "
+                         f"'{base_joint.name()}'")
+    if base_joint.parent_body().index() != plant.world_body().index():
+        raise ValueError(f"the planar joint '{base_joint.name()}' of base body "
+                         f"'{cfg.base_body}' must come from the world")
+    # the file's planar joint: its child frame is P, the axle midpoint on its z axis
+    p_P = _pose_in_body(base_joint.frame_on_child()).inverse().multiply(midpoint)
+    if abs(p_P[0]) > _AXIS_TOL or abs(p_P[1]) > _AXIS_TOL:
+        raise ValueError(f"the wheel-axle midpoint must lie above the origin of the planar "
+                         f"joint '{base_joint.name()}' (it is at x = {p_P[0]:.6g}, "
+                         f"y = {p_P[1]:.6g})")
+    return base_joint, False
+
+
+def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
+    """The arm joints are the movable joints from the base to the end-effector frame, in
+    order (fixed joints between them; others only if locked)."""
+    chain = []  # movable joints from the end-effector body inwards
+    body = ee_frame.body()
+    while body.index() != base.index():
+        joint = inboard.get(body.index())
+        if joint is None:
+            raise ValueError(f"end-effector frame '{cfg.end_effector_frame}' is not carried by"
+                             f" base body '{cfg.base_body}'")
+        if joint.name() in cfg.wheel_joints:
+            raise ValueError(f"the end-effector must not move with wheel joint '{joint.name()}'")
+        if not isinstance(joint, WeldJoint):
+            chain.append(joint.name())
+        body = joint.parent_body()
+    chain.reverse()
+    arm_names = list(cfg.arm_joints)
+    for n in arm_names:
+        if not isinstance(plant.GetJointByName(n), (RevoluteJoint, PrismaticJoint)):
+            raise ValueError(f"arm joint '{n}' must be revolute or prismatic")
+        if n not in chain:
+            raise ValueError(f"arm joint '{n}' is not on the chain from '{cfg.base_body}' to "
+                             f"the end-effector frame '{cfg.end_effector_frame}'")
+    total = 3 + sum(plant.get_joint(i).num_positions() for i in plant.GetJointIndices()
+                    if i != base_joint.index())
+    for n in chain:
+        if n not in arm_names and n not in cfg.locked_joints:
+            raise ValueError(f"joint '{n}' moves the end-effector but is not in arm_joints (the "
+                             f"model has {total} positions: list it in arm_joints, or in "
+                             f"locked_joints to lock it)")
+    if [n for n in chain if n in arm_names] != arm_names:
+        raise ValueError(f"arm_joints must run from base to tip: "
+                         f"{', '.join(n for n in chain if n in arm_names)}")
+
+
+def _lock_joints(plant, keep, cfg) -> dict:
+    """Weld every movable joint not in ``keep`` at its locked position (its actuator
+    goes with it); name -> position."""
+    locked = {}
+    for index in list(plant.GetJointIndices()):
+        joint = plant.get_joint(index)
+        n = joint.name()
+        if n in keep or isinstance(joint, WeldJoint):
+            continue
+        if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+            raise ValueError(f"joint '{n}' ({joint.type_name()}) is neither a wheel nor an arm "
+                             "joint and only revolute or prismatic joints can be locked")
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if n in cfg.locked_joints:
+            position = float(cfg.locked_joints[n])
+            if not (np.isfinite(position) and lower <= position <= upper):
+                raise ValueError(f"locked_joints: {position} for '{n}' is outside its limits "
+                                 f"[{lower:g}, {upper:g}]")
+        else:
+            position = float(min(max(0.0, lower), upper))
+        for a in list(plant.GetJointActuatorIndices()):
+            if plant.get_joint_actuator(a).joint().index() == index:
+                plant.RemoveJointActuator(plant.get_joint_actuator(a))
+        frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(frame_F, frame_M, _locked_pose(joint, position))
+        locked[n] = position
+    return locked
+
+
 def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_graph=None,
                warn: bool = True) -> LoadedRobot:
     """Parse a robot file into a finalized MultibodyPlant with the package's structure.
@@ -244,15 +401,13 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
             where = "" if str(model_file) in message else f"{model_file}: "
             warnings.warn(f"{where}{message}", ModelFileWarning, stacklevel=3)
 
-    # ---- names
+    # the names of the configuration
     if not plant.HasBodyNamed(cfg.base_body):
         raise ValueError(f"base body '{cfg.base_body}' not found in {name}")
     base = plant.GetBodyByName(cfg.base_body)
     if len(cfg.wheel_joints) != 2:
         raise ValueError("wheel_joints must name exactly two joints (right, left)")
-    wheels = [_joint(plant, n, name, "joint") for n in cfg.wheel_joints]
-    arm_names = list(cfg.arm_joints)
-    for n in arm_names:
+    for n in [*cfg.wheel_joints, *cfg.arm_joints]:
         _joint(plant, n, name, "joint")
     try:
         ee_frame = plant.GetFrameByName(cfg.end_effector_frame)
@@ -263,166 +418,25 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
     for n in cfg.locked_joints:
         if not plant.HasJointNamed(n):
             raise ValueError(f"locked_joints: joint '{n}' not found in {name}")
-        if n in cfg.wheel_joints or n in arm_names:
+        if n in cfg.wheel_joints or n in cfg.arm_joints:
             raise ValueError(f"locked_joints: '{n}' is a wheel or arm joint and cannot be locked")
 
-    # ---- base joint: the file's planar joint, or none (added below)
-    inboard = _inboard_joints(plant)
-    base_joint = inboard.get(base.index())
-    if base_joint is not None and not isinstance(base_joint, PlanarJoint):
-        raise ValueError(f"base body '{cfg.base_body}' must be moved by a planar joint from "
-                         f"the world or have no joint to the world, not by "
-                         f"'{base_joint.name()}'")
-    if base_joint is not None and base_joint.parent_body().index() != plant.world_body().index():
-        raise ValueError(f"the planar joint '{base_joint.name()}' of base body "
-                         f"'{cfg.base_body}' must come from the world")
-
-    # ---- wheels: revolute, on the base, one axle line parallel to the base's y axis
-    centres = []
-    for k, joint in enumerate(wheels):
-        n = joint.name()
-        if not isinstance(joint, RevoluteJoint):
-            raise ValueError(f"wheel joint '{n}' must be revolute")
-        if joint.parent_body().index() != base.index():
-            raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
-        X_BF = _pose_in_body(joint.frame_on_parent())
-        axis_B = X_BF.rotation().multiply(joint.revolute_axis())
-        if np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])) > _AXIS_TOL:
-            raise ValueError(f"wheel joint '{n}' must turn about an axis parallel to the y axis"
-                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)})")
-        if axis_B[1] < 0:  # re-add about +y: a positive angle rolls forward
-            replacement = RevoluteJoint(
-                n, joint.frame_on_parent(), joint.frame_on_child(), -joint.revolute_axis(),
-                -joint.position_upper_limits()[0], -joint.position_lower_limits()[0],
-                joint.default_damping())
-            replacement.set_velocity_limits(-joint.velocity_upper_limits(),
-                                            -joint.velocity_lower_limits())
-            for index in plant.GetJointActuatorIndices():
-                if plant.get_joint_actuator(index).joint().index() == joint.index():
-                    raise ValueError(f"wheel joint '{n}' turns about -y and has an actuator: "
-                                     "flip its axis in the file")
-            plant.RemoveJoint(joint)
-            wheels[k] = plant.AddJoint(replacement)
-        centres.append(X_BF.translation())
-    right, left = centres
-    if abs(right[0] - left[0]) > _AXIS_TOL or abs(right[2] - left[2]) > _AXIS_TOL:
-        raise ValueError(f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' "
-                         f"must lie on one axle line parallel to y (centres {right}, {left})")
-    if not right[1] < left[1]:
-        raise ValueError(f"the right wheel '{cfg.wheel_joints[0]}' must be at negative y of "
-                         f"the left one '{cfg.wheel_joints[1]}'")
-    midpoint = 0.5 * (right + left)
-    half_track = 0.5 * float(left[1] - right[1])
-
-    # wheel radius: given, else a collision cylinder or sphere, else the axle height
-    if cfg.wheel_radius is not None:
-        radius, source = cfg.wheel_radius, "wheel_radius"
-        if not (np.isfinite(radius) and radius > 0):
-            raise ValueError(f"wheel_radius must be positive, got {radius}")
-    else:
-        radii = [_collision_radius(plant, scene_graph, j.child_body()) for j in wheels]
-        if radii[0] is not None:
-            if radii[1] is not None and abs(radii[0] - radii[1]) > 1e-12:
-                raise ValueError(f"the wheels' collision radii differ ({radii[0]}, {radii[1]}):"
-                                 " give wheel_radius")
-            radius = radii[0]
-            source = f"collision geometry of '{wheels[0].child_body().name()}'"
-        elif radii[1] is not None:
-            radius = radii[1]
-            source = f"collision geometry of '{wheels[1].child_body().name()}'"
-        else:
-            radius, source = float(midpoint[2]), "axle height above the base origin"
-        if not radius > 0:
-            raise ValueError(f"wheel radius must be positive, got {radius} ({source})")
-    radius = float(radius)
-
-    if base_joint is None:
-        # P on the floor below the axle midpoint, axes of the base (paper Sec. 2)
-        X_BP = RigidTransform(np.array([midpoint[0], midpoint[1], midpoint[2] - radius]))
-        frame_P = plant.AddFrame(FixedOffsetFrame(f"{cfg.base_body}_floor", base.body_frame(),
-                                                  X_BP))
-        base_joint = plant.AddJoint(PlanarJoint(f"{cfg.base_body}_planar", plant.world_frame(),
-                                                frame_P, np.zeros(3)))
-        added = True
-    else:
-        # the file's planar joint: its child frame is P, the axle midpoint on its z axis
-        X_BP = _pose_in_body(base_joint.frame_on_child())
-        p_P = X_BP.inverse().multiply(midpoint)
-        if abs(p_P[0]) > _AXIS_TOL or abs(p_P[1]) > _AXIS_TOL:
-            raise ValueError(f"the wheel-axle midpoint must lie above the origin of the planar "
-                             f"joint '{base_joint.name()}' (it is at x = {p_P[0]:.6g}, "
-                             f"y = {p_P[1]:.6g})")
-        added = False
-
-    # ---- the chain from the base to the end-effector frame
-    chain = []  # non-weld joints from the end-effector body inwards
-    body = ee_frame.body()
-    while body.index() != base.index():
-        joint = inboard.get(body.index())
-        if joint is None:
-            raise ValueError(f"end-effector frame '{cfg.end_effector_frame}' is not carried by"
-                             f" base body '{cfg.base_body}'")
-        if joint.name() in cfg.wheel_joints:
-            raise ValueError(f"the end-effector must not move with wheel joint '{joint.name()}'")
-        if not isinstance(joint, WeldJoint):
-            chain.append(joint.name())
-        body = joint.parent_body()
-    chain.reverse()
-    total = 3 + sum(plant.get_joint(i).num_positions() for i in plant.GetJointIndices()
-                    if i != base_joint.index())
-    for n in arm_names:
-        joint = plant.GetJointByName(n)
-        if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
-            raise ValueError(f"arm joint '{n}' must be revolute or prismatic")
-        if n not in chain:
-            raise ValueError(f"arm joint '{n}' is not on the chain from '{cfg.base_body}' to "
-                             f"the end-effector frame '{cfg.end_effector_frame}'")
-    for n in chain:
-        if n not in arm_names and n not in cfg.locked_joints:
-            raise ValueError(f"joint '{n}' moves the end-effector but is not in arm_joints (the "
-                             f"model has {total} positions: list it in arm_joints, or in "
-                             f"locked_joints to lock it)")
-    if [n for n in chain if n in arm_names] != arm_names:
-        raise ValueError(f"arm_joints must run from base to tip: "
-                         f"{', '.join(n for n in chain if n in arm_names)}")
-
-    # ---- lock every other joint: a weld at its locked position
-    keep = {base_joint.name(), *cfg.wheel_joints, *arm_names}
-    locked = {}
-    for index in list(plant.GetJointIndices()):
-        joint = plant.get_joint(index)
-        n = joint.name()
-        if n in keep or isinstance(joint, WeldJoint):
-            continue
-        if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
-            raise ValueError(f"joint '{n}' ({joint.type_name()}) is neither a wheel nor an arm "
-                             "joint and only revolute or prismatic joints can be locked")
-        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
-        if n in cfg.locked_joints:
-            position = float(cfg.locked_joints[n])
-            if not (np.isfinite(position) and lower <= position <= upper):
-                raise ValueError(f"locked_joints: {position} for '{n}' is outside its limits "
-                                 f"[{lower:g}, {upper:g}]")
-        else:
-            position = float(min(max(0.0, lower), upper))
-        for a in list(plant.GetJointActuatorIndices()):
-            if plant.get_joint_actuator(a).joint().index() == index:
-                plant.RemoveJointActuator(plant.get_joint_actuator(a))
-        frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
-        X_FM = _locked_pose(joint, position)
-        plant.RemoveJoint(joint)
-        plant.WeldFrames(frame_F, frame_M, X_FM)
-        locked[n] = position
-
+    wheels, midpoint, half_track = _wheels(plant, base, cfg)
+    inboard = _inboard_joints(plant)  # after _wheels, which may re-add a wheel joint
+    radius, source = _wheel_radius(plant, scene_graph, wheels, midpoint, cfg)
+    base_joint, added = _base_joint(plant, base, inboard.get(base.index()), midpoint, radius,
+                                    cfg)
+    _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg)
+    locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints}, cfg)
     plant.Finalize()
-    arm = [plant.GetJointByName(n) for n in arm_names]
+    arm = [plant.GetJointByName(n) for n in cfg.arm_joints]
     nq = 5 + len(arm)
     if plant.num_positions() != nq or plant.num_velocities() != nq:
         raise ValueError(
             f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
             f" + {len(arm)} arm joints = {nq} (a body not attached to '{cfg.base_body}'?)")
 
-    # ---- indices, limits and damping in the package's coordinates
+    # indices, limits and damping in the package's coordinates
     ordered = [*wheels, *arm]
     q_index = np.array([base_joint.position_start() + i for i in range(3)]
                        + [j.position_start() for j in ordered])
