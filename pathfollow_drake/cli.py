@@ -103,7 +103,7 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     from pydrake.geometry import Meshcat, MeshcatParams
 
     matplotlib.use("Agg")  # files only
-    from .figures import FIGURES, save_figures
+    from .figures import save_figures
     from .simulation import simulate
 
     params = MeshcatParams()
@@ -132,11 +132,11 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
           f"{np.linalg.norm(s['final_e_xi']):.3g} m")
     (staging / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     np.savez_compressed(staging / "log.npz", **result.arrays())
-    save_figures(result, staging, path=result.path)
+    figures = [p.name for p in save_figures(result, staging, path=result.path)]
     (staging / "replay.html").write_text(meshcat.StaticHtml())
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is showing the replay; press Enter to exit.")
-    return ["summary.json", "log.npz", *FIGURES, "replay.html"]
+    return ["summary.json", "log.npz", *figures, "replay.html"]
 
 
 if __name__ == "__main__":

@@ -50,10 +50,19 @@ class SlidingModeController(LeafSystem):
         ``control`` follows its inputs.  A period ``T > 0``: the law is evaluated every
         ``T`` seconds and ``control`` held in between (zero-order hold, as on hardware);
         ``e`` is then integrated by the forward Euler rule ``e += T e_z``.
+    effort_limits : array, optional
+        The actuators' limits (``n_z``, ``inf`` where none).  With them, anti-windup by
+        conditional integration (clamping; Astrom & Murray, *Feedback Systems*, 2008,
+        Sec. 10.4; Astrom & Hagglund, *Advanced PID Control*, 2006, Sec. 3.5):
+        ``e_i' = 0`` while ``|tau_i| >= effort_i`` and ``e_z,i`` has the sign that drives
+        ``tau_i`` further into saturation (``tau_i e_z,i < 0``: the integral enters
+        Eq. 34 through ``-Kd Lambda e``), else ``e_i' = e_z,i`` (Eq. 36b).  ``control``
+        stays the commanded ``tau``; the plant saturates it.
     """
 
     def __init__(self, nominal: MobileManipulatorModel, Kd=200.0, K=10.0, Lambda=0.1,
-                 boundary_layer: float = 0.0, sample_period: float | None = None):
+                 boundary_layer: float = 0.0, sample_period: float | None = None,
+                 effort_limits=None):
         LeafSystem.__init__(self)
         self.nominal = nominal
         nz = nominal.nz
@@ -64,6 +73,13 @@ class SlidingModeController(LeafSystem):
         if not (np.isfinite(boundary_layer) and boundary_layer >= 0):
             raise ValueError(f"boundary_layer must be >= 0, got {boundary_layer}")
         self.boundary_layer = float(boundary_layer)
+        self._effort = None
+        if effort_limits is not None:
+            effort = np.asarray(effort_limits, dtype=float)
+            if effort.shape != (nz,) or np.any(np.isnan(effort)) or np.any(effort <= 0):
+                raise ValueError(f"effort_limits must be {nz} positive numbers (inf for none)")
+            if np.any(np.isfinite(effort)):
+                self._effort = effort
         self._state = self.DeclareVectorInputPort("state", nominal.nq + nominal.nz)
         self._z_ref = self.DeclareVectorInputPort("z_ref", nz)
         self._z_ref_dot = self.DeclareVectorInputPort("z_ref_dot", nz)
@@ -94,10 +110,16 @@ class SlidingModeController(LeafSystem):
     def _evaluate(self, context, e):
         nominal = self.nominal
         x = self._state.Eval(context)
-        return sliding_mode_control(
+        out = sliding_mode_control(
             nominal, x[: nominal.nq], x[nominal.nq:], self._z_ref.Eval(context),
             self._z_ref_dot.Eval(context), e, self.Kd, self._K_diag, self._Lambda_diag,
             self.boundary_layer)
+        if self._effort is None:
+            return out
+        tau, sigma, e_z = out
+        # conditional integration: no integration into a saturated actuator
+        winding = (np.abs(tau) >= self._effort) & (tau * e_z < 0)
+        return tau, sigma, np.where(winding, 0.0, e_z)
 
     def _calc_law(self, context, value):
         e = context.get_continuous_state_vector().CopyToVector()

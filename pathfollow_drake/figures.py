@@ -3,8 +3,8 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_velocity_errors",
-           "save_figures"]
+__all__ = ["FIGURES", "LIMITS_FIGURE", "plot_controls", "plot_limits", "plot_path",
+           "plot_path_errors", "plot_velocity_errors", "save_figures"]
 
 
 def plot_path(result, path=None):
@@ -68,10 +68,57 @@ FIGURES = {
 }
 
 
+def plot_limits(result):
+    """A run with limits: applied vs commanded torque per actuator (dashed: the effort
+    limit), ``progress_scale`` and each limited joint's distance to its nearer stop."""
+    limits = result.limits
+    nz = result.tau.shape[1]
+    lower, upper = limits.lower, limits.upper
+    stopped = [i for i in range(len(lower)) if np.isfinite(lower[i]) or np.isfinite(upper[i])]
+    fig, axes = plt.subplots(nz + 2, 1, sharex=True, figsize=(7.0, 1.4 * (nz + 2) + 0.8))
+    t = result.t
+    for i, ax in enumerate(axes[:nz]):
+        ax.plot(t, result.tau_command[:, i], color="0.6", lw=1.0, label="commanded")
+        ax.plot(t, result.tau[:, i], lw=1.0, label="applied")
+        if np.isfinite(limits.effort[i]):
+            for sign in (-1, 1):
+                ax.axhline(sign * limits.effort[i], color="r", ls="--", lw=0.8)
+            span = 1.5 * limits.effort[i]
+            ax.set_ylim(-span, span)
+        ax.set_ylabel(f"$\\tau_{{{i}}}$")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="upper right", fontsize="small")
+    axes[nz].plot(t, result.progress_scale, lw=1.0)
+    axes[nz].set_ylabel("$\\kappa$")
+    axes[nz].set_ylim(-0.05, 1.05)
+    axes[nz].grid(True, alpha=0.3)
+    ax = axes[nz + 1]
+    for i in stopped:
+        margin = np.minimum(result.q[:, i] - lower[i], upper[i] - result.q[:, i])
+        ax.plot(t, margin, lw=1.0, label=f"q[{i}]")
+    ax.axhline(0.0, color="r", ls="--", lw=0.8)
+    if stopped:
+        ax.legend(loc="upper right", fontsize="small")
+    ax.set_ylabel("to stop")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("t [s]")
+    fig.suptitle("Limits: torques [N, Nm], progress scale, joint margins [m, rad]")
+    fig.tight_layout()
+    return fig
+
+
+#: The extra figure of a run with limits.
+LIMITS_FIGURE = "limits.png"
+
+
 def save_figures(result, out_dir, path=None, dpi=110):
-    """Write the four PNG figures into ``out_dir``; returns their paths."""
+    """Write the four PNG figures into ``out_dir``, and ``limits.png`` for a run with
+    limits (``result.limits`` set); returns their paths."""
     written = []
-    for name, fn in FIGURES.items():
+    figures = dict(FIGURES)
+    if getattr(result, "limits", None) is not None:
+        figures[LIMITS_FIGURE] = plot_limits
+    for name, fn in figures.items():
         fig = fn(result, path) if fn is plot_path else fn(result)
         target = out_dir / name
         fig.savefig(target, dpi=dpi)

@@ -20,6 +20,7 @@ __all__ = [
     "as_gain_matrix",
     "kinematic_control",
     "kinematic_control_rate",
+    "path_jacobian_rate",
     "path_coordinates",
     "projection_matrix",
     "s_rate",
@@ -139,7 +140,18 @@ def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desi
     Eq. 20 and ``d'`` from Eq. 22.  Returns ``(z_ref_dot, xi_dot)``.
     """
     desired = np.asarray(desired, dtype=float)
-    L, F, Js, y = terms.L, terms.F, terms.J_star, terms.y
+    L, y = terms.L, terms.y
+    L_dot, xi_dot = path_jacobian_rate(model, q, z, frame, xi, d1, margin, terms.F,
+                                       terms.J_star)
+    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
+    L_dot_T_y = L_dot.T @ y
+    y_dot = _solve_LLt(terms.A, w_dot - L_dot @ terms.z_ref - L @ L_dot_T_y)
+    return L_dot_T_y + L.T @ y_dot, xi_dot
+
+
+def path_jacobian_rate(model, q, z, frame: BishopFrame, xi, d1, margin, F,
+                       Js) -> tuple[np.ndarray, np.ndarray]:
+    """``L' = F' J* + F J*'`` (Eq. 26) and ``xi'`` along ``q' = Gbar z`` (Eqs. 20, 22)."""
     k1, k2 = float(frame.k1), float(frame.k2)
     # (T, N1, N2) . p' in one product: the rows of F are T / margin, N1, N2
     s_dot, n1_dot, n2_dot = (F @ (Js @ z)).tolist()  # s' from Eq. 20
@@ -155,11 +167,7 @@ def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desi
     F_dot = np.array([[-margin_dot / margin, k1 * c, k2 * c],
                       [-k1 * s_dot * margin, 0.0, 0.0],
                       [-k2 * s_dot * margin, 0.0, 0.0]]) @ F
-    L_dot = F_dot @ Js + F @ model.J_star_dot(q, model.Gbar(q) @ z)
-    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
-    L_dot_T_y = L_dot.T @ y
-    y_dot = _solve_LLt(terms.A, w_dot - L_dot @ terms.z_ref - L @ L_dot_T_y)
-    return L_dot_T_y + L.T @ y_dot, xi_dot
+    return F_dot @ Js + F @ model.J_star_dot(q, model.Gbar(q) @ z), xi_dot
 
 
 def switching(sigma, boundary_layer: float) -> np.ndarray:

@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.polynomial import Polynomial
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
 from .laws import (as_gain_matrix, kinematic_control, kinematic_control_rate,
                    smallest_singular_value)
+from .limits import JointLimits, limited_control, limited_control_rate
 from .path_source import FRAME_SIZE, frame_from_vector
 from .robot import MobileManipulatorModel
 
@@ -77,6 +78,7 @@ class KinematicPlanner(LeafSystem):
         - z_ref_dot
         - e_xi
         - sigma_min_L
+        - progress_scale (with limits)
 
     - ``state``: the robot's ``(q, z)``; with ``kinematic=True`` only ``q`` (the robot
       is velocity controlled, ``z = z_ref``).
@@ -85,10 +87,27 @@ class KinematicPlanner(LeafSystem):
       :func:`desired_profile` with ``output_derivative_order=2``.
     - ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``; ``z_ref_dot`` its exact time
       derivative along the actual motion; ``e_xi = xi - xi_d``; ``sigma_min_L`` the
-      smallest singular value of ``L = F J*`` (Eq. 26).
+      smallest singular value of ``L = F J*`` (Eq. 26); ``progress_scale`` (with
+      ``limits`` only) is ``kappa``.
+
+    With ``limits`` (a :class:`~pathfollow_drake.limits.JointLimits` with velocity
+    limits or joint stops) the plan is :func:`~pathfollow_drake.limits.limited_control`,
+    Eq. 27 extended: the weighted minimum-norm solution
+    ``z_ref = L# w + (I - L# L) z0``, ``L# = W^-1 L^T (L W^-1 L^T)^-1``, with ``z0`` the
+    push away from the stops, and progress scaling of the desired profile (Eq. 55
+    extended).  The planner then owns the ``profile`` (a trajectory of
+    ``(s_d, d2_d, d3_d)``, e.g. :func:`desired_profile`) and has no ``desired`` port:
+    its continuous state ``(tau, kappa)`` is the profile's own time and the progress
+    scale, ``tau' = kappa``, so ``xi_d = x(tau)``, ``s_d' = kappa v_d``,
+    ``xi_d'' = kappa' x'(tau) + kappa^2 x''(tau)`` stay consistent and ``z_ref`` has no
+    jump.  The law for ``kappa``: ``kappa' = r (kappa_max - kappa)``, ``kappa(0) = 1``,
+    with ``kappa_max`` the largest value in ``[0, 1]`` that keeps every planned rate
+    within ``velocity_margin`` of its limit; so ``kappa`` is in ``(0, 1]`` and returns
+    to 1 when the limits allow.  Without ``limits`` the planner is exactly Eq. 27.
     """
 
-    def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False):
+    def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False,
+                 limits: JointLimits | None = None, profile: PiecewisePolynomial | None = None):
         LeafSystem.__init__(self)
         self.model = model
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
@@ -99,12 +118,23 @@ class KinematicPlanner(LeafSystem):
         self._xi = self.DeclareVectorInputPort("xi", 3)
         self._d1 = self.DeclareVectorInputPort("d1", 1)
         self._margin = self.DeclareVectorInputPort("singularity_margin", 1)
-        self._desired = self.DeclareVectorInputPort("desired", 9)
+        self.limits = limits if limits is not None and limits.plans else None
+        if self.limits is None:
+            self._desired = self.DeclareVectorInputPort("desired", 9)
+            calc, tickets = self._calc_plan, {self.all_input_ports_ticket()}
+        else:
+            if profile is None or profile.rows() != 3 or profile.cols() != 1:
+                raise ValueError("a planner with limits needs the desired profile, a "
+                                 "3-vector trajectory (s_d, d2_d, d3_d)")
+            self.profile = profile
+            self.DeclareContinuousState(BasicVector([0.0, 1.0]))  # (tau, kappa)
+            calc, tickets = self._calc_limited_plan, {self.all_input_ports_ticket(),
+                                                      self.xc_ticket()}
         # Eq. 27 and its rate in one pass: they share L, J*, (L L^T) and the port reads
         self._plan = self.DeclareCacheEntry(
             "kinematic_plan",
-            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_plan),
-            {self.all_input_ports_ticket()},
+            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=calc),
+            tickets,
         )
         nz = model.nz
         plan = {self._plan.ticket()}
@@ -114,8 +144,13 @@ class KinematicPlanner(LeafSystem):
             self._plan.Eval(c)[1]), plan)
         self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
             self._plan.Eval(c)[0].e_xi), plan)
-        self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
-            0, smallest_singular_value(self._plan.Eval(c)[0].A)), plan)
+        if self.limits is None:
+            self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
+                0, smallest_singular_value(self._plan.Eval(c)[0].A)), plan)
+        else:
+            self.DeclareVectorOutputPort("sigma_min_L", 1, self._calc_sigma_min_L, plan)
+            self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
+                0, c.get_continuous_state_vector()[1]), {self.xc_ticket()})
 
     def _calc_plan(self, context, value):
         model = self.model
@@ -130,3 +165,31 @@ class KinematicPlanner(LeafSystem):
         z_ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
                                               margin, desired, self.Kk, terms)
         value.set_value((terms, z_ref_dot))
+
+    def _calc_limited_plan(self, context, value):
+        model = self.model
+        x = self._state.Eval(context)
+        q = x[: model.nq]
+        tau, kappa = context.get_continuous_state_vector().CopyToVector()
+        profile = np.concatenate([self.profile.value(tau)[:, 0],
+                                  self.profile.EvalDerivative(tau, 1)[:, 0],
+                                  self.profile.EvalDerivative(tau, 2)[:, 0]])
+        frame = frame_from_vector(self._frame.Eval(context))
+        xi = self._xi.Eval(context)
+        margin = self._margin.Eval(context)[0]
+        terms = limited_control(model, q, frame, xi, margin, profile, kappa, self.Kk,
+                                self.limits)  # Eq. 27 extended
+        z = terms.z_ref if self.kinematic else x[model.nq:]
+        z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
+                                            margin, self.Kk, terms)
+        value.set_value((terms, z_ref_dot))
+
+    def _calc_sigma_min_L(self, context, output):
+        L = self._plan.Eval(context)[0].L
+        output.SetAtIndex(0, smallest_singular_value(L @ L.T))
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        if self.limits is not None:
+            kappa = context.get_continuous_state_vector()[1]
+            derivatives.get_mutable_vector().SetFromVector(
+                [kappa, self._plan.Eval(context)[0].kappa_dot])  # tau' = kappa

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
+from .limits import saturate
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlant", "MobileManipulatorPlant"]
@@ -80,25 +81,36 @@ class MobileManipulatorPlant(_RobotOutputs):
     general ``n_q + n_z`` with the sizes of :class:`MobileManipulatorModel`).
 
     - ``control``: ``tau`` (``n_z``): wheel torques, then arm joint torques/forces.
+      With ``effort_limits`` each entry saturates at its limit, as an actuator does:
+      the robot gets ``clip(tau, -effort_limits, effort_limits)``.
     - ``disturbance``: generalized forces added to ``B* tau`` in the z coordinates
-      (zero when unconnected), for robustness studies.
+      (zero when unconnected), for robustness studies; added after the actuator.
     - ``state``: ``(q, z)``; ``ee_position``: ``p(q)``; ``ee_velocity``: ``p' = J* z``;
       ``positions``: q in the MultibodyPlant's own order (for visualization).
 
     Derivatives: ``q' = Gbar(q) z`` and ``Q* z' = B* tau + disturbance - C* z - D*``.
     The plant integrates the true model: a model with dropped terms is refused.
-    ``q0``, ``z0`` set the default state (zeros when omitted).
+    ``q0``, ``z0`` set the default state (zeros when omitted); ``effort_limits`` (``n_z``,
+    ``inf`` where none) the actuators' largest ``|tau_i|`` (None: no saturation).
     """
 
     _continuous_z = True
 
-    def __init__(self, model: MobileManipulatorModel | None = None, q0=None, z0=None):
+    def __init__(self, model: MobileManipulatorModel | None = None, q0=None, z0=None,
+                 effort_limits=None):
         LeafSystem.__init__(self)
         model = model if model is not None else MobileManipulatorModel()
         if not model.is_exact:
             raise ValueError("the plant needs a model without dropped terms (a true model)")
         self._model = model
         nz = model.nz
+        self._effort = None
+        if effort_limits is not None:
+            effort = np.asarray(effort_limits, dtype=float)
+            if effort.shape != (nz,) or np.any(np.isnan(effort)) or np.any(effort <= 0):
+                raise ValueError(f"effort_limits must be {nz} positive numbers (inf for none)")
+            if np.any(np.isfinite(effort)):
+                self._effort = effort
         # (q, z) as plain continuous state (z is not q'); default: (q0, z0), else zeros
         self.DeclareContinuousState(BasicVector(np.concatenate(_default_state(model, q0, z0))))
         self._control = self.DeclareVectorInputPort("control", nz)
@@ -113,6 +125,8 @@ class MobileManipulatorPlant(_RobotOutputs):
         model = self._model
         q, z = self._q_z(context)
         tau = self._control.Eval(context)
+        if self._effort is not None:
+            tau = saturate(tau, self._effort)  # the actuator, before the disturbance
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
         zdot = model.forward_dynamics(q, z, tau)  # Eq. 7
@@ -122,6 +136,11 @@ class MobileManipulatorPlant(_RobotOutputs):
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""
         context.SetContinuousState(np.concatenate(_default_state(self._model, q, z)))
+
+    @property
+    def effort_limits(self) -> np.ndarray | None:
+        """The actuators' limits (``n_z``), or None without saturation."""
+        return self._effort
 
 
 class KinematicPlant(_RobotOutputs):

@@ -665,3 +665,20 @@ class MobileManipulatorModel:
             raise ValueError(f"unknown body '{name}'")
         return self.plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(self._context)
 
+
+    # ------------------------------------------------------------------ limits (placeholder)
+    # No limits are read from the model file yet: every limit is infinite.
+    @property
+    def position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)`` over q; ``-inf``/``inf`` where the file has no stop."""
+        return np.full(self.nq, -np.inf), np.full(self.nq, np.inf)
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Largest ``|z_i|`` over z; ``inf`` where the file has none."""
+        return np.full(self.nz, np.inf)
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Largest ``|tau_i|`` over z; ``inf`` where the file has none."""
+        return np.full(self.nz, np.inf)

@@ -20,6 +20,7 @@ from pathlib import Path as FilePath
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from . import paths as _paths
+from .limits import LimitsConfig
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
@@ -144,6 +145,9 @@ class Scenario:
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
       see their classes.
+    - ``limits``: effort, velocity and position limits in the loop
+      (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
+      file has limits, with per-joint overrides; the package's robot file has none.
     """
 
     name: str = "custom"
@@ -159,6 +163,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     nominal: NominalConfig = field(default_factory=NominalConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
 
 
 def list_scenarios() -> list[str]:

@@ -21,3 +21,35 @@ paper-ideal:
   <<: *paper
   name: paper-ideal
   nominal: {}                            # the exact model in the controller
+
+paper-limited:
+  <<: *paper
+  name: paper-limited
+  # The paper's study (its gains) on a robot with the limits of plausible actuators;
+  # the model file has none, so they are stated here.
+  # The controller has the exact model, as in paper-ideal.  With the paper's model
+  # errors it has no gravity model (and Qhat*44 = 0), so it holds the lift q2 only
+  # through its feedback: unlimited, the planner covers the sag with rates of several
+  # m/s; with q2 limited to 0.5 m/s the lift falls through its lower stop (measured:
+  # to -7 m in 20 s with the paper's gains, and 1.36 times its rate limit in the first
+  # 0.1 s even with Kd = 2000, Lambda = 2 on q2).
+  nominal: {}
+  limits:
+    joints:
+      # wheels: a geared hub motor of a 100 kg platform gives tens of N m; 17.4 rad/s
+      # is 1.3 m/s at the 0.075 m wheel radius
+      - {joint: wheel_right_joint, effort: 40.0, velocity: 17.4}
+      - {joint: wheel_left_joint, effort: 40.0, velocity: 17.4}
+      # q1, the arm's vertical yaw joint: a harmonic-drive joint of hundreds of N m
+      - {joint: q1, effort: 200.0, velocity: 2.0}
+      # q2, the vertical lift: it holds links 2 and 3 against gravity (about 430 N in
+      # the paper's run) and has a stroke of 0 to 0.8 m (the column's height)
+      - {joint: q2, effort: 800.0, velocity: 0.5, lower: 0.0, upper: 0.8}
+      # q3, the horizontal joint: hundreds of N m, stops at +-150 degrees
+      - {joint: q3, effort: 200.0, velocity: 2.0, lower: -2.618, upper: 2.618}
+    # the joint-limit cost acts within 0.1 (m or rad) of a stop
+    cost_gain: 20.0
+    cost_margin: 0.1
+    # The paper's gains are kept: the 8.7 kN m the unlimited law asks for at t = 0 is
+    # clipped at 40 N m for a few tens of ms, and the path error still falls below
+    # 0.5 mm within 2 s.

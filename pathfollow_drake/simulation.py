@@ -15,6 +15,7 @@ from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 
 from .controller import SlidingModeController
 from .laws import as_gain_matrix
+from .limits import JointLimits, resolve_limits, saturate
 from .path_source import BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
@@ -25,7 +26,8 @@ from .scenarios import Scenario, load_scenario, make_path
 __all__ = ["PathFollowingController", "Result", "build_diagram", "configure_integrator",
            "simulate", "simulate_many"]
 
-LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1")
+LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1",
+              "tau_command", "progress_scale")
 
 
 class PathFollowingController(Diagram):
@@ -50,6 +52,7 @@ class PathFollowingController(Diagram):
         - singularity_margin
         - sigma_min_L
         - frame
+        - progress_scale (with limits)
 
     Connect ``state``, ``ee_position`` and ``ee_velocity`` from any robot with the ports
     of :class:`MobileManipulatorPlant` and ``control`` back to its generalized forces.
@@ -59,12 +62,16 @@ class PathFollowingController(Diagram):
     Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
     ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
     ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``) and the
-    sliding-mode options of :class:`SlidingModeController`.
+    sliding-mode options of :class:`SlidingModeController`.  ``limits``
+    (:class:`~pathfollow_drake.limits.JointLimits`, optional): the planner respects the
+    velocity limits and joint stops (then it evaluates the desired profile itself, with
+    progress scaling), the controller's integral stops winding up at the effort limits
+    (with ``anti_windup``); ``control`` stays the commanded torque.
     """
 
     def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
-                 sample_period=None, kinematic=False):
+                 sample_period=None, kinematic=False, limits: JointLimits | None = None):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -74,22 +81,30 @@ class PathFollowingController(Diagram):
         self.path = path
         self.s0 = float(s0)
         self.desired = desired
+        self.limits = limits
         source = builder.AddNamedSystem("path_source", BishopPathSource(path, s0=s0))
-        profile = builder.AddNamedSystem(
-            "desired", TrajectorySource(desired, output_derivative_order=2))
-        planner = builder.AddNamedSystem(
-            "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic))
+        if limits is not None and limits.plans:  # the planner scales the profile itself
+            planner = builder.AddNamedSystem("planner", KinematicPlanner(
+                nominal, Kk=Kk, kinematic=kinematic, limits=limits, profile=desired))
+        else:
+            profile = builder.AddNamedSystem(
+                "desired", TrajectorySource(desired, output_derivative_order=2))
+            planner = builder.AddNamedSystem(
+                "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic))
+            builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
         for name in ("frame", "xi", "d1", "singularity_margin"):
             builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
-        builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
         builder.ExportInput(planner.GetInputPort("state"), "state")
         builder.ExportInput(source.GetInputPort("ee_position"), "ee_position")
         builder.ExportInput(source.GetInputPort("ee_velocity"), "ee_velocity")
         self.path_source, self.planner, self.controller = source, planner, None
         if not kinematic:
+            effort = None
+            if limits is not None and limits.has_effort and limits.anti_windup:
+                effort = limits.effort
             controller = builder.AddNamedSystem("controller", SlidingModeController(
                 nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
-                sample_period=sample_period))
+                sample_period=sample_period, effort_limits=effort))
             builder.ConnectInput("state", controller.GetInputPort("state"))
             builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
             builder.Connect(planner.GetOutputPort("z_ref_dot"),
@@ -106,6 +121,8 @@ class PathFollowingController(Diagram):
         builder.ExportOutput(source.GetOutputPort("singularity_margin"), "singularity_margin")
         builder.ExportOutput(planner.GetOutputPort("sigma_min_L"), "sigma_min_L")
         builder.ExportOutput(source.GetOutputPort("frame"), "frame")
+        if limits is not None and limits.plans:
+            builder.ExportOutput(planner.GetOutputPort("progress_scale"), "progress_scale")
         builder.BuildInto(self)
         self.set_name("path_following_controller")
 
@@ -117,7 +134,10 @@ class Result:
     Arrays: ``t`` (N), ``q`` (N, 8), ``z`` (N, 5), ``p`` (N, 3), ``xi``, ``xi_d``,
     ``e_xi`` (N, 3), ``z_ref``, ``e_z``, ``sigma``, ``tau`` (N, 5), ``d1`` (N); also
     ``singularity_margin`` and ``sigma_min_L`` (N).  In a kinematic run ``z = z_ref`` and
-    ``sigma``, ``tau`` are zero.
+    ``sigma``, ``tau`` are zero.  ``tau`` is the torque applied to the robot,
+    ``tau_command`` (N, 5) the controller's output (equal without effort limits);
+    ``progress_scale`` (N) is ``kappa`` (ones without limits); ``limits`` the
+    :class:`~pathfollow_drake.limits.JointLimits` of the run (None without).
     """
 
     t: np.ndarray
@@ -134,6 +154,9 @@ class Result:
     d1: np.ndarray
     singularity_margin: np.ndarray
     sigma_min_L: np.ndarray
+    tau_command: np.ndarray | None = None
+    progress_scale: np.ndarray | None = None
+    limits: JointLimits | None = None
     summary: dict = field(default_factory=dict)
     scenario: Scenario | None = None
     path: Path | None = None
@@ -152,6 +175,7 @@ class _Built:
     s0: float
     model: MobileManipulatorModel
     path: Path
+    limits: JointLimits | None = None
 
 
 def _models(scenario: Scenario):
@@ -202,16 +226,20 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     kinematic = scenario.simulation.plant == "kinematic"
     rate = scenario.controller.sample_rate
     g = scenario.gains
+    limits = resolve_limits(model, scenario.limits)
     builder = DiagramBuilder()
     if kinematic:
         plant = builder.AddNamedSystem("plant", KinematicPlant(model, q0=q0))
+    elif limits is not None and limits.has_effort:
+        plant = builder.AddNamedSystem("plant", MobileManipulatorPlant(
+            model, q0=q0, z0=scenario.z0, effort_limits=limits.effort))
     else:
         plant = builder.AddNamedSystem(
             "plant", MobileManipulatorPlant(model, q0=q0, z0=scenario.z0))
     controller = builder.AddSystem(PathFollowingController(
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
-        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic))
+        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic, limits=limits))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))
@@ -235,6 +263,8 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     if not kinematic:
         log("sigma", controller.GetOutputPort("sigma"))
         log("tau", controller.GetOutputPort("control"))
+    if limits is not None and limits.plans:
+        log("progress_scale", controller.GetOutputPort("progress_scale"))
     if meshcat is not None:
         from .visualization import add_visualization
 
@@ -246,7 +276,7 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
                           scenario.duration, s_range)
     diagram = builder.Build()
     diagram.set_name(f"pathfollow_{scenario.name}")
-    return _Built(diagram, plant, controller, loggers, s0, model, path)
+    return _Built(diagram, plant, controller, loggers, s0, model, path, limits)
 
 
 def build_diagram(scenario, meshcat=None, path: Path | None = None) -> Diagram:
@@ -444,12 +474,20 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
     z = z_ref.copy() if kinematic else state[:, nq:]
     zeros = np.zeros_like(z_ref)
     xi, e_xi = data("xi"), data("e_xi")
+    limits = built.limits
+    tau_command = zeros if kinematic else data("tau")
+    tau = tau_command
+    if limits is not None and limits.has_effort and not kinematic:
+        tau = saturate(tau_command, limits.effort)  # what the plant applies
+    kappa = (data("progress_scale")[:, 0] if "progress_scale" in built.loggers
+             else np.ones_like(t))
     r = Result(
         t=t, q=q, z=z, p=data("p"), xi=xi, xi_d=xi - e_xi, e_xi=e_xi, z_ref=z_ref,
         e_z=z - z_ref, sigma=zeros if kinematic else data("sigma"),
-        tau=zeros if kinematic else data("tau"), d1=data("d1")[:, 0],
+        tau=tau, d1=data("d1")[:, 0],
         singularity_margin=data("singularity_margin")[:, 0],
-        sigma_min_L=data("sigma_min_L")[:, 0], scenario=scenario, path=built.path)
+        sigma_min_L=data("sigma_min_L")[:, 0], tau_command=tau_command,
+        progress_scale=kappa, limits=limits, scenario=scenario, path=built.path)
     simulated = float(context.get_time())
     r.summary = {
         "scenario": scenario.name,
@@ -464,4 +502,22 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
         "min_singularity_margin": float(min(watch["margin"], r.singularity_margin.min())),
         "min_sigma_L": float(min(watch["sigma"], r.sigma_min_L.min())),
     }
+    if limits is not None:
+        r.summary.update(limits_summary(r, limits))
     return r
+
+
+def limits_summary(result: Result, limits: JointLimits) -> dict:
+    """The summary entries of a run with limits: seconds each actuator spent saturated
+    (``|tau_command| >= effort``, counted over the log samples), the smallest
+    ``progress_scale``, and the smallest distance of each joint to its stops over the
+    run (``q`` order; ``null`` for a coordinate without stops)."""
+    t = result.t
+    dt = np.diff(t, append=t[-1]) if len(t) > 1 else np.zeros_like(t)
+    saturated = np.abs(result.tau_command) >= limits.effort
+    distance = np.minimum(result.q - limits.lower, limits.upper - result.q).min(axis=0)
+    return {
+        "time_saturated_s": (dt @ saturated).tolist(),
+        "min_progress_scale": float(result.progress_scale.min()),
+        "min_distance_to_stops": [float(d) if np.isfinite(d) else None for d in distance],
+    }

@@ -16,7 +16,8 @@ SUMMARY_FIELDS = {
     "max_abs_tau": 5, "min_singularity_margin": float, "min_sigma_L": float,
 }
 LOG_SHAPES = {"t": (), "q": (8,), "z": (5,), "p": (3,), "xi": (3,), "xi_d": (3,),
-              "e_xi": (3,), "z_ref": (5,), "e_z": (5,), "sigma": (5,), "tau": (5,), "d1": ()}
+              "e_xi": (3,), "z_ref": (5,), "e_z": (5,), "sigma": (5,), "tau": (5,), "d1": (),
+              "tau_command": (5,), "progress_scale": ()}
 FIGURES = ["path.png", "path_errors.png", "velocity_errors.png", "controls.png"]
 
 
