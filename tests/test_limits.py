@@ -1,0 +1,330 @@
+"""Limits in the loop: the actuator, the weighted and limited Eq. 27, anti-windup, and the
+closed loop with every limit on."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pathfollow_drake import MobileManipulatorModel, MobileManipulatorPlant, load_scenario, simulate
+from pathfollow_drake.laws import kinematic_control, kinematic_control_rate, path_coordinates
+from pathfollow_drake.limits import (
+    JointLimitOverride,
+    JointLimits,
+    LimitsConfig,
+    joint_limit_push,
+    limited_control,
+    limited_control_rate,
+    progress_bound,
+    resolve_limits,
+    weighted_solution,
+)
+from pathfollow_drake.planner import desired_profile
+from pathfollow_drake.scenarios import make_path
+
+INF5 = np.full(5, np.inf)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return MobileManipulatorModel()
+
+
+def unlimited(**options):
+    return JointLimits(np.full(8, -np.inf), np.full(8, np.inf), INF5.copy(), INF5.copy(),
+                       **options)
+
+
+def instant(model, q):
+    """Path quantities of the paper's line at q (s by projection, so d1 = 0)."""
+    path = make_path(load_scenario("paper").path)
+    p = model.ee_position(q)
+    s = path.project(p)
+    frame = path.frame(s)
+    d, margin = path_coordinates(frame, p)
+    return path, frame, np.array([s, d[1], d[2]]), margin, float(d[0])
+
+
+# ------------------------------------------------------------------ pure functions
+def test_weighted_solution_solves_the_task_for_any_positive_definite_W():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        L = rng.normal(size=(3, 5))
+        B = rng.normal(size=(5, 5))
+        W = B @ B.T + 0.1 * np.eye(5)
+        w = rng.normal(size=3)
+        z = weighted_solution(L, np.linalg.inv(W), w)
+        np.testing.assert_allclose(L @ z, w, atol=1e-10)
+        # the least z^T W z on L z = w: the KKT system solved independently
+        kkt = np.block([[W, L.T], [L, np.zeros((3, 3))]])
+        np.testing.assert_allclose(z, np.linalg.solve(kkt, np.r_[np.zeros(5), w])[:5],
+                                   rtol=1e-8, atol=1e-10)
+    diag = rng.uniform(0.1, 3.0, 5)  # a diagonal W^-1 given as a vector
+    np.testing.assert_allclose(weighted_solution(L, diag, w), weighted_solution(
+        L, np.diag(diag), w), rtol=1e-12)
+
+
+def test_identity_weight_without_stops_is_eq27_and_its_rate(model):
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.5, -0.3, 0.2, 0.05, -0.1])
+    path, frame, xi, margin, d1 = instant(model, q)
+    profile = np.array([xi[0] - 0.01, 0.02, -0.01, 0.1, 0.0, 0.0, 0.003, 0.0, 0.0])
+    Kk = np.diag([100.0, 50.0, 20.0])
+    ref = kinematic_control(model, q, frame, xi, margin, profile, Kk)
+    ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, d1, margin, profile, Kk, ref)
+    limits = unlimited(weighting="identity")
+    terms = limited_control(model, q, frame, xi, margin, profile, 1.0, Kk, limits)
+    np.testing.assert_allclose(terms.z_ref, ref.z_ref, rtol=1e-12, atol=1e-14)
+    z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms)
+    np.testing.assert_allclose(z_ref_dot, ref_dot, rtol=1e-10, atol=1e-12)
+    assert terms.kappa_dot == 0.0 and terms.scale == 1.0  # no velocity limit: kappa stays 1
+
+
+def test_null_space_term_leaves_the_task_and_its_rate_is_exact(model):
+    """With stops and velocity weights: L z_ref = w (Theorem 1's premise), z_ref differs
+    from the weighted solution only in the null space of L, and z_ref' matches a central
+    difference along q' = Gbar z, tau' = kappa, kappa' (Eq. 27 extended)."""
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.5, -0.3, 0.2, 0.05, -0.1])
+    limits = unlimited(cost_gain=3.0, cost_margin=0.2, kappa_rate=7.0)
+    limits.lower[6], limits.upper[7] = 0.3, -1.1  # q2 and q3 inside their margins
+    limits.velocity[:] = [5.0, 5.0, 2.0, 1.0, 2.0]
+    xi_q = instant(model, q)[2]
+    profile_traj = desired_profile(xi_q[0] - 0.035, speed=0.1, d2=xi_q[1] - 0.01,
+                                   d3=xi_q[2] + 0.01)
+    Kk = np.diag([10.0, 10.0, 10.0])
+    tau_p, kappa = 0.3, 0.8
+
+    def plan(q, tau_p, kappa):
+        path, frame, xi, margin, d1 = instant(model, q)
+        profile = np.concatenate([profile_traj.value(tau_p)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 1)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 2)[:, 0]])
+        return limited_control(model, q, frame, xi, margin, profile, kappa, Kk, limits), (
+            frame, xi, margin, d1)
+
+    terms, (frame, xi, margin, d1) = plan(q, tau_p, kappa)
+    assert np.any(terms.z0 != 0) and terms.scale == 1.0
+    w = terms.desired[3:6] - Kk @ terms.e_xi
+    np.testing.assert_allclose(terms.L @ terms.z_ref, w, atol=1e-10)
+    task = weighted_solution(terms.L, terms.W_inv, w)
+    np.testing.assert_allclose(terms.L @ (terms.z_ref - task), 0.0, atol=1e-10)
+    assert np.linalg.norm(terms.z_ref - task) > 1e-3  # the push is really there
+    z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms)
+    h = 1e-6
+    qdot = model.Gbar(q) @ z
+    plus = plan(q + h * qdot, tau_p + h * kappa, kappa + h * terms.kappa_dot)[0].z_ref
+    minus = plan(q - h * qdot, tau_p - h * kappa, kappa - h * terms.kappa_dot)[0].z_ref
+    np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
+
+
+def test_joint_limit_push_closed_form():
+    limits = unlimited(cost_gain=4.0, cost_margin=0.1)
+    limits.lower[5:] = [-1.0, 0.0, -2.0]
+    limits.upper[5:] = [1.0, 0.8, 2.0]
+    q = np.array([9.0, 9.0, 9.0, 5.0, -5.0, -0.95, 0.75, 0.0])
+    z0, dz0 = joint_limit_push(q, limits)
+    # q1 0.05 inside its lower margin, q2 0.05 inside its upper one, q3 free, wheels free
+    np.testing.assert_allclose(z0, [0.0, 0.0, 4.0 * 0.05, -4.0 * 0.05, 0.0], atol=1e-15)
+    np.testing.assert_array_equal(dz0, [0.0, 0.0, -4.0, -4.0, 0.0])
+
+
+def test_progress_bound_is_the_largest_feasible_scale():
+    rng = np.random.default_rng(5)
+    grid = np.linspace(0.0, 1.0, 20001)
+    for _ in range(50):
+        p, c = rng.normal(size=5), 0.3 * rng.normal(size=5)
+        v = rng.uniform(0.3, 2.0, 5)
+        kappa, feasible = progress_bound(p, c, v, 0.9)
+        ok = np.all(np.abs(np.outer(grid, p) + c) <= 0.9 * v, axis=1)
+        assert feasible == ok.any()
+        if feasible:
+            assert kappa == pytest.approx(grid[ok].max(), abs=1e-4)
+            assert np.all(np.abs(kappa * p + c) <= 0.9 * v + 1e-12)
+
+
+def test_limits_merge_the_model_with_overrides_by_joint_name(model):
+    config = LimitsConfig(joints=[JointLimitOverride("wheel_left_joint", effort=9.0),
+                                  JointLimitOverride("q2", velocity=0.1, lower=0.1, upper=0.7)])
+    limits = resolve_limits(model, config)
+    np.testing.assert_array_equal(limits.effort, [np.inf, 9.0, np.inf, np.inf, np.inf])
+    np.testing.assert_array_equal(limits.velocity, [np.inf, np.inf, np.inf, 0.1, np.inf])
+    assert limits.lower[6] == 0.1 and limits.upper[6] == 0.7 and np.isinf(limits.lower[5])
+    assert resolve_limits(model, LimitsConfig()) is None  # the package's file has none
+    assert resolve_limits(model, dataclasses.replace(config, enforce=False)) is None
+    for joint, message in ((JointLimitOverride("elbow", effort=1.0), "unknown joint 'elbow'"),
+                           (JointLimitOverride("q1", effort=-1.0), "q1 effort must be positive"),
+                           (JointLimitOverride("q3", lower=1.0, upper=0.5), "q3 lower")):
+        with pytest.raises(ValueError, match=message):
+            resolve_limits(model, LimitsConfig(joints=[joint]))
+
+
+# ------------------------------------------------------------------ the plant
+def test_plant_applies_at_most_the_limit(model):
+    effort = np.array([8.0, 8.0, 50.0, 100.0, np.inf])
+    plant = MobileManipulatorPlant(model, effort_limits=effort)
+    free = MobileManipulatorPlant(model)
+    q = np.array([0.5, 0.1, 0.2, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.3, -0.2, 0.1, 0.05, -0.1])
+    tau = np.array([20.0, -3.0, -80.0, 300.0, 1e4])
+    disturbance = np.array([1.0, 2.0, -3.0, 4.0, -5.0])
+    for system, applied in ((plant, np.array([8.0, -3.0, -50.0, 100.0, 1e4])), (free, tau)):
+        context = system.CreateDefaultContext()
+        system.set_state(context, q, z)
+        system.GetInputPort("control").FixValue(context, tau)
+        system.GetInputPort("disturbance").FixValue(context, disturbance)
+        zdot = system.EvalTimeDerivatives(context).CopyToVector()[8:]
+        np.testing.assert_allclose(zdot, model.forward_dynamics(q, z, applied + disturbance),
+                                   rtol=1e-12, atol=1e-12)  # the disturbance after the clip
+
+
+def test_inactive_limits_leave_the_loop_bit_identical():
+    base = load_scenario("paper")
+    reference = simulate(base, duration=0.3)
+    loose = dataclasses.replace(base, limits=LimitsConfig(joints=[
+        JointLimitOverride(name, effort=1e9) for name in
+        ("wheel_right_joint", "wheel_left_joint", "q1", "q2", "q3")]))
+    off = dataclasses.replace(base, limits=LimitsConfig(enforce=False, joints=[
+        JointLimitOverride("q1", effort=1.0, velocity=0.1, lower=0.0, upper=0.1)]))
+    for scenario in (loose, off):
+        run = simulate(scenario, duration=0.3)
+        for name in ("q", "z", "e_xi", "z_ref", "sigma", "tau", "tau_command"):
+            np.testing.assert_array_equal(getattr(run, name), getattr(reference, name), name)
+    assert simulate(loose, duration=0.3).limits is not None  # the limits were really on
+
+
+# ------------------------------------------------------------------ closed loops
+def kinematic_paper(**limits):
+    s = load_scenario("paper-ideal")
+    s.simulation.plant = "kinematic"
+    s.limits = LimitsConfig(**limits)
+    return s
+
+
+def test_velocity_limits_keep_theorem1_while_progress_slows():
+    """Kinematic plant, tight rate limits: every |z_ref_i| <= v_i, kappa < 1, and
+    e_xi(t) = e_xi(0) exp(-Kk t) (Theorem 1) all the while."""
+    v = np.array([1.0, 1.0, 0.5, 0.2, 0.35])
+    names = ("wheel_right_joint", "wheel_left_joint", "q1", "q2", "q3")
+    s = kinematic_paper(joints=[JointLimitOverride(n, velocity=float(x))
+                                for n, x in zip(names, v)])
+    s.desired.d2, s.desired.d3 = 0.29, -0.13  # start 15 mm off the desired offsets
+    Kk = 2.0
+    s.gains.Kk = [Kk] * 3
+    r = simulate(s, duration=2.5)
+    assert np.all(np.abs(r.z_ref) <= v * (1 + 1e-12))
+    slowed = r.progress_scale < 0.99
+    assert slowed.mean() > 0.9 and r.progress_scale.min() < 0.95
+    e0 = r.e_xi[0]
+    assert np.linalg.norm(e0) > 0.01
+    decay = e0 * np.exp(-Kk * r.t)[:, None]
+    deviation = np.linalg.norm(r.e_xi - decay, axis=1)[slowed]
+    assert np.all(deviation <= 2e-3 * np.linalg.norm(decay, axis=1)[slowed])
+    # progress really slowed: s_d ran behind the unscaled profile
+    assert r.xi_d[-1, 0] - r.xi_d[0, 0] < 0.95 * 0.1 * r.t[-1]
+
+
+def test_null_space_term_keeps_a_joint_inside_its_stop():
+    """The paper's line drives q3 from -pi/2 towards 0: with an upper stop at -0.8 the
+    plain solution passes it; the null-space term keeps q3 inside with margin, on the
+    path."""
+    runs = {}
+    for gain in (0.0, 100.0):
+        s = kinematic_paper(cost_gain=gain, cost_margin=0.2,
+                            joints=[JointLimitOverride("q3", lower=-3.0, upper=-0.8)])
+        runs[gain] = simulate(s, duration=3.0)
+    assert runs[0.0].q[:, 7].max() > -0.8 + 0.2  # through the stop without the term
+    with_term = runs[100.0]
+    assert with_term.q[:, 7].max() < -0.8 - 0.05
+    assert with_term.summary["min_distance_to_stops"][7] > 0.05
+    after = with_term.t > 1.0
+    assert np.linalg.norm(with_term.e_xi[after, 1:], axis=1).max() < 5e-3
+
+
+def test_anti_windup_reduces_the_overshoot():
+    efforts = {"wheel_right_joint": 20.0, "wheel_left_joint": 20.0, "q1": 100.0,
+               "q2": 600.0, "q3": 60.0}
+    overshoot = {}
+    for anti_windup in (True, False):
+        s = load_scenario("paper-ideal")
+        s.gains.Lambda = [2.0] * 5  # an integral fast enough to wind up in the transient
+        s.limits = LimitsConfig(anti_windup=anti_windup, joints=[
+            JointLimitOverride(n, effort=e) for n, e in efforts.items()])
+        r = simulate(s, duration=2.5)
+        assert r.summary["time_saturated_s"][0] > 0.1  # a saturated transient
+        e0 = r.e_xi[0]
+        # how far d2 and d3 swing past zero, against their initial sign
+        overshoot[anti_windup] = np.hypot(*[max(0.0, (-np.sign(e0[j]) * r.e_xi[:, j]).max())
+                                            for j in (1, 2)])
+    assert overshoot[True] < 0.7 * overshoot[False]
+
+
+def check_every_limit(r, settle):
+    lim = r.limits
+    assert np.all(np.abs(r.tau) <= lim.effort)  # exactly
+    assert np.any(np.abs(r.tau_command) > lim.effort)  # the limits were needed
+    assert np.all(np.abs(r.z) <= 1.01 * lim.velocity)
+    span = np.where(np.isfinite(lim.upper - lim.lower), lim.upper - lim.lower, np.inf)
+    assert np.all(r.q >= lim.lower - 0.01 * span) and np.all(r.q <= lim.upper + 0.01 * span)
+    path_error = np.linalg.norm(r.e_xi[r.t > settle, 1:], axis=1)
+    assert path_error.max() < 5e-3
+
+
+# A robot with limits in its model file is one more (scenario, duration, settle) entry.
+LIMITED = [("paper-limited", 3.0, 2.0)]
+
+
+@pytest.mark.parametrize("scenario, duration, settle", LIMITED)
+def test_limited_scenario_keeps_every_limit_and_converges(scenario, duration, settle):
+    r = simulate(scenario, duration=duration)
+    check_every_limit(r, settle)
+    s = r.summary
+    assert s["min_progress_scale"] < 1.0
+    lower, upper = r.limits.lower, r.limits.upper
+    for i, distance in enumerate(s["min_distance_to_stops"]):
+        if np.isfinite(lower[i]) or np.isfinite(upper[i]):
+            assert distance == pytest.approx(min((r.q[:, i] - lower[i]).min(),
+                                                 (upper[i] - r.q[:, i]).min()))
+        else:
+            assert distance is None
+
+
+def test_paper_limited_saturates_the_wheels_only():
+    s = load_scenario("paper-limited")
+    assert s.nominal.overrides == [] and s.gains.Kk == [100.0] * 3  # the paper's gains
+    r = simulate(s, duration=0.3)
+    saturated = r.summary["time_saturated_s"]
+    assert saturated[0] > 0 and saturated[1] > 0 and saturated[2:] == [0.0, 0.0, 0.0]
+    np.testing.assert_array_equal(r.tau[:, :2], np.clip(r.tau_command[:, :2], -40.0, 40.0))
+
+
+def test_cli_writes_limits_figure_and_summary(tmp_path):
+    out = tmp_path / "limited"
+    proc = subprocess.run([sys.executable, "-m", "pathfollow_drake.cli", "run", "--scenario",
+                           "paper-limited", "--duration", "0.2", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "limits.png").stat().st_size > 10_000
+    summary = json.loads((out / "summary.json").read_text())
+    log = np.load(out / "log.npz")
+    dt = np.diff(log["t"], append=log["t"][-1])
+    effort = resolve_limits(MobileManipulatorModel(), load_scenario("paper-limited").limits).effort
+    np.testing.assert_allclose(summary["time_saturated_s"],
+                               dt @ (np.abs(log["tau_command"]) >= effort))
+    assert summary["min_progress_scale"] == pytest.approx(log["progress_scale"].min())
+    assert np.all(np.abs(log["tau"]) <= effort)
+
+
+def test_cli_bad_limits_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("limits: {joints: [{joint: elbow, effort: 3.0}]}\n")
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "-m", "pathfollow_drake.cli", "run", "--scenario",
+                           str(bad), "--duration", "0.1", "--out", str(out)],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode != 0
+    assert "unknown joint 'elbow'" in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and not out.exists()
