@@ -17,6 +17,7 @@ from .paths import (
     StraightLine,
 )
 from .controller import SlidingModeController
+from .limits import JointLimitOverride, JointLimits, LimitsConfig
 from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -59,4 +60,7 @@ __all__ = [
     "MobileManipulatorPlant",
     "RobotConfig",
     "default_model_file",
+    "JointLimitOverride",
+    "JointLimits",
+    "LimitsConfig",
 ]

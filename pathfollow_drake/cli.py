@@ -1,7 +1,8 @@
 """Command line: ``pathfollow-drake run``.
 
-Writes ``summary.json``, ``log.npz``, the four figures and ``replay.html`` into the
-output folder, all at once at the end (a failed run leaves nothing behind).
+Writes ``summary.json``, ``log.npz``, the four figures (and ``limits.png`` for a run
+with limits) and ``replay.html`` into the output folder, all at once at the end (a
+failed run leaves nothing behind).
 """
 
 import argparse

@@ -104,14 +104,17 @@ class JointLimits:
 
     @property
     def has_effort(self) -> bool:
+        """Whether any actuator has an effort limit."""
         return bool(np.any(np.isfinite(self.effort)))
 
     @property
     def has_velocity(self) -> bool:
+        """Whether any joint has a velocity limit."""
         return bool(np.any(np.isfinite(self.velocity)))
 
     @property
     def has_position(self) -> bool:
+        """Whether any coordinate has a stop."""
         return bool(np.any(np.isfinite(self.lower)) or np.any(np.isfinite(self.upper)))
 
     @property
@@ -121,6 +124,7 @@ class JointLimits:
 
     @property
     def any(self) -> bool:
+        """Whether there is any limit at all."""
         return self.has_effort or self.plans
 
     def W_inverse(self) -> np.ndarray:
@@ -153,8 +157,8 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
     for name in ("cost_gain", "cost_margin", "kappa_rate"):
         value = getattr(config, name)
         if not (np.isfinite(value) and value >= 0) or (name != "cost_gain" and value == 0):
-            raise ValueError(f"limits.{name} must be {'>= 0' if name == 'cost_gain' else 'positive'},"
-                             f" got {value}")
+            kind = ">= 0" if name == "cost_gain" else "positive"
+            raise ValueError(f"limits.{name} must be {kind}, got {value}")
     if not (0 < config.velocity_margin <= 1):
         raise ValueError(f"limits.velocity_margin must be in (0, 1], got {config.velocity_margin}")
     lower, upper = (np.array(a, dtype=float) for a in model.position_limits)
