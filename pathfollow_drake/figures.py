@@ -85,7 +85,8 @@ def plot_limits(result):
                 ax.axhline(sign * limits.effort[i], color="r", ls="--", lw=0.8)
             span = 1.5 * limits.effort[i]
             ax.set_ylim(-span, span)
-        ax.set_ylabel(f"$\\tau_{{{i}}}$")
+        ax.set_ylabel(limits.joint_names[i] if limits.joint_names else f"tau[{i}]",
+                      fontsize="small")
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc="upper right", fontsize="small")
     axes[nz].plot(t, result.progress_scale, lw=1.0)
@@ -95,7 +96,7 @@ def plot_limits(result):
     ax = axes[nz + 1]
     for i in stopped:
         margin = np.minimum(result.q[:, i] - lower[i], upper[i] - result.q[:, i])
-        ax.plot(t, margin, lw=1.0, label=f"q[{i}]")
+        ax.plot(t, margin, lw=1.0, label=limits.q_names[i] if limits.q_names else f"q[{i}]")
     ax.axhline(0.0, color="r", ls="--", lw=0.8)
     if stopped:
         ax.legend(loc="upper right", fontsize="small")

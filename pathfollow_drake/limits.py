@@ -88,7 +88,8 @@ class JointLimits:
     """Limits in the package's coordinates, ``inf`` where there is none.
 
     ``lower``, ``upper`` over q; ``velocity``, ``effort`` over z; the options of
-    :class:`LimitsConfig`.  ``has_*`` say whether any entry is finite.
+    :class:`LimitsConfig`; the names of q and the joint names over z (for figures).
+    ``has_*`` say whether any entry is finite.
     """
 
     lower: np.ndarray
@@ -101,6 +102,8 @@ class JointLimits:
     velocity_margin: float = 0.95
     kappa_rate: float = 50.0
     anti_windup: bool = True
+    q_names: list[str] = field(default_factory=list)
+    joint_names: list[str] = field(default_factory=list)
 
     @property
     def has_effort(self) -> bool:
@@ -187,7 +190,8 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
     limits = JointLimits(lower, upper, velocity, effort, config.weighting,
                          float(config.cost_gain), float(config.cost_margin),
                          float(config.velocity_margin), float(config.kappa_rate),
-                         bool(config.anti_windup))
+                         bool(config.anti_windup), list(model.q_names),
+                         [*model.config.wheel_joints, *model.config.arm_joints])
     return limits if limits.any else None
 
 
