@@ -9,8 +9,10 @@ import sys
 import numpy as np
 import pytest
 
-from pathfollow_drake import MobileManipulatorModel, MobileManipulatorPlant, load_scenario, simulate
+from pathfollow_drake import (KinematicPlanner, MobileManipulatorModel, MobileManipulatorPlant,
+                              SlidingModeController, load_scenario, simulate)
 from pathfollow_drake.laws import kinematic_control, kinematic_control_rate, path_coordinates
+from pathfollow_drake.path_source import frame_to_vector
 from pathfollow_drake.limits import (
     JointLimitOverride,
     JointLimits,
@@ -328,3 +330,88 @@ def test_cli_bad_limits_one_line(tmp_path):
     assert proc.returncode != 0
     assert "unknown joint 'elbow'" in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and not out.exists()
+
+
+# ------------------------------------------------------------------ the systems
+def test_conditional_integration_in_the_controller(model):
+    """e' = e_z (Eq. 36b), except where tau_i is at its limit and e_z,i would drive it
+    further (tau_i e_z,i < 0); continuous and sampled law alike."""
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.5, -0.3, 0.2, 0.05, -0.1])
+    z_ref = z - np.array([0.2, -0.2, 0.2, -0.2, 0.2])  # e_z = (0.2, -0.2, ...)
+    e = np.array([-6.0, 6.0, 0.0, 0.0, 0.0])  # sigma = e_z + Lambda e against e_z on 0, 1
+    free = SlidingModeController(model, Kd=200.0, K=10.0, Lambda=0.1)
+    ctx = free.CreateDefaultContext()
+    ctx.SetContinuousState(e)
+    free.GetInputPort("state").FixValue(ctx, np.r_[q, z])
+    free.GetInputPort("z_ref").FixValue(ctx, z_ref)
+    free.GetInputPort("z_ref_dot").FixValue(ctx, np.zeros(5))
+    tau = free.GetOutputPort("control").Eval(ctx)
+    e_z = z - z_ref
+    np.testing.assert_allclose(free.EvalTimeDerivatives(ctx).CopyToVector(), e_z, atol=1e-15)
+    # limits just below |tau| on every actuator: frozen where tau e_z < 0, else e_z
+    effort = 0.999 * np.abs(tau)
+    expected = np.where(tau * e_z < 0, 0.0, e_z)
+    assert 0 < np.count_nonzero(expected) < 5
+    for period in (None, 1e-3):
+        limited = SlidingModeController(model, Kd=200.0, K=10.0, Lambda=0.1,
+                                        sample_period=period, effort_limits=effort)
+        context = limited.CreateDefaultContext()
+        if period is None:
+            context.SetContinuousState(e)
+        else:
+            context.SetDiscreteState(0, e)
+        limited.GetInputPort("state").FixValue(context, np.r_[q, z])
+        limited.GetInputPort("z_ref").FixValue(context, z_ref)
+        limited.GetInputPort("z_ref_dot").FixValue(context, np.zeros(5))
+        if period is None:
+            np.testing.assert_array_equal(limited.GetOutputPort("control").Eval(context), tau)
+            e_dot = limited.EvalTimeDerivatives(context).CopyToVector()
+        else:
+            update = limited.EvalUniquePeriodicDiscreteUpdate(context)
+            e_dot = (update.get_vector(0).CopyToVector() - e) / period  # e += T e'
+            np.testing.assert_allclose(update.get_vector(1).CopyToVector(), tau, rtol=1e-12)
+        np.testing.assert_allclose(e_dot, expected, atol=1e-9)
+    # far from the limits: the paper's law
+    loose = SlidingModeController(model, Kd=200.0, K=10.0, Lambda=0.1,
+                                  effort_limits=10 * np.abs(tau))
+    context = loose.CreateDefaultContext()
+    context.SetContinuousState(e)
+    loose.GetInputPort("state").FixValue(context, np.r_[q, z])
+    loose.GetInputPort("z_ref").FixValue(context, z_ref)
+    loose.GetInputPort("z_ref_dot").FixValue(context, np.zeros(5))
+    np.testing.assert_array_equal(loose.EvalTimeDerivatives(context).CopyToVector(), e_z)
+
+
+def test_planner_with_limits_carries_tau_and_kappa(model):
+    limits = unlimited()
+    limits.velocity[:] = [0.2, 0.2, 0.2, 0.2, 0.2]  # tight: kappa must fall
+    profile = desired_profile(0.0, speed=0.1)
+    planner = KinematicPlanner(model, Kk=10.0, limits=limits, profile=profile)
+    inputs = [planner.get_input_port(i).get_name() for i in range(planner.num_input_ports())]
+    outputs = [planner.get_output_port(i).get_name()
+               for i in range(planner.num_output_ports())]
+    assert inputs == ["state", "frame", "xi", "d1", "singularity_margin"]
+    assert outputs == ["z_ref", "z_ref_dot", "e_xi", "sigma_min_L", "progress_scale"]
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    path, frame, xi, margin, d1 = instant(model, q)
+    context = planner.CreateDefaultContext()
+    context.SetContinuousState([0.4, 0.7])  # tau, kappa
+    planner.GetInputPort("state").FixValue(context, np.r_[q, np.zeros(5)])
+    planner.GetInputPort("frame").FixValue(context, frame_to_vector(frame))
+    planner.GetInputPort("xi").FixValue(context, xi)
+    planner.GetInputPort("d1").FixValue(context, [d1])
+    planner.GetInputPort("singularity_margin").FixValue(context, [margin])
+    profile_values = np.concatenate([profile.value(0.4)[:, 0],
+                                     profile.EvalDerivative(0.4, 1)[:, 0],
+                                     profile.EvalDerivative(0.4, 2)[:, 0]])
+    terms = limited_control(model, q, frame, xi, margin, profile_values, 0.7,
+                            np.diag([10.0] * 3), limits)
+    derivatives = planner.EvalTimeDerivatives(context).CopyToVector()
+    np.testing.assert_allclose(derivatives, [0.7, terms.kappa_dot], rtol=1e-12)  # tau' = kappa
+    assert terms.kappa_dot < 0
+    np.testing.assert_allclose(planner.GetOutputPort("z_ref").Eval(context), terms.z_ref,
+                               rtol=1e-12)
+    assert planner.GetOutputPort("progress_scale").Eval(context)[0] == 0.7
+    np.testing.assert_allclose(planner.GetOutputPort("e_xi").Eval(context),
+                               xi - profile_values[:3], rtol=1e-12)
