@@ -18,6 +18,7 @@ from .paths import (
     StraightLine,
 )
 from .controller import SlidingModeController
+from .limits import JointLimitOverride, JointLimits, LimitsConfig
 from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -66,4 +67,7 @@ __all__ = [
     "default_model_file",
     "MeshcatTuning",
     "add_tuning",
+    "JointLimitOverride",
+    "JointLimits",
+    "LimitsConfig",
 ]

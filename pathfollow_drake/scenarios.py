@@ -21,6 +21,7 @@ from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from . import paths as _paths
 from .path_source import DEFAULT_PROJECTION_GAIN
+from .limits import LimitsConfig
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
@@ -176,6 +177,9 @@ class Scenario:
       ``z0`` left out is zero (of the model's size).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
       see their classes.
+    - ``limits``: effort, velocity and position limits in the loop
+      (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
+      file has limits, with per-joint overrides; the package's robot file has none.
     """
 
     name: str = "custom"
@@ -191,6 +195,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     nominal: NominalConfig = field(default_factory=NominalConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
 
 
 def list_scenarios() -> list[str]:

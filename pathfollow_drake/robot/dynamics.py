@@ -658,4 +658,3 @@ class MobileManipulatorModel:
         if not self.plant.HasBodyNamed(name):
             raise ValueError(f"unknown body '{name}'")
         return self.plant.GetBodyByName(name).CalcSpatialInertiaInBodyFrame(self._context)
-
