@@ -147,7 +147,6 @@
     <child link="link2"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="1e6" velocity="1e6" lower="-1e3" upper="1e3"/>
   </joint>
 
   <link name="link3">

@@ -226,9 +226,10 @@ def test_limits_equal_the_file_joint_by_joint(vendor):
         else:
             assert lower[3 + k] == float(limit.get("lower")), name
             assert upper[3 + k] == float(limit.get("upper")), name
-    # the package's own robot: only the prismatic q2 has (placeholder) numbers
+    # the package's own robot file has no limits at all (SPEC: the paper's robot)
     own = MobileManipulatorModel()
-    np.testing.assert_array_equal(own.effort_limits, [np.inf, np.inf, np.inf, 1e6, np.inf])
+    for limits in (*own.position_limits, own.velocity_limits, own.effort_limits):
+        assert np.all(np.isinf(limits))
 
 
 def test_efforts_of_transmissions_come_from_drakes_actuators(tmp_path):
