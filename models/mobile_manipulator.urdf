@@ -21,8 +21,13 @@
   mass on the axle midpoint (roll/pitch 3.4, so that the triangle inequality
   holds); wheels are thin uniform discs (spin Mk R^2/2, diametral Mk R^2/4);
   links are uniform slender rods (transverse m l^2/12, axial 0).
+  Contact geometry (used only by the contact plant, pathfollow_drake.multibody_plant;
+  the reduced model ignores it): each wheel is a collision cylinder of radius R with
+  friction; two passive casters are frictionless collision spheres on the platform
+  (no bodies, no mass), the front one touching the floor, the rear one lifted 3 mm
+  so that the robot stands on the wheels and the front caster, not on four points.
 -->
-<robot name="mobile_manipulator">
+<robot name="mobile_manipulator" xmlns:drake="http://drake.mit.edu">
   <material name="platform_grey"><color rgba="0.55 0.58 0.62 1"/></material>
   <material name="wheel_black"><color rgba="0.12 0.12 0.12 1"/></material>
   <material name="arm_orange"><color rgba="0.95 0.55 0.15 1"/></material>
@@ -40,6 +45,22 @@
       <geometry><box size="0.7 0.5 0.1"/></geometry>
       <material name="platform_grey"/>
     </visual>
+    <collision name="caster_front">
+      <origin xyz="0.3 0 0.03" rpy="0 0 0"/>
+      <geometry><sphere radius="0.03"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0"/>
+        <drake:mu_static value="0"/>
+      </drake:proximity_properties>
+    </collision>
+    <collision name="caster_rear">
+      <origin xyz="-0.25 0 0.033" rpy="0 0 0"/>
+      <geometry><sphere radius="0.03"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="0"/>
+        <drake:mu_static value="0"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
 
   <joint name="platform_planar" type="planar">
@@ -66,6 +87,14 @@
       <geometry><box size="0.012 0.004 0.07"/></geometry>
       <material name="platform_grey"/>
     </visual>
+    <collision name="wheel_right_tyre">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.04"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <joint name="wheel_right_joint" type="continuous">
     <parent link="platform"/>
@@ -90,6 +119,14 @@
       <geometry><box size="0.012 0.004 0.07"/></geometry>
       <material name="platform_grey"/>
     </visual>
+    <collision name="wheel_left_tyre">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.075" length="0.04"/></geometry>
+      <drake:proximity_properties>
+        <drake:mu_dynamic value="1.0"/>
+        <drake:mu_static value="1.0"/>
+      </drake:proximity_properties>
+    </collision>
   </link>
   <joint name="wheel_left_joint" type="continuous">
     <parent link="platform"/>

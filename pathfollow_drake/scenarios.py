@@ -23,6 +23,7 @@ from . import paths as _paths
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
+    "ContactConfig",
     "ControllerConfig",
     "DesiredConfig",
     "GainsConfig",
@@ -109,8 +110,10 @@ class NominalConfig:
 class SimulationConfig:
     """How the loop is integrated and watched.
 
-    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller) or "kinematic"
-      (velocity-controlled robot, z = z_ref: Theorem 1).
+    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller), "kinematic"
+      (velocity-controlled robot, z = z_ref: Theorem 1) or "multibody" (the robot file
+      as a Drake MultibodyPlant with wheel-ground contact, see :class:`ContactConfig`;
+      the integrator then only integrates the controller's own state).
     - ``integrator``: a Drake integrator name (runge_kutta2, runge_kutta3, runge_kutta5,
       bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step,
       0 lets it control the error to ``accuracy`` with steps up to ``max_step`` (an
@@ -135,6 +138,33 @@ class SimulationConfig:
 
 
 @dataclass
+class ContactConfig:
+    """The contact plant of ``simulation.plant: multibody`` (Drake's MultibodyPlant).
+
+    - ``time_step``: the discrete plant's step, s.  With the law evaluated at every step
+      ``Kd_wheel time_step / I_wheel`` must stay below 2 (below 1 for a controller
+      sampled at ``controller.sample_rate``): a run checks it first.
+    - ``friction``: Coulomb coefficient of the ground (and of wheels made from the
+      wheel radius); Drake combines it with the file's wheel friction.
+    - ``contact_model``: "point", "hydroelastic_with_fallback" or "hydroelastic";
+      ``discrete_solver``: "sap", "similar", "lagged" or "tamsi".
+    - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
+      used only when the model file has no ``<collision>`` geometry (then the wheels
+      are cylinders of the model's wheel radius).
+    - ``max_tilt``: stop when the base's roll or pitch exceeds it, rad;
+      ``max_wheel_lift``: stop when a wheel axle rises that far above its rolling height, m.
+    """
+
+    time_step: float = 1e-3
+    friction: float = 1.0
+    contact_model: str = "point"
+    discrete_solver: str = "sap"
+    casters: list[list[float]] = field(default_factory=list)
+    max_tilt: float = 0.3
+    max_wheel_lift: float = 0.01
+
+
+@dataclass
 class Scenario:
     """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
 
@@ -142,8 +172,8 @@ class Scenario:
     - ``model_file``: robot model ("" = the package's ``models/`` robot; a relative path
       in a scenario file is relative to that file); ``robot`` names its parts.
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
-    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
-      see their classes.
+    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``,
+      ``contact`` (the contact plant of ``simulation.plant: multibody``): see their classes.
     """
 
     name: str = "custom"
@@ -159,6 +189,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     nominal: NominalConfig = field(default_factory=NominalConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
 
 
 def list_scenarios() -> list[str]:

@@ -6,7 +6,7 @@
 paper: &paper
   name: paper
   # The controller's model errors of Sec. 7.2 (the plant always uses the true model).
-  nominal:
+  nominal: &paper-nominal
     overrides:
       # rho_hat: total platform yaw inertia Ip_hat = 5.4 kg m^2 (true 7.52), i.e.
       # Iz_hat = 5.4 - 0.5 Mk R^2 - 2 Mk L^2 with the wheel numbers of the model file
@@ -21,3 +21,39 @@ paper-ideal:
   <<: *paper
   name: paper-ideal
   nominal: {}                            # the exact model in the controller
+
+# The paper-ideal study on the contact plant (simulation.plant: multibody): the robot file
+# as a Drake MultibodyPlant, floating base on its wheels and casters, SAP point contact
+# at a 1 ms step.  While a wheel slips its torque loop feels only the wheel's own spin
+# inertia I_wheel = 0.0141 kg m^2 (about 0.33 reflected when rolling), so the law,
+# evaluated at every step, needs Kd_wheel h / I_wheel < 2: the paper's Kd = 200 needs
+# h < 0.14 ms.  Gains that run at 1 ms:
+# - Kd_wheel = 10 (a = 0.71, margin for the slipping wheel); the arm keeps 200 (its
+#   loop sees the link inertias, never a lone wheel);
+# - K_wheel = 1 and a boundary layer 0.05: the switching term stays below the wheel's
+#   friction torque budget, no chattering at the step (sgn would excite slip);
+# - Kk = 5: a kinematic level slow enough for the softer wheel loop (1 / Kk = 0.2 s,
+#   well above the wheel loop's I_reflected / Kd = 33 ms).
+paper-contact: &paper-contact
+  <<: *paper
+  name: paper-contact
+  nominal: {}
+  gains:
+    Kk: [5.0, 5.0, 5.0]
+    Kd: [10.0, 10.0, 200.0, 200.0, 200.0]
+    K: [1.0, 1.0, 10.0, 10.0, 10.0]
+  controller: {boundary_layer: 0.05}
+  simulation: {plant: multibody}
+  contact: {time_step: 0.001, friction: 1.0, contact_model: point, discrete_solver: sap}
+
+# The same run on the reduced model (Eq. 7, perfect rolling): the comparison twin.
+paper-contact-reduced:
+  <<: *paper-contact
+  name: paper-contact-reduced
+  simulation: {plant: dynamic}
+
+# paper-contact with the paper's model errors in the controller (Sec. 7.2).
+paper-contact-errors:
+  <<: *paper-contact
+  name: paper-contact-errors
+  nominal: *paper-nominal

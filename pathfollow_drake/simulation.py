@@ -137,10 +137,17 @@ class Result:
     summary: dict = field(default_factory=dict)
     scenario: Scenario | None = None
     path: Path | None = None
+    #: contact plant only: wheel slip (N, 4: longitudinal, lateral of the right wheel,
+    #: then of the left) in m/s and wheel normal forces (N, 2) in N
+    slip: np.ndarray | None = None
+    normal_forces: np.ndarray | None = None
 
     def arrays(self) -> dict:
-        """The log.npz arrays by name."""
-        return {name: getattr(self, name) for name in LOG_FIELDS}
+        """The log.npz arrays by name (plus ``slip``, ``normal_forces`` on the contact plant)."""
+        arrays = {name: getattr(self, name) for name in LOG_FIELDS}
+        if self.slip is not None:
+            arrays.update(slip=self.slip, normal_forces=self.normal_forces)
+        return arrays
 
 
 @dataclass
@@ -178,8 +185,9 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
             raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
         as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
     sim = scenario.simulation
-    if sim.plant not in ("dynamic", "kinematic"):
-        raise ValueError(f"simulation.plant must be 'dynamic' or 'kinematic', got '{sim.plant}'")
+    if sim.plant not in ("dynamic", "kinematic", "multibody"):
+        raise ValueError("simulation.plant must be 'dynamic', 'kinematic' or 'multibody', "
+                         f"got '{sim.plant}'")
     for name in ("fixed_step", "min_singularity_margin", "min_sigma_L"):
         if not getattr(sim, name) >= 0:
             raise ValueError(f"simulation.{name} must be >= 0")
@@ -205,6 +213,13 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     builder = DiagramBuilder()
     if kinematic:
         plant = builder.AddNamedSystem("plant", KinematicPlant(model, q0=q0))
+    elif scenario.simulation.plant == "multibody":
+        from .multibody_plant import add_multibody_robot, check_contact_config, check_wheel_loop
+
+        check_contact_config(scenario.contact)
+        check_wheel_loop(model, g.Kd, scenario.contact.time_step,
+                         1.0 / rate if rate > 0 else None)
+        plant = add_multibody_robot(builder, model, scenario.contact, q0=q0)
     else:
         plant = builder.AddNamedSystem(
             "plant", MobileManipulatorPlant(model, q0=q0, z0=scenario.z0))
@@ -235,6 +250,9 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     if not kinematic:
         log("sigma", controller.GetOutputPort("sigma"))
         log("tau", controller.GetOutputPort("control"))
+    if scenario.simulation.plant == "multibody":
+        log("slip", plant.GetOutputPort("slip"))
+        log("normal_forces", plant.GetOutputPort("normal_forces"))
     if meshcat is not None:
         from .visualization import add_visualization
 
@@ -290,7 +308,8 @@ def _configure_integrator(simulator, sim):
 
 
 class SimulationStopped(ValueError):
-    """The monitor stopped a run (singularity margin or rank of L too small)."""
+    """The monitor stopped a run (singularity margin or rank of L too small, or the
+    contact plant tipped over)."""
 
 
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
@@ -321,6 +340,12 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     margin_port = controller.GetOutputPort("singularity_margin")
     rank_port = controller.GetOutputPort("sigma_min_L")
     watch = {"margin": np.inf, "sigma": np.inf, "why": None, "next": time.perf_counter() + 1.0}
+    tipping = None
+    if sim.plant == "multibody":
+        from .multibody_plant import tipping_message
+
+        plant_context = plant.GetMyContextFromRoot(context)
+        tipping = lambda t: tipping_message(plant, plant_context, t)  # noqa: E731
     t_wall0 = time.perf_counter()
 
     def monitor(root_context):
@@ -335,6 +360,8 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         elif sigma < sim.min_sigma_L:
             watch["why"] = (f"L lost rank: smallest singular value {sigma:.3g} fell below "
                             f"{sim.min_sigma_L:g} at t = {t:.3f} s")
+        elif tipping is not None:
+            watch["why"] = tipping(t)
         if watch["why"]:
             return EventStatus.ReachedTermination(diagram, watch["why"])
         if progress is not None and time.perf_counter() >= watch["next"]:
@@ -450,6 +477,8 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
         tau=zeros if kinematic else data("tau"), d1=data("d1")[:, 0],
         singularity_margin=data("singularity_margin")[:, 0],
         sigma_min_L=data("sigma_min_L")[:, 0], scenario=scenario, path=built.path)
+    if "slip" in built.loggers:
+        r.slip, r.normal_forces = data("slip"), data("normal_forces")
     simulated = float(context.get_time())
     r.summary = {
         "scenario": scenario.name,
