@@ -74,7 +74,7 @@ def check_contact_config(contact) -> None:
                 or caster[3] < 0:
             raise ValueError(f"contact.casters entries are [x, y, radius > 0, lift >= 0],"
                              f" got {list(caster)}")
-    for name in ("max_tilt", "max_wheel_lift"):
+    for name in ("penetration_allowance", "max_tilt", "max_wheel_lift"):
         if not getattr(contact, name) > 0:
             raise ValueError(f"contact.{name} must be positive")
 
@@ -155,8 +155,8 @@ class FloatingBaseAdapter(LeafSystem):
     - ``ee_position``, ``ee_velocity``: of the end-effector frame in the contact plant.
     - ``positions``: ``q`` in the reduced model's MultibodyPlant order (as
       :class:`MobileManipulatorPlant`).
-    - ``slip``: longitudinal and lateral velocity of the wheel point at the bottom of each
-      wheel (right, then left), m/s; ``normal_forces``: vertical contact force on each
+    - ``slip``: longitudinal and lateral velocity of the wheel point on the floor below
+      each wheel's centre (right, then left), m/s; ``normal_forces``: vertical contact force on each
       wheel, N; ``tipping``: (roll, pitch) of the base and the larger height of a wheel
       axle above its rolling height ``R``.
     - ``actuation``: ``control`` in the plant's actuator order; ``generalized_force``:
@@ -271,7 +271,9 @@ class FloatingBaseAdapter(LeafSystem):
             a = X_WW.rotation().multiply(axis)
             down = -(e_z - (e_z @ a) * a)
             down /= np.linalg.norm(down)
-            v_C = V_WW.translational() + np.cross(V_WW.rotational(), self._R * down)
+            # the wheel point on the floor below the centre (not at R: the tyre sinks in)
+            p_WoC = -X_WW.translation()[2] / down[2] * down
+            v_C = V_WW.translational() + np.cross(V_WW.rotational(), p_WoC)
             forward = np.cross(a, e_z)
             forward /= np.linalg.norm(forward)
             slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
@@ -364,7 +366,8 @@ class MultibodyRobot(Diagram):
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(
             time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
-            contact_model=contact.contact_model)
+            contact_model=contact.contact_model,
+            penetration_allowance=contact.penetration_allowance)
         if contact.discrete_solver == "tamsi":
             config.discrete_contact_approximation = ""
             config.discrete_contact_solver = "tamsi"

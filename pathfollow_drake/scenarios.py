@@ -148,6 +148,9 @@ class ContactConfig:
       wheel radius); Drake combines it with the file's wheel friction.
     - ``contact_model``: "point", "hydroelastic_with_fallback" or "hydroelastic";
       ``discrete_solver``: "sap", "similar", "lagged" or "tamsi".
+    - ``penetration_allowance``: static sinking of the robot into the floor that sets
+      Drake's point-contact stiffness, m; the wheels roll on a radius smaller by about
+      this much than the model's ``R``, so keep it well below ``R``.
     - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
       used only when the model file has no ``<collision>`` geometry (then the wheels
       are cylinders of the model's wheel radius).
@@ -159,6 +162,7 @@ class ContactConfig:
     friction: float = 1.0
     contact_model: str = "point"
     discrete_solver: str = "sap"
+    penetration_allowance: float = 1e-4
     casters: list[list[float]] = field(default_factory=list)
     max_tilt: float = 0.3
     max_wheel_lift: float = 0.01
