@@ -400,9 +400,9 @@ class MultibodyRobot(Diagram):
             plant.RegisterCollisionGeometry(
                 plant.world_body(), RigidTransform(), HalfSpace(), "ground",
                 CoulombFriction(contact.friction, contact.friction))
+            plant.Finalize()
         finally:
             drake_log.setLevel(level)
-        plant.Finalize()
         self.plant = plant
         yaw0 = 0.0
         if q0 is not None:

@@ -1,0 +1,146 @@
+"""The contact plant: the robot file as a discrete MultibodyPlant with wheel-ground contact."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import VectorLogSink
+
+from pathfollow_drake import MobileManipulatorModel, load_scenario, simulate
+from pathfollow_drake.multibody_plant import (
+    add_multibody_robot,
+    check_wheel_loop,
+    wheel_spin_inertia,
+)
+from pathfollow_drake.scenarios import ContactConfig, GainsConfig
+from pathfollow_drake.simulation import SimulationStopped
+
+MODEL = MobileManipulatorModel()
+
+
+class _WheelTorquesArmHeld(LeafSystem):
+    """Constant wheel torques; the arm held at q_arm0 by its gravity torques (from the
+    reduced model) and a stiff PD, so that only the wheels move the base."""
+
+    def __init__(self, wheel_torques, q_arm0):
+        LeafSystem.__init__(self)
+        self._tau = np.asarray(wheel_torques, dtype=float)
+        self._q_arm0 = np.asarray(q_arm0, dtype=float)
+        self._state = self.DeclareVectorInputPort("state", MODEL.nq + MODEL.nz)
+        self.DeclareVectorOutputPort("control", MODEL.nz, self._calc)
+
+    def _calc(self, context, output):
+        x = self._state.Eval(context)
+        q, z = x[: MODEL.nq], x[MODEL.nq:]
+        arm = MODEL.D_star(q)[2:] - 2000.0 * (q[5:] - self._q_arm0) - 200.0 * z[2:]
+        output.SetFromVector(np.concatenate([self._tau, arm]))
+
+
+def _open_loop(q0, wheel_torques, duration):
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, MODEL, ContactConfig(), q0=q0)
+    hold = builder.AddSystem(_WheelTorquesArmHeld(wheel_torques, q0[5:]))
+    builder.Connect(robot.GetOutputPort("state"), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), robot.GetInputPort("control"))
+    sink = builder.AddSystem(VectorLogSink(MODEL.nq + MODEL.nz, 0.01))
+    builder.Connect(robot.GetOutputPort("state"), sink.get_input_port())
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration)
+    return sink.FindLog(simulator.get_context()).data().T
+
+
+def test_standing_still_and_driving_straight():
+    """Zero wheel torque for 2 s: the base moves < 1 mm and turns < 1e-3 rad.  Equal
+    wheel torques on the left-right symmetric robot (arm straight ahead): it drives
+    straight, lateral drift < 1 mm over 1 m, heading kept to 1e-3 rad."""
+    q0 = np.array([0.5, 0.2, 0.3, 0.0, 0.0, math.pi / 4, 0.5, -math.pi / 2])
+    x = _open_loop(q0, [0.0, 0.0], 2.0)
+    assert np.linalg.norm(x[:, :2] - q0[:2], axis=1).max() < 1e-3
+    assert np.abs(x[:, 2] - q0[2]).max() < 1e-3
+
+    q0 = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.5, -math.pi / 2])
+    x = _open_loop(q0, [2.0, 2.0], 2.5)
+    heading = np.array([math.cos(q0[2]), math.sin(q0[2])])
+    d = x[:, :2] - q0[:2]
+    along = d @ heading
+    lateral = d[:, 1] * heading[0] - d[:, 0] * heading[1]
+    assert along[-1] > 1.0  # it did drive a metre
+    assert np.abs(lateral).max() < 1e-3
+    assert np.abs(x[:, 2] - q0[2]).max() < 1e-3
+    # perfect rolling, Eq. 3: distance = R (thetaR + thetaL) / 2, to 1 % (the tyres
+    # sink in and slip while accelerating at 0.4 m/s^2)
+    rolled = 0.5 * MODEL.wheel_radius * (x[-1, 3] + x[-1, 4])
+    assert abs(along[-1] - rolled) < 0.01 * along[-1]
+
+
+def test_wheel_loop_check():
+    """The paper's Kd = 200 is refused at 1 ms with one line naming the gain and a step
+    that works, accepted at 0.1 ms; a controller sampled one step late has bound 1."""
+    inertia = wheel_spin_inertia(MODEL)
+    np.testing.assert_allclose(inertia, 5.0 * 0.075 ** 2 / 2, rtol=1e-12)  # disc: M R^2/2
+    with pytest.raises(ValueError) as err:
+        check_wheel_loop(MODEL, [200.0] * 5, 1e-3)
+    message = str(err.value)
+    assert "\n" not in message and "Kd_wheel = 200" in message and "h = 1 ms" in message
+    assert "0.141 ms" in message  # 2 I_wheel / Kd
+    a = check_wheel_loop(MODEL, [200.0] * 5, 1e-4)
+    np.testing.assert_allclose(a, 200.0 * 1e-4 / inertia, rtol=1e-12)
+    with pytest.raises(ValueError, match="sampled"):
+        check_wheel_loop(MODEL, [200.0] * 5, 1e-4, sample_period=1e-4)
+    check_wheel_loop(MODEL, [10.0, 10.0, 200.0, 200.0, 200.0], 1e-3, sample_period=1e-3)
+    with pytest.raises(ValueError, match="wheel loop unstable"):
+        simulate(dataclasses.replace(load_scenario("paper-contact"), gains=GainsConfig()),
+                 duration=0.01)
+
+
+def test_tipping_monitor_stops_cleanly():
+    """The paper's gains with its model errors at 0.1 ms (the wheel-loop check passes):
+    the robot throws a wheel off the floor within a few ms; the monitor stops the run
+    with a one-line message instead of a blow-up."""
+    s = load_scenario("paper-contact-errors")
+    s = dataclasses.replace(s, gains=GainsConfig(),
+                            contact=dataclasses.replace(s.contact, time_step=1e-4))
+    with pytest.raises(SimulationStopped) as err:
+        simulate(s, duration=0.3)
+    message = str(err.value)
+    assert "\n" not in message and "left the ground" in message
+    assert float(message.split("t = ")[1].split()[0]) < 0.1
+
+
+@pytest.fixture(scope="module")
+def both_plants():
+    return simulate("paper-contact", duration=5.0), simulate("paper-contact-reduced",
+                                                             duration=5.0)
+
+
+def test_contact_plant_follows_like_the_reduced_model(both_plants):
+    """Same gains on both plants: the end-effector paths agree within 5e-4 m at 5 s, the
+    final e_xi within 3e-4 m, and the contact plant's p(t) is its own (not the
+    reduced model's p(q) of the adapter's q)."""
+    contact, reduced = both_plants
+    np.testing.assert_allclose(contact.t, reduced.t)
+    assert np.linalg.norm(contact.p[-1] - reduced.p[-1]) < 5e-4
+    assert np.abs(contact.e_xi[-1] - reduced.e_xi[-1]).max() < 3e-4
+    assert np.linalg.norm(contact.e_xi[-1]) < 2 * np.linalg.norm(reduced.e_xi[-1])
+    # the floating base sinks into the floor and tilts: p of the plant differs from the
+    # reduced model's p(q) by about the sinking, not by nothing and not by centimetres
+    p_model = np.array([MODEL.ee_position(q) for q in contact.q[-5:]])
+    gap = np.linalg.norm(contact.p[-5:] - p_model, axis=1)
+    assert np.all(gap > 1e-6) and np.all(gap < 5e-3)
+
+
+def test_slip_after_the_transient(both_plants):
+    """Wheel slip after 1 s stays below 3 mm/s longitudinal (SAP's regularized friction
+    creeps) and 0.1 mm/s lateral; the wheels carry the robot's weight with the caster."""
+    contact, _ = both_plants
+    after = contact.t > 1.0
+    assert np.abs(contact.slip[after][:, [0, 2]]).max() < 3e-3
+    assert np.abs(contact.slip[after][:, [1, 3]]).max() < 1e-4
+    weight = 9.81 * sum(MODEL.body_mass(b) for b in
+                        ("platform", "wheel_right", "wheel_left", "link2", "link3"))
+    wheels = contact.normal_forces[-1].sum()
+    assert 0.5 * weight < wheels < weight  # the front caster takes the rest
