@@ -23,7 +23,8 @@
   links are uniform slender rods (transverse m l^2/12, axial 0).
   Contact geometry (used only by the contact plant, pathfollow_drake.multibody_plant;
   the reduced model ignores it): each wheel is a collision cylinder of radius R with
-  friction; two passive casters are frictionless collision spheres on the platform
+  friction, 4 mm wide (a crowned tyre: point contact acts on a tyre edge, and the
+  wheel's mid-plane is where Eq. 3 rolls), stiff (0.2 mm static sinking at 1 ms); two passive casters are frictionless collision spheres on the platform
   (no bodies, no mass), the front one touching the floor, the rear one lifted 3 mm
   so that the robot stands on the wheels and the front caster, not on four points.
 -->
@@ -89,10 +90,11 @@
     </visual>
     <collision name="wheel_right_tyre">
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.075" length="0.04"/></geometry>
+      <geometry><cylinder radius="0.075" length="0.004"/></geometry>
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>
         <drake:mu_static value="1.0"/>
+        <drake:point_contact_stiffness value="1e8"/>
       </drake:proximity_properties>
     </collision>
   </link>
@@ -121,10 +123,11 @@
     </visual>
     <collision name="wheel_left_tyre">
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.075" length="0.04"/></geometry>
+      <geometry><cylinder radius="0.075" length="0.004"/></geometry>
       <drake:proximity_properties>
         <drake:mu_dynamic value="1.0"/>
         <drake:mu_static value="1.0"/>
+        <drake:point_contact_stiffness value="1e8"/>
       </drake:proximity_properties>
     </collision>
   </link>

@@ -1,7 +1,8 @@
 """Command line: ``pathfollow-drake run``.
 
-Writes ``summary.json``, ``log.npz``, the four figures and ``replay.html`` into the
-output folder, all at once at the end (a failed run leaves nothing behind).
+Writes ``summary.json``, ``log.npz``, the four figures (and ``slip.png`` on the contact
+plant) and ``replay.html`` into the output folder, all at once at the end (a failed run
+leaves nothing behind).
 """
 
 import argparse
@@ -28,7 +29,8 @@ def _parser():
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a scenario and write its results")
     run.add_argument("--scenario", default="paper",
-                     help="paper, paper-ideal or a scenario YAML file (default: paper)")
+                     help="paper, paper-ideal, paper-contact, ... or a scenario YAML file "
+                          "(default: paper)")
     run.add_argument("--duration", type=float, default=None,
                      help="simulated time in s (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
@@ -103,7 +105,7 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     from pydrake.geometry import Meshcat, MeshcatParams
 
     matplotlib.use("Agg")  # files only
-    from .figures import FIGURES, save_figures
+    from .figures import save_figures
     from .simulation import simulate
 
     params = MeshcatParams()
@@ -132,11 +134,11 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
           f"{np.linalg.norm(s['final_e_xi']):.3g} m")
     (staging / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     np.savez_compressed(staging / "log.npz", **result.arrays())
-    save_figures(result, staging, path=result.path)
+    figures = [target.name for target in save_figures(result, staging, path=result.path)]
     (staging / "replay.html").write_text(meshcat.StaticHtml())
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is showing the replay; press Enter to exit.")
-    return ["summary.json", "log.npz", *FIGURES, "replay.html"]
+    return ["summary.json", "log.npz", *figures, "replay.html"]
 
 
 if __name__ == "__main__":

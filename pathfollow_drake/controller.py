@@ -50,10 +50,17 @@ class SlidingModeController(LeafSystem):
         ``control`` follows its inputs.  A period ``T > 0``: the law is evaluated every
         ``T`` seconds and ``control`` held in between (zero-order hold, as on hardware);
         ``e`` is then integrated by the forward Euler rule ``e += T e_z``.
+    hold : bool
+        With a ``sample_period``: True (default) holds ``control`` between samples;
+        False evaluates the law from the current inputs and the sampled ``e`` whenever
+        ``control`` is read.  For a discrete plant stepping at the sample period
+        (the contact plant) that is one evaluation per step, shared with the update of
+        ``e``, and the plant's step uses the law at its own state, not one step late.
     """
 
     def __init__(self, nominal: MobileManipulatorModel, Kd=200.0, K=10.0, Lambda=0.1,
-                 boundary_layer: float = 0.0, sample_period: float | None = None):
+                 boundary_layer: float = 0.0, sample_period: float | None = None,
+                 hold: bool = True):
         LeafSystem.__init__(self)
         self.nominal = nominal
         nz = nominal.nz
@@ -75,6 +82,21 @@ class SlidingModeController(LeafSystem):
                 ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_law),
                 {self.all_input_ports_ticket(), self.xc_ticket()},
             )
+            self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
+                self._law.Eval(c)[0]), {self._law.ticket()})
+            self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
+                self._law.Eval(c)[1]), {self._law.ticket()})
+        elif not hold:
+            if not (np.isfinite(self.sample_period) and self.sample_period > 0):
+                raise ValueError(f"sample_period must be positive, got {sample_period}")
+            self._e = self.DeclareDiscreteState(nz)
+            self._law = self.DeclareCacheEntry(
+                "sliding_mode_law",
+                ValueProducer(allocate=AbstractValue.Make(object()).Clone,
+                              calc=self._calc_law_sampled_e),
+                {self.all_input_ports_ticket(), self.xd_ticket()},
+            )
+            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample_e)
             self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
                 self._law.Eval(c)[0]), {self._law.ticket()})
             self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
@@ -102,6 +124,14 @@ class SlidingModeController(LeafSystem):
     def _calc_law(self, context, value):
         e = context.get_continuous_state_vector().CopyToVector()
         value.set_value(self._evaluate(context, e))
+
+    def _calc_law_sampled_e(self, context, value):
+        value.set_value(self._evaluate(context, context.get_discrete_state(self._e).value()))
+
+    def _sample_e(self, context, discrete_state):
+        e = context.get_discrete_state(self._e).value()
+        e_z = self._state.Eval(context)[self.nominal.nq:] - self._z_ref.Eval(context)  # Eq. 36
+        discrete_state.get_mutable_vector(self._e).SetFromVector(e + self.sample_period * e_z)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.sample_period is None:

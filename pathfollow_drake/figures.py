@@ -3,8 +3,8 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_velocity_errors",
-           "save_figures"]
+__all__ = ["FIGURES", "SLIP_FIGURE", "plot_controls", "plot_path", "plot_path_errors",
+           "plot_slip", "plot_velocity_errors", "save_figures"]
 
 
 def plot_path(result, path=None):
@@ -59,6 +59,27 @@ def plot_controls(result):
     return _components(result.t, result.tau, labels, "N, Nm", "Control signals")
 
 
+def plot_slip(result):
+    """Contact plant: longitudinal and lateral slip of each wheel and its normal force."""
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.0, 6.4))
+    for k, side in enumerate(("right", "left")):
+        axes[0].plot(result.t, 1e3 * result.slip[:, 2 * k], lw=1.0, label=f"{side} wheel")
+        axes[1].plot(result.t, 1e3 * result.slip[:, 2 * k + 1], lw=1.0, label=f"{side} wheel")
+        axes[2].plot(result.t, result.normal_forces[:, k], lw=1.0, label=f"{side} wheel")
+    for ax, label in zip(axes, ("longitudinal slip [mm/s]", "lateral slip [mm/s]",
+                                "normal force [N]")):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle("Wheel slip and normal forces (contact plant)")
+    fig.tight_layout()
+    return fig
+
+
+#: The figure of a run on the contact plant (``simulation.plant: multibody``).
+SLIP_FIGURE = "slip.png"
+
 #: File name -> figure function, the four figures of a run.
 FIGURES = {
     "path.png": plot_path,
@@ -69,7 +90,8 @@ FIGURES = {
 
 
 def save_figures(result, out_dir, path=None, dpi=110):
-    """Write the four PNG figures into ``out_dir``; returns their paths."""
+    """Write the four PNG figures into ``out_dir`` (and ``slip.png`` for a run on the
+    contact plant); returns their paths."""
     written = []
     for name, fn in FIGURES.items():
         fig = fn(result, path) if fn is plot_path else fn(result)
@@ -77,4 +99,9 @@ def save_figures(result, out_dir, path=None, dpi=110):
         fig.savefig(target, dpi=dpi)
         plt.close(fig)
         written.append(target)
+    if getattr(result, "slip", None) is not None:
+        fig = plot_slip(result)
+        fig.savefig(out_dir / SLIP_FIGURE, dpi=dpi)
+        plt.close(fig)
+        written.append(out_dir / SLIP_FIGURE)
     return written

@@ -16,13 +16,12 @@ feeds a monitor that stops a run whose base tilts or whose wheel leaves the grou
 
 from __future__ import annotations
 
-import logging
 import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import Cylinder, HalfSpace, Sphere
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.geometry import AddContactMaterial, Cylinder, HalfSpace, ProximityProperties, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -74,7 +73,7 @@ def check_contact_config(contact) -> None:
                 or caster[3] < 0:
             raise ValueError(f"contact.casters entries are [x, y, radius > 0, lift >= 0],"
                              f" got {list(caster)}")
-    for name in ("penetration_allowance", "max_tilt", "max_wheel_lift"):
+    for name in ("ground_stiffness", "max_tilt", "max_wheel_lift"):
         if not getattr(contact, name) > 0:
             raise ValueError(f"contact.{name} must be positive")
 
@@ -99,9 +98,9 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
 
     The loop ``I_wheel w' = -Kd_wheel w`` of a slipping wheel, stepped at ``h``, is stable
     while ``a = Kd_wheel h / I_wheel`` stays below 2 when the law is evaluated at every
-    step (``sample_period`` None: the continuous-time controller), below 1 when the
-    law is sampled and acts one sample late (``h`` is then the longer of the step and the
-    sample period).  Returns ``a``; raises a one-line ``ValueError`` naming the gain, the
+    step (``sample_period`` None: the continuous-time controller, or a sampled one that
+    does not hold its output), below 1 when the law is sampled, held and acts one sample
+    late (``h`` is then the longer of the step and the sample period).  Returns ``a``; raises a one-line ``ValueError`` naming the gain, the
     step, and a gain and a step that would work.
     """
     Kd = np.asarray(Kd, dtype=float)
@@ -155,8 +154,9 @@ class FloatingBaseAdapter(LeafSystem):
     - ``ee_position``, ``ee_velocity``: of the end-effector frame in the contact plant.
     - ``positions``: ``q`` in the reduced model's MultibodyPlant order (as
       :class:`MobileManipulatorPlant`).
-    - ``slip``: longitudinal and lateral velocity of the wheel point on the floor below
-      each wheel's centre (right, then left), m/s; ``normal_forces``: vertical contact force on each
+    - ``slip``: longitudinal and lateral velocity of the wheel's material point at its
+      contact point (Drake's point contact: on the deepest tyre edge, not in the wheel's
+      mid-plane), right, then left, m/s; ``normal_forces``: vertical contact force on each
       wheel, N; ``tipping``: (roll, pitch) of the base and the larger height of a wheel
       axle above its rolling height ``R``.
     - ``actuation``: ``control`` in the plant's actuator order; ``generalized_force``:
@@ -206,8 +206,9 @@ class FloatingBaseAdapter(LeafSystem):
                                      prerequisites_of_calc={self._mb_state.ticket()})
         self.DeclareVectorOutputPort("positions", model.plant.num_positions(),
                                      self._calc_positions, prerequisites_of_calc=state_ticket)
-        self.DeclareVectorOutputPort("slip", 4, self._calc_slip,
-                                     prerequisites_of_calc={self._mb_state.ticket()})
+        self.DeclareVectorOutputPort(
+            "slip", 4, self._calc_slip,
+            prerequisites_of_calc={self._mb_state.ticket(), self._contact.ticket()})
         self.DeclareVectorOutputPort("normal_forces", 2, self._calc_normal_forces,
                                      prerequisites_of_calc={self._contact.ticket()})
         self.DeclareVectorOutputPort("tipping", 3, self._calc_tipping,
@@ -235,10 +236,10 @@ class FloatingBaseAdapter(LeafSystem):
         return ctx, x, p_WA, math.atan2(R[1, 0], R[0, 0])
 
     def _unwrap(self, context, discrete_state):
-        _, _, _, yaw = self._raw_pose(context)
-        ref = context.get_discrete_state(self._yaw).value()[0]
+        # the heading of the state output (unwrapped from the last one) becomes the new
+        # reference: each step turns the base by far less than pi
         discrete_state.get_mutable_vector(self._yaw).SetFromVector(
-            [ref + _wrap(yaw - ref)])
+            self._state_out.Eval(context)[2:3])
 
     def _q_z(self, context):
         _, x, p_WA, yaw = self._raw_pose(context)
@@ -264,15 +265,23 @@ class FloatingBaseAdapter(LeafSystem):
     def _calc_slip(self, context, output):
         ctx, _ = self._kinematics(context)
         e_z = np.array([0.0, 0.0, 1.0])
+        points = {index: [] for index in self._wheel_bodies}
+        results = self._contact.Eval(context)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            for index in (info.bodyA_index(), info.bodyB_index()):
+                if index in points:
+                    points[index].append(info.contact_point())
         slip = []
-        for body, axis in self._wheels:
+        for (body, axis), index in zip(self._wheels, self._wheel_bodies):
             X_WW = self._plant.EvalBodyPoseInWorld(ctx, body)
             V_WW = self._plant.EvalBodySpatialVelocityInWorld(ctx, body)
             a = X_WW.rotation().multiply(axis)
-            down = -(e_z - (e_z @ a) * a)
-            down /= np.linalg.norm(down)
-            # the wheel point on the floor below the centre (not at R: the tyre sinks in)
-            p_WoC = -X_WW.translation()[2] / down[2] * down
+            if points[index]:  # where Drake's point contact acts (a tyre edge, often)
+                p_WoC = np.mean(points[index], axis=0) - X_WW.translation()
+            else:  # off the floor: the point at the bottom of the tyre
+                down = -(e_z - (e_z @ a) * a)
+                p_WoC = self._R * down / np.linalg.norm(down)
             v_C = V_WW.translational() + np.cross(V_WW.rotational(), p_WoC)
             forward = np.cross(a, e_z)
             forward /= np.linalg.norm(forward)
@@ -294,10 +303,12 @@ class FloatingBaseAdapter(LeafSystem):
 
     def _calc_tipping(self, context, output):
         ctx, _ = self._kinematics(context)
-        rpy = RollPitchYaw(self._plant.EvalBodyPoseInWorld(ctx, self.base).rotation())
+        R = self._plant.EvalBodyPoseInWorld(ctx, self.base).rotation().matrix()
         lift = max(self._plant.EvalBodyPoseInWorld(ctx, body).translation()[2] - self._R
                    for body, _ in self._wheels)
-        output.SetFromVector([rpy.roll_angle(), rpy.pitch_angle(), lift])
+        # roll and pitch of the body-fixed x-y-z (roll-pitch-yaw) angles
+        output.SetFromVector([math.atan2(R[2, 1], R[2, 2]),
+                              math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
 
     def _calc_actuation(self, context, output):
         u = np.zeros(self._plant.num_actuated_dofs())
@@ -367,7 +378,7 @@ class MultibodyRobot(Diagram):
         config = MultibodyPlantConfig(
             time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
             contact_model=contact.contact_model,
-            penetration_allowance=contact.penetration_allowance)
+            use_sampled_output_ports=False)  # one discrete update shared with the controller
         if contact.discrete_solver == "tamsi":
             config.discrete_contact_approximation = ""
             config.discrete_contact_solver = "tamsi"
@@ -393,16 +404,13 @@ class MultibodyRobot(Diagram):
         if plant.num_actuators() == 0:
             for name in [*cfg.wheel_joints, *cfg.arm_joints]:  # the package's order
                 plant.AddJointActuator(f"{name}_actuator", plant.GetJointByName(name))
-        drake_log = logging.getLogger("drake")
-        level = drake_log.level
-        drake_log.setLevel(logging.ERROR)  # "half spaces not supported for deformables"
-        try:
-            plant.RegisterCollisionGeometry(
-                plant.world_body(), RigidTransform(), HalfSpace(), "ground",
-                CoulombFriction(contact.friction, contact.friction))
-            plant.Finalize()
-        finally:
-            drake_log.setLevel(level)
+        ground = ProximityProperties()
+        AddContactMaterial(point_stiffness=contact.ground_stiffness,
+                           friction=CoulombFriction(contact.friction, contact.friction),
+                           properties=ground)
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
+        plant.Finalize()
         self.plant = plant
         yaw0 = 0.0
         if q0 is not None:

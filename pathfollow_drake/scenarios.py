@@ -90,10 +90,14 @@ class GainsConfig:
 @dataclass
 class ControllerConfig:
     """Sliding-mode options: ``boundary_layer`` 0 = the paper's sgn, phi > 0 =
-    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz."""
+    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz;
+    ``hold`` (with a sample rate): hold the control between samples, or (false)
+    evaluate the law whenever the plant reads it, with ``e`` sampled (the contact plant:
+    one evaluation per plant step, not one step late)."""
 
     boundary_layer: float = 0.0
     sample_rate: float = 0.0
+    hold: bool = True
 
 
 @dataclass
@@ -148,9 +152,10 @@ class ContactConfig:
       wheel radius); Drake combines it with the file's wheel friction.
     - ``contact_model``: "point", "hydroelastic_with_fallback" or "hydroelastic";
       ``discrete_solver``: "sap", "similar", "lagged" or "tamsi".
-    - ``penetration_allowance``: static sinking of the robot into the floor that sets
-      Drake's point-contact stiffness, m; the wheels roll on a radius smaller by about
-      this much than the model's ``R``, so keep it well below ``R``.
+    - ``ground_stiffness``: point-contact stiffness of the floor, N/m (in series with
+      the file's ``drake:point_contact_stiffness`` of each tyre); the robot sinks in by
+      its weight over the combined stiffness and its wheels roll on a radius smaller by
+      about half of that than the model's ``R``.
     - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
       used only when the model file has no ``<collision>`` geometry (then the wheels
       are cylinders of the model's wheel radius).
@@ -162,7 +167,7 @@ class ContactConfig:
     friction: float = 1.0
     contact_model: str = "point"
     discrete_solver: str = "sap"
-    penetration_allowance: float = 1e-4
+    ground_stiffness: float = 1e8
     casters: list[list[float]] = field(default_factory=list)
     max_tilt: float = 0.3
     max_wheel_lift: float = 0.01

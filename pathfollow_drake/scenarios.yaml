@@ -42,15 +42,20 @@ paper-contact: &paper-contact
     Kk: [5.0, 5.0, 5.0]
     Kd: [10.0, 10.0, 200.0, 200.0, 200.0]
     K: [1.0, 1.0, 10.0, 10.0, 10.0]
-  controller: {boundary_layer: 0.05}
-  simulation: {plant: multibody}
+  # the law sampled at the plant's step and not held: the plant's step reads the law at
+  # its own state (held, it would act one step late), one evaluation per step
+  controller: {boundary_layer: 0.05, sample_rate: 1000.0, hold: false}
+  # the integrator only carries the path source's state (the plant and the law are
+  # discrete): explicit Euler at the plant's step; the reduced twin inherits it
+  # (within a few 1e-6 m of a tight run on Eq. 7, see README "Performance")
+  simulation: {plant: multibody, integrator: explicit_euler, fixed_step: 0.001}
   contact: {time_step: 0.001, friction: 1.0, contact_model: point, discrete_solver: sap}
 
 # The same run on the reduced model (Eq. 7, perfect rolling): the comparison twin.
 paper-contact-reduced:
   <<: *paper-contact
   name: paper-contact-reduced
-  simulation: {plant: dynamic}
+  simulation: {plant: dynamic, integrator: explicit_euler, fixed_step: 0.001}
 
 # paper-contact with the paper's model errors in the controller (Sec. 7.2).
 paper-contact-errors:

@@ -59,12 +59,13 @@ class PathFollowingController(Diagram):
     Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
     ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
     ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``) and the
-    sliding-mode options of :class:`SlidingModeController`.
+    sliding-mode options of :class:`SlidingModeController` (``boundary_layer``,
+    ``sample_period``, ``hold``).
     """
 
     def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
-                 sample_period=None, kinematic=False):
+                 sample_period=None, kinematic=False, hold=True):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -89,7 +90,7 @@ class PathFollowingController(Diagram):
         if not kinematic:
             controller = builder.AddNamedSystem("controller", SlidingModeController(
                 nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
-                sample_period=sample_period))
+                sample_period=sample_period, hold=hold))
             builder.ConnectInput("state", controller.GetInputPort("state"))
             builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
             builder.Connect(planner.GetOutputPort("z_ref_dot"),
@@ -218,7 +219,7 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
 
         check_contact_config(scenario.contact)
         check_wheel_loop(model, g.Kd, scenario.contact.time_step,
-                         1.0 / rate if rate > 0 else None)
+                         1.0 / rate if rate > 0 and scenario.controller.hold else None)
         plant = add_multibody_robot(builder, model, scenario.contact, q0=q0)
     else:
         plant = builder.AddNamedSystem(
@@ -226,7 +227,8 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     controller = builder.AddSystem(PathFollowingController(
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
-        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic))
+        sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic,
+        hold=scenario.controller.hold))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))

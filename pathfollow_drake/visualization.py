@@ -7,6 +7,7 @@ The caller creates the ``Meshcat`` and passes it in; nothing here opens a browse
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Rgba, SceneGraph, Sphere
 from pydrake.math import RigidTransform
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import LeafSystem
@@ -72,26 +73,40 @@ class PathMarkers(LeafSystem):
 
 def add_visualization(builder, plant, model, path, controller, meshcat, duration,
                       s_range=None):
-    """Add SceneGraph + MeshcatVisualizer for the robot and the path markers."""
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    visual = MultibodyPlant(time_step=0.0)
-    visual.RegisterAsSourceForSceneGraph(scene_graph)
-    Parser(visual).AddModels(str(model.model_file))
-    visual.Finalize()
-    to_pose = builder.AddNamedSystem("to_pose", MultibodyPositionToGeometryPose(visual))
-    builder.Connect(plant.GetOutputPort("positions"), to_pose.get_input_port())
-    builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(
-        visual.get_source_id()))
+    """Add SceneGraph + MeshcatVisualizer for the robot and the path markers.
+
+    A contact plant (:class:`~pathfollow_drake.multibody_plant.MultibodyRobot`) is drawn
+    by its own SceneGraph, with Drake's ContactVisualizer for the contact forces.
+    """
     params = MeshcatVisualizerParams()
     params.prefix = f"{PREFIX}/robot"
-    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    if plant.HasOutputPort("contact_results"):
+        visual = None
+        query = plant.GetOutputPort("query_object")
+        MeshcatVisualizer.AddToBuilder(builder, query, meshcat, params)
+        contact = ContactVisualizerParams()
+        contact.prefix = f"{PREFIX}/contact_forces"
+        contact.newtons_per_meter = 1000.0
+        ContactVisualizer.AddToBuilder(builder, plant.GetOutputPort("contact_results"), query,
+                                       meshcat, contact)
+    else:
+        scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        visual = MultibodyPlant(time_step=0.0)
+        visual.RegisterAsSourceForSceneGraph(scene_graph)
+        Parser(visual).AddModels(str(model.model_file))
+        visual.Finalize()
+        to_pose = builder.AddNamedSystem("to_pose", MultibodyPositionToGeometryPose(visual))
+        builder.Connect(plant.GetOutputPort("positions"), to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(
+            visual.get_source_id()))
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     meshcat.Delete(f"{PREFIX}/path")
     draw_path(meshcat, path, s_range)
     lo, hi = s_range if s_range is not None else (0.0, path.length)
     target = path.frame(0.5 * (lo + hi)).r
     meshcat.SetCameraPose(target + np.array([-1.2, -1.8, 1.2]), target)
     markers = builder.AddNamedSystem("path_markers", PathMarkers(
-        meshcat, duration, keep_alive=(visual,)))
+        meshcat, duration, keep_alive=(visual,) if visual is not None else ()))
     builder.Connect(plant.GetOutputPort("ee_position"), markers.GetInputPort("ee_position"))
     builder.Connect(controller.GetOutputPort("frame"), markers.GetInputPort("frame"))
     return markers

@@ -119,12 +119,12 @@ def both_plants():
 
 def test_contact_plant_follows_like_the_reduced_model(both_plants):
     """Same gains on both plants: the end-effector paths agree within 5e-4 m at 5 s, the
-    final e_xi within 3e-4 m, and the contact plant's p(t) is its own (not the
+    final e_xi within 2e-4 m, and the contact plant's p(t) is its own (not the
     reduced model's p(q) of the adapter's q)."""
     contact, reduced = both_plants
     np.testing.assert_allclose(contact.t, reduced.t)
     assert np.linalg.norm(contact.p[-1] - reduced.p[-1]) < 5e-4
-    assert np.abs(contact.e_xi[-1] - reduced.e_xi[-1]).max() < 3e-4
+    assert np.abs(contact.e_xi[-1] - reduced.e_xi[-1]).max() < 2e-4
     assert np.linalg.norm(contact.e_xi[-1]) < 2 * np.linalg.norm(reduced.e_xi[-1])
     # the floating base sinks into the floor and tilts: p of the plant differs from the
     # reduced model's p(q) by about the sinking, not by nothing and not by centimetres
@@ -134,12 +134,14 @@ def test_contact_plant_follows_like_the_reduced_model(both_plants):
 
 
 def test_slip_after_the_transient(both_plants):
-    """Wheel slip after 1 s stays below 3 mm/s longitudinal (SAP's regularized friction
-    creeps) and 0.1 mm/s lateral; the wheels carry the robot's weight with the caster."""
+    """Wheel slip after the 1 s transient stays below 1 % of the path speed (0.1 m/s),
+    while it is well above that during the start; the wheels carry the robot's weight
+    with the front caster."""
     contact, _ = both_plants
+    speed = contact.scenario.desired.speed
     after = contact.t > 1.0
-    assert np.abs(contact.slip[after][:, [0, 2]]).max() < 3e-3
-    assert np.abs(contact.slip[after][:, [1, 3]]).max() < 1e-4
+    assert np.abs(contact.slip[after]).max() < 0.01 * speed
+    assert np.abs(contact.slip[~after]).max() > 0.1 * speed  # the monitor sees real slip
     weight = 9.81 * sum(MODEL.body_mass(b) for b in
                         ("platform", "wheel_right", "wheel_left", "link2", "link3"))
     wheels = contact.normal_forces[-1].sum()
