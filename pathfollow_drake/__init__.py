@@ -20,8 +20,9 @@ from .controller import SlidingModeController
 from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
+from .multibody_plant import MultibodyRobot, add_multibody_robot
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
-from .scenarios import Scenario, list_scenarios, load_scenario
+from .scenarios import ContactConfig, Scenario, list_scenarios, load_scenario
 from .simulation import (
     PathFollowingController,
     Result,
@@ -59,4 +60,7 @@ __all__ = [
     "MobileManipulatorPlant",
     "RobotConfig",
     "default_model_file",
+    "ContactConfig",
+    "MultibodyRobot",
+    "add_multibody_robot",
 ]

@@ -96,7 +96,9 @@ class SlidingModeController(LeafSystem):
                               calc=self._calc_law_sampled_e),
                 {self.all_input_ports_ticket(), self.xd_ticket()},
             )
-            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample_e)
+            # an unrestricted update, as a discrete MultibodyPlant's step is: both run from
+            # the same context, and share one evaluation of the law
+            self.DeclarePeriodicUnrestrictedUpdateEvent(self.sample_period, 0.0, self._sample_e)
             self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
                 self._law.Eval(c)[0]), {self._law.ticket()})
             self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
@@ -128,10 +130,10 @@ class SlidingModeController(LeafSystem):
     def _calc_law_sampled_e(self, context, value):
         value.set_value(self._evaluate(context, context.get_discrete_state(self._e).value()))
 
-    def _sample_e(self, context, discrete_state):
+    def _sample_e(self, context, state):
         e = context.get_discrete_state(self._e).value()
-        e_z = self._state.Eval(context)[self.nominal.nq:] - self._z_ref.Eval(context)  # Eq. 36
-        discrete_state.get_mutable_vector(self._e).SetFromVector(e + self.sample_period * e_z)
+        e_z = self._law.Eval(context)[2]  # Eq. 36b; the evaluation the plant's step reads
+        state.get_mutable_discrete_state(self._e).SetFromVector(e + self.sample_period * e_z)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.sample_period is None:

@@ -377,8 +377,7 @@ class MultibodyRobot(Diagram):
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(
             time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
-            contact_model=contact.contact_model,
-            use_sampled_output_ports=False)  # one discrete update shared with the controller
+            contact_model=contact.contact_model)
         if contact.discrete_solver == "tamsi":
             config.discrete_contact_approximation = ""
             config.discrete_contact_solver = "tamsi"
