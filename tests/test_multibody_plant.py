@@ -146,3 +146,52 @@ def test_slip_after_the_transient(both_plants):
                         ("platform", "wheel_right", "wheel_left", "link2", "link3"))
     wheels = contact.normal_forces[-1].sum()
     assert 0.5 * weight < wheels < weight  # the front caster takes the rest
+
+
+def test_cli_writes_slip_figure_and_replay(tmp_path):
+    """A short paper-contact run from the command line writes the usual outputs plus
+    slip.png; the replay draws the contact plant's own geometry and contact forces."""
+    from pathfollow_drake.cli import main
+
+    out = tmp_path / "contact"
+    assert main(["run", "--scenario", "paper-contact", "--duration", "0.1",
+                 "--out", str(out)]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert {"summary.json", "log.npz", "path.png", "slip.png", "replay.html"} <= names
+    with np.load(out / "log.npz") as log:
+        assert log["slip"].shape == (log["t"].size, 4)
+        assert log["normal_forces"].shape == (log["t"].size, 2)
+    assert (out / "replay.html").stat().st_size > 100_000
+
+
+def test_meshcat_draws_the_contact_plant():
+    """Meshcat: the plant's own SceneGraph (the robot) and ContactVisualizer's forces."""
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    meshcat = Meshcat(MeshcatParams(port=0, host="localhost"))
+    simulate("paper-contact", duration=0.1, meshcat=meshcat)
+    assert meshcat.HasPath("pathfollow/robot/mobile_manipulator/wheel_right")
+    assert meshcat.HasPath("pathfollow/contact_forces/point")  # forces were drawn
+
+
+def test_heading_is_unwrapped():
+    """Turning in place through phi = pi, the state's heading goes on past pi (no jump
+    of 2 pi), and a start heading beyond 2 pi is kept as given."""
+    q0 = np.array([0.0, 0.0, math.pi - 0.02, 0.0, 0.0, 0.0, 0.5, -math.pi / 2])
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, MODEL, ContactConfig(), q0=q0)
+    spin = builder.AddSystem(_WheelTorquesArmHeld([0.3, -0.3], q0[5:]))
+    builder.Connect(robot.GetOutputPort("state"), spin.get_input_port())
+    builder.Connect(spin.get_output_port(), robot.GetInputPort("control"))
+    sink = builder.AddSystem(VectorLogSink(MODEL.nq + MODEL.nz, 0.01))
+    builder.Connect(robot.GetOutputPort("state"), sink.get_input_port())
+    simulator = Simulator(builder.Build())
+    context = robot.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    robot.set_state(context, q0, [2.0, -2.0, 0.0, 0.0, 0.0])  # 0.5 rad/s yaw, Eq. 3
+    simulator.AdvanceTo(0.3)
+    phi = sink.FindLog(simulator.get_context()).data()[2]
+    assert phi[-1] > math.pi + 0.05
+    assert np.abs(np.diff(phi)).max() < 0.02  # continuous, about 0.005 per sample
+    robot.set_state(context, [*q0[:2], 2 * math.pi + 0.3, *q0[3:]])
+    np.testing.assert_allclose(robot.GetOutputPort("state").Eval(context)[2],
+                               2 * math.pi + 0.3, atol=1e-9)
