@@ -320,8 +320,8 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
 
     ``duration`` overrides the scenario's.  The run stops with ``ValueError`` naming the
     cause if ``1 - k1 d2 - k2 d3`` or the smallest singular value of ``L`` falls below
-    the scenario's thresholds.  ``progress(t, wall_s)`` is called about once per wall
-    second.  With a ``meshcat`` the run is recorded for playback.
+    the scenario's thresholds, or if the contact plant tips over (``contact`` section).
+    ``progress(t, wall_s)`` is called about once per wall second.  With a ``meshcat`` the run is recorded for playback.
     """
     scenario = load_scenario(scenario)
     if duration is not None:

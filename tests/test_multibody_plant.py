@@ -95,6 +95,10 @@ def test_wheel_loop_check():
     with pytest.raises(ValueError, match="wheel loop unstable"):
         simulate(dataclasses.replace(load_scenario("paper-contact"), gains=GainsConfig()),
                  duration=0.01)
+    bad = load_scenario("paper-contact")
+    bad.contact.time_step = 0.0
+    with pytest.raises(ValueError, match="contact.time_step must be positive"):
+        simulate(bad, duration=0.01)
 
 
 def test_tipping_monitor_stops_cleanly():
