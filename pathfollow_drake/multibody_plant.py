@@ -100,8 +100,9 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
     while ``a = Kd_wheel h / I_wheel`` stays below 2 when the law is evaluated at every
     step (``sample_period`` None: the continuous-time controller, or a sampled one that
     does not hold its output), below 1 when the law is sampled, held and acts one sample
-    late (``h`` is then the longer of the step and the sample period).  Returns ``a``; raises a one-line ``ValueError`` naming the gain, the
-    step, and a gain and a step that would work.
+    late (``h`` is then the longer of the step and the sample period).  Returns ``a``;
+    raises a one-line ``ValueError`` naming the gain, the step, and a gain and a step
+    that would work.
     """
     Kd = np.asarray(Kd, dtype=float)
     kd = float(np.max(np.diag(Kd)[:2] if Kd.ndim == 2 else Kd[:2]))
@@ -378,9 +379,6 @@ class MultibodyRobot(Diagram):
         config = MultibodyPlantConfig(
             time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
             contact_model=contact.contact_model)
-        if contact.discrete_solver == "tamsi":
-            config.discrete_contact_approximation = ""
-            config.discrete_contact_solver = "tamsi"
         plant, scene_graph = AddMultibodyPlant(config, builder)
         parser = Parser(plant)
         parser.SetStrictParsing()
