@@ -9,7 +9,8 @@ from pathfollow_drake.simulation import _models
 
 
 def test_named_scenarios():
-    assert list_scenarios() == ["paper", "paper-ideal"]
+    assert list_scenarios() == ["paper", "paper-ideal", "paper-contact", "paper-contact-reduced",
+                                "paper-contact-errors"]
 
 
 def test_paper_scenario_is_the_papers_study():
