@@ -29,7 +29,7 @@ from pydrake.multibody.plant import (
     CoulombFriction,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.tree import RpyFloatingJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 
 from .robot import MobileManipulatorModel
@@ -37,9 +37,11 @@ from .robot import MobileManipulatorModel
 __all__ = [
     "FloatingBaseAdapter",
     "MultibodyRobot",
+    "TippingMonitor",
     "add_multibody_robot",
     "check_contact_config",
     "check_wheel_loop",
+    "tipping_message",
     "wheel_spin_inertia",
 ]
 
@@ -121,10 +123,6 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
     return a
 
 
-def _wrap(angle):
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
-
-
 class FloatingBaseAdapter(LeafSystem):
     """The contact plant's floating-base state in the package's coordinates ``(q, z)``, and
     the package's generalized forces as the plant's actuation.
@@ -150,7 +148,7 @@ class FloatingBaseAdapter(LeafSystem):
 
     - ``state``: ``q = (x, y, phi, thetaR, thetaL, q_arm)`` with ``(x, y)`` the point on
       the floor under the wheel-axle midpoint, ``phi`` the heading of the base's +x axis
-      (unwrapped: a discrete state at the plant's step keeps the turns), wheel angles
+      (the yaw of the base's roll-pitch-yaw floating joint: never wrapped), wheel angles
       relative to the base; ``z = (omegaR, omegaL, q_arm')``.
     - ``ee_position``, ``ee_velocity``: of the end-effector frame in the contact plant.
     - ``positions``: ``q`` in the reduced model's MultibodyPlant order (as
@@ -164,8 +162,7 @@ class FloatingBaseAdapter(LeafSystem):
       ``disturbance`` on the wheel and arm velocities of the plant.
     """
 
-    def __init__(self, plant, model: MobileManipulatorModel, time_step: float,
-                 yaw0: float = 0.0):
+    def __init__(self, plant, model: MobileManipulatorModel):
         LeafSystem.__init__(self)
         self._plant = plant
         self._model = model
@@ -173,6 +170,8 @@ class FloatingBaseAdapter(LeafSystem):
         self._ctx = plant.CreateDefaultContext()
         self._x_last = None
         self.base = plant.GetBodyByName(cfg.base_body)
+        self.base_joint = plant.GetJointByName(f"{cfg.base_body}_floating")
+        self._yaw_idx = self.base_joint.position_start() + 2  # (roll, pitch, yaw, x, y, z)
         joints = [plant.GetJointByName(n) for n in [*cfg.wheel_joints, *cfg.arm_joints]]
         self._wheels = [(j.child_body(), j.revolute_axis()) for j in joints[:2]]
         self._q_idx = np.array([j.position_start() for j in joints])
@@ -196,9 +195,7 @@ class FloatingBaseAdapter(LeafSystem):
             "contact_results", AbstractValue.Make(ContactResults()))
         self._control = self.DeclareVectorInputPort("control", nz)
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
-        self._yaw = self.DeclareDiscreteState([float(yaw0)])  # last unwrapped heading
-        self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0, self._unwrap)
-        state_ticket = {self._mb_state.ticket(), self.xd_ticket()}
+        state_ticket = {self._mb_state.ticket()}
         self._state_out = self.DeclareVectorOutputPort(
             "state", nq + nz, self._calc_state, prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("ee_position", 3, self._calc_ee_position,
@@ -222,46 +219,37 @@ class FloatingBaseAdapter(LeafSystem):
 
     # ---------------------------------------------------------------- kinematics
     def _kinematics(self, context):
-        """The private plant context at the input state (set only when it changed)."""
+        """The private plant context at the input state, and the state, ee position and
+        ee velocity outputs computed from it (all only when the input changed)."""
         x = self._mb_state.Eval(context)
         if self._x_last is None or not np.array_equal(x, self._x_last):
-            self._plant.SetPositionsAndVelocities(self._ctx, x)
+            ctx, plant = self._ctx, self._plant
+            plant.SetPositionsAndVelocities(ctx, x)
             self._x_last = x.copy()
+            X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
+            p_WA = X_WB.multiply(np.array([0.0, 0.0, self._R]))  # axle midpoint, P below it
+            self._outputs = (
+                np.concatenate([[p_WA[0], p_WA[1], x[self._yaw_idx]], x[self._q_idx],
+                                x[self._v_idx]]),
+                self._ee.CalcPoseInWorld(ctx).translation(),
+                self._ee.CalcSpatialVelocityInWorld(ctx).translational())
         return self._ctx, x
 
-    def _raw_pose(self, context):
-        ctx, x = self._kinematics(context)
-        X_WB = self._plant.EvalBodyPoseInWorld(ctx, self.base)
-        p_WA = X_WB.multiply(np.array([0.0, 0.0, self._R]))  # axle midpoint
-        R = X_WB.rotation().matrix()
-        return ctx, x, p_WA, math.atan2(R[1, 0], R[0, 0])
-
-    def _unwrap(self, context, discrete_state):
-        # the heading of the state output (unwrapped from the last one) becomes the new
-        # reference: each step turns the base by far less than pi
-        discrete_state.get_mutable_vector(self._yaw).SetFromVector(
-            self._state_out.Eval(context)[2:3])
-
-    def _q_z(self, context):
-        _, x, p_WA, yaw = self._raw_pose(context)
-        ref = context.get_discrete_state(self._yaw).value()[0]
-        q = np.concatenate([[p_WA[0], p_WA[1], ref + _wrap(yaw - ref)], x[self._q_idx]])
-        return q, x[self._v_idx]
-
     def _calc_state(self, context, output):
-        output.SetFromVector(np.concatenate(self._q_z(context)))
+        self._kinematics(context)
+        output.SetFromVector(self._outputs[0])
 
     def _calc_positions(self, context, output):
         q = self._state_out.Eval(context)[: self._model.nq]
         output.SetFromVector(self._model.plant_positions(q))
 
     def _calc_ee_position(self, context, output):
-        ctx, _ = self._kinematics(context)
-        output.SetFromVector(self._ee.CalcPoseInWorld(ctx).translation())
+        self._kinematics(context)
+        output.SetFromVector(self._outputs[1])
 
     def _calc_ee_velocity(self, context, output):
-        ctx, _ = self._kinematics(context)
-        output.SetFromVector(self._ee.CalcSpatialVelocityInWorld(ctx).translational())
+        self._kinematics(context)
+        output.SetFromVector(self._outputs[2])
 
     def _calc_slip(self, context, output):
         ctx, _ = self._kinematics(context)
@@ -394,6 +382,10 @@ class MultibodyRobot(Diagram):
             if joint.child_body().index() == base.index() and \
                     joint.parent_body().index() == plant.world_body().index():
                 plant.RemoveJoint(joint)  # the base floats on its wheels and casters
+        # roll-pitch-yaw floating joint: its yaw is a coordinate, never wrapped
+        # (a quaternion's yaw would need unwrapping for paths that turn the robot)
+        plant.AddJoint(RpyFloatingJoint(f"{cfg.base_body}_floating", plant.world_frame(),
+                                        base.body_frame()))
         if not any(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
                    for name in [cfg.base_body, *[plant.GetJointByName(j).child_body().name()
                                                  for j in cfg.wheel_joints]]):
@@ -409,11 +401,9 @@ class MultibodyRobot(Diagram):
             plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
         plant.Finalize()
         self.plant = plant
-        yaw0 = 0.0
         if q0 is not None:
-            yaw0 = self._set_defaults(np.asarray(q0, dtype=float))
-        adapter = builder.AddNamedSystem("adapter", FloatingBaseAdapter(
-            plant, model, contact.time_step, yaw0))
+            self._set_defaults(np.asarray(q0, dtype=float))
+        adapter = builder.AddNamedSystem("adapter", FloatingBaseAdapter(plant, model))
         builder.Connect(plant.get_state_output_port(), adapter.GetInputPort("multibody_state"))
         builder.Connect(plant.get_contact_results_output_port(),
                         adapter.GetInputPort("contact_results"))
@@ -431,18 +421,16 @@ class MultibodyRobot(Diagram):
         self.scene_graph, self.adapter = scene_graph, adapter
         builder.BuildInto(self)
 
-    def _base_pose(self, q):
-        return RigidTransform(RotationMatrix.MakeZRotation(q[2]), [q[0], q[1], 0.0])
 
     def _set_defaults(self, q):
         plant, model = self.plant, self.model
         if q.shape != (model.nq,):
             raise ValueError(f"q0 must have {model.nq} entries, got shape {q.shape}")
-        plant.SetDefaultFloatingBaseBodyPose(plant.GetBodyByName(model.config.base_body),
-                                     self._base_pose(q))
+        base = plant.GetJointByName(f"{model.config.base_body}_floating")
+        base.set_default_angles([0.0, 0.0, q[2]])
+        base.set_default_translation([q[0], q[1], 0.0])
         for name, value in zip([*model.config.wheel_joints, *model.config.arm_joints], q[3:]):
             plant.GetJointByName(name).set_default_positions([value])
-        return q[2]
 
     def set_state(self, context, q, z=None):
         """Start the robot at ``(q, z)`` of the package (``z`` defaults to zero): the
@@ -454,8 +442,9 @@ class MultibodyRobot(Diagram):
             raise ValueError(f"state needs q of {model.nq} and z of {model.nz} entries,"
                              f" got {q.shape} and {z.shape}")
         plant_context = self.GetMutableSubsystemContext(plant, context)
-        base = self.adapter.base
-        plant.SetFreeBodyPose(plant_context, base, self._base_pose(q))
+        base = self.adapter.base_joint
+        base.set_angles(plant_context, [0.0, 0.0, q[2]])
+        base.SetTranslation(plant_context, [q[0], q[1], 0.0])
         positions = plant.GetPositions(plant_context)
         velocities = plant.GetVelocities(plant_context)
         for name, value, rate in zip([*model.config.wheel_joints, *model.config.arm_joints],
@@ -468,10 +457,8 @@ class MultibodyRobot(Diagram):
         R, L = model.wheel_radius, model.half_track
         speed, turn = 0.5 * R * (z[0] + z[1]), 0.5 * R / L * (z[0] - z[1])  # Eq. 3
         heading = np.array([math.cos(q[2]), math.sin(q[2]), 0.0])
-        plant.SetFreeBodySpatialVelocity(
-            plant_context, base, SpatialVelocity([0.0, 0.0, turn], speed * heading))
-        adapter_context = self.GetMutableSubsystemContext(self.adapter, context)
-        adapter_context.SetDiscreteState(0, [q[2]])
+        base.set_angular_velocity(plant_context, [0.0, 0.0, turn])
+        base.set_translational_velocity(plant_context, speed * heading)
 
 
 def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None,
@@ -500,6 +487,21 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
     """
     robot = MultibodyRobot(model, contact, q0=q0)
     return builder.AddNamedSystem(name, robot)
+
+
+class TippingMonitor:
+    """``monitor(t)``: :func:`tipping_message` at most once per ``period`` of simulated
+    time (a robot takes tens of milliseconds to tip; checking every step costs more)."""
+
+    def __init__(self, robot: MultibodyRobot, context, period: float = 5e-3):
+        self._robot, self._context, self._period = robot, context, period
+        self._next = -np.inf
+
+    def __call__(self, t: float) -> str | None:
+        if t < self._next:
+            return None
+        self._next = t + self._period
+        return tipping_message(self._robot, self._context, t)
 
 
 def tipping_message(robot: MultibodyRobot, context, t: float) -> str | None:

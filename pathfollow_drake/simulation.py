@@ -344,10 +344,9 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     watch = {"margin": np.inf, "sigma": np.inf, "why": None, "next": time.perf_counter() + 1.0}
     tipping = None
     if sim.plant == "multibody":
-        from .multibody_plant import tipping_message
+        from .multibody_plant import TippingMonitor
 
-        plant_context = plant.GetMyContextFromRoot(context)
-        tipping = lambda t: tipping_message(plant, plant_context, t)  # noqa: E731
+        tipping = TippingMonitor(plant, plant.GetMyContextFromRoot(context))
     t_wall0 = time.perf_counter()
 
     def monitor(root_context):
