@@ -31,6 +31,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import RpyFloatingJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import MatrixGain
 
 from .robot import MobileManipulatorModel
 
@@ -125,7 +126,7 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
 
 class FloatingBaseAdapter(LeafSystem):
     """The contact plant's floating-base state in the package's coordinates ``(q, z)``, and
-    the package's generalized forces as the plant's actuation.
+    the package's disturbance forces as the plant's generalized forces.
 
     .. pydrake_system::
 
@@ -133,7 +134,6 @@ class FloatingBaseAdapter(LeafSystem):
         input_ports:
         - multibody_state
         - contact_results
-        - control
         - disturbance (optional)
         output_ports:
         - state
@@ -143,7 +143,6 @@ class FloatingBaseAdapter(LeafSystem):
         - slip
         - normal_forces
         - tipping
-        - actuation
         - generalized_force
 
     - ``state``: ``q = (x, y, phi, thetaR, thetaL, q_arm)`` with ``(x, y)`` the point on
@@ -158,8 +157,9 @@ class FloatingBaseAdapter(LeafSystem):
       mid-plane), right, then left, m/s; ``normal_forces``: vertical contact force on each
       wheel, N; ``tipping``: (roll, pitch) of the base and the larger height of a wheel
       axle above its rolling height ``R``.
-    - ``actuation``: ``control`` in the plant's actuator order; ``generalized_force``:
-      ``disturbance`` on the wheel and arm velocities of the plant.
+    - ``generalized_force``: ``disturbance`` on the wheel and arm velocities of the plant.
+      ``actuation_matrix`` maps the package's ``tau`` to the plant's actuator order
+      (a ``MatrixGain`` in :class:`MultibodyRobot`).
     """
 
     def __init__(self, plant, model: MobileManipulatorModel):
@@ -184,7 +184,10 @@ class FloatingBaseAdapter(LeafSystem):
         missing = [j.name() for j in joints if j.index() not in actuator_of]
         if missing:
             raise ValueError(f"no actuator on joint(s) {', '.join(missing)} of the contact plant")
-        self._u_idx = np.array([actuator_of[j.index()] for j in joints])
+        #: the plant's actuation from the package's tau: u = actuation_matrix @ tau
+        self.actuation_matrix = np.zeros((plant.num_actuated_dofs(), len(joints)))
+        for k, j in enumerate(joints):
+            self.actuation_matrix[actuator_of[j.index()], k] = 1.0
         self._ee = plant.GetFrameByName(cfg.end_effector_frame)
         self._R = model.wheel_radius
         self._wheel_bodies = [b.index() for b, _ in self._wheels]
@@ -193,7 +196,6 @@ class FloatingBaseAdapter(LeafSystem):
         self._mb_state = self.DeclareVectorInputPort("multibody_state", nx)
         self._contact = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
-        self._control = self.DeclareVectorInputPort("control", nz)
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
         state_ticket = {self._mb_state.ticket()}
         self._state_out = self.DeclareVectorOutputPort(
@@ -211,8 +213,6 @@ class FloatingBaseAdapter(LeafSystem):
                                      prerequisites_of_calc={self._contact.ticket()})
         self.DeclareVectorOutputPort("tipping", 3, self._calc_tipping,
                                      prerequisites_of_calc={self._mb_state.ticket()})
-        self.DeclareVectorOutputPort("actuation", plant.num_actuated_dofs(), self._calc_actuation,
-                                     prerequisites_of_calc={self._control.ticket()})
         self.DeclareVectorOutputPort("generalized_force", plant.num_velocities(),
                                      self._calc_generalized_force,
                                      prerequisites_of_calc={self._disturbance.ticket()})
@@ -298,11 +298,6 @@ class FloatingBaseAdapter(LeafSystem):
         # roll and pitch of the body-fixed x-y-z (roll-pitch-yaw) angles
         output.SetFromVector([math.atan2(R[2, 1], R[2, 2]),
                               math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
-
-    def _calc_actuation(self, context, output):
-        u = np.zeros(self._plant.num_actuated_dofs())
-        u[self._u_idx] = self._control.Eval(context)
-        output.SetFromVector(u)
 
     def _calc_generalized_force(self, context, output):
         f = np.zeros(self._plant.num_velocities())
@@ -407,10 +402,11 @@ class MultibodyRobot(Diagram):
         builder.Connect(plant.get_state_output_port(), adapter.GetInputPort("multibody_state"))
         builder.Connect(plant.get_contact_results_output_port(),
                         adapter.GetInputPort("contact_results"))
-        builder.Connect(adapter.GetOutputPort("actuation"), plant.get_actuation_input_port())
+        actuation = builder.AddNamedSystem("actuation", MatrixGain(adapter.actuation_matrix))
+        builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
         builder.Connect(adapter.GetOutputPort("generalized_force"),
                         plant.get_applied_generalized_force_input_port())
-        builder.ExportInput(adapter.GetInputPort("control"), "control")
+        builder.ExportInput(actuation.get_input_port(), "control")
         builder.ExportInput(adapter.GetInputPort("disturbance"), "disturbance")
         for name in ("state", "ee_position", "ee_velocity", "positions", "slip",
                      "normal_forces", "tipping"):
