@@ -199,3 +199,33 @@ def test_heading_is_unwrapped():
     robot.set_state(context, [*q0[:2], 2 * math.pi + 0.3, *q0[3:]])
     np.testing.assert_allclose(robot.GetOutputPort("state").Eval(context)[2],
                                2 * math.pi + 0.3, atol=1e-9)
+
+
+def test_disturbance_is_a_generalized_force_on_the_joints():
+    """The disturbance port adds forces in the package's z coordinates: the static
+    gravity force on q2 (from the reduced model) given as a disturbance instead of a
+    control holds the arm as well, and without it the arm falls."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    q0 = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.5, -math.pi / 2])
+    hold = MODEL.D_star(q0)
+
+    def q2_after(control, disturbance):
+        builder = DiagramBuilder()
+        robot = add_multibody_robot(builder, MODEL, ContactConfig(), q0=q0)
+        for port, value in (("control", control), ("disturbance", disturbance)):
+            if value is not None:
+                source = builder.AddSystem(ConstantVectorSource(value))
+                builder.Connect(source.get_output_port(), robot.GetInputPort(port))
+        simulator = Simulator(builder.Build())
+        simulator.AdvanceTo(0.3)
+        context = robot.GetMyContextFromRoot(simulator.get_context())
+        return robot.GetOutputPort("state").Eval(context)[6]
+
+    zero = np.zeros(5)
+    held_by_control = q2_after(hold, None)
+    held_by_disturbance = q2_after(zero, hold)
+    fallen = q2_after(zero, None)
+    assert abs(held_by_control - 0.5) < 5e-3
+    np.testing.assert_allclose(held_by_disturbance, held_by_control, atol=1e-9)
+    assert fallen < 0.5 - 0.3  # about g t^2 / 2 = 0.44 m down
