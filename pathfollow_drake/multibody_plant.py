@@ -2,9 +2,9 @@
 controller's own model.
 
 :func:`add_multibody_robot` parses the same robot file as a :class:`MobileManipulatorModel`
-into a discrete ``MultibodyPlant`` (SAP, point contact) with its ``SceneGraph``, removes
-the base joint so that the platform floats on its wheels and casters over a ground
-half-space with friction, and wraps it with :class:`FloatingBaseAdapter` into a
+into a discrete ``MultibodyPlant`` (SAP, point contact) with its ``SceneGraph``, replaces
+the base joint by a roll-pitch-yaw floating joint so that the platform floats on its
+wheels and casters over a ground half-space with friction, and wraps it with :class:`FloatingBaseAdapter` into a
 :class:`MultibodyRobot`: a diagram with the ports of :class:`MobileManipulatorPlant`, so
 the package's controller connects to it unchanged.
 
@@ -416,7 +416,6 @@ class MultibodyRobot(Diagram):
         builder.ExportOutput(plant.get_state_output_port(), "multibody_state")
         self.scene_graph, self.adapter = scene_graph, adapter
         builder.BuildInto(self)
-
 
     def _set_defaults(self, q):
         plant, model = self.plant, self.model
