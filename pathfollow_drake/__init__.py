@@ -22,9 +22,10 @@ from .limits import JointLimitOverride, JointLimits, LimitsConfig
 from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
+from .multibody_plant import MultibodyRobot, add_multibody_robot
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
 from .robot import ModelFileWarning
-from .scenarios import Scenario, list_scenarios, load_scenario
+from .scenarios import ContactConfig, Scenario, list_scenarios, load_scenario
 from .simulation import (
     PathFollowingController,
     Result,
@@ -70,4 +71,7 @@ __all__ = [
     "JointLimitOverride",
     "JointLimits",
     "LimitsConfig",
+    "ContactConfig",
+    "MultibodyRobot",
+    "add_multibody_robot",
 ]

@@ -1,8 +1,8 @@
 """Command line: ``pathfollow-drake run``.
 
-Writes ``summary.json``, ``log.npz``, the four figures (and ``limits.png`` for a run
-with limits) and ``replay.html`` into the output folder, all at once at the end (a
-failed run leaves nothing behind).
+Writes ``summary.json``, ``log.npz``, the four figures (with ``limits.png`` for a run
+with limits and ``slip.png`` on the contact plant) and ``replay.html`` into the output
+folder, all at once at the end (a failed run leaves nothing behind).
 """
 
 import argparse
@@ -29,7 +29,8 @@ def _parser():
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="simulate a scenario and write its results")
     run.add_argument("--scenario", default="paper",
-                     help="paper, paper-ideal or a scenario YAML file (default: paper)")
+                     help="paper, paper-ideal, paper-contact, ... or a scenario YAML file "
+                          "(default: paper)")
     run.add_argument("--duration", type=float, default=None,
                      help="simulated time in s (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")

@@ -26,6 +26,7 @@ from .robot import BodyOverride, RobotConfig
 
 __all__ = [
     "ChainPiece",
+    "ContactConfig",
     "ControllerConfig",
     "DesiredConfig",
     "GainsConfig",
@@ -116,12 +117,16 @@ class GainsConfig:
 @dataclass
 class ControllerConfig:
     """Sliding-mode options: ``boundary_layer`` 0 = the paper's sgn, phi > 0 =
-    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz.
+    sat(sigma / phi); ``sample_rate`` 0 = continuous time (the paper), else Hz;
+    ``hold`` (with a sample rate): hold the control between samples, or (false)
+    evaluate the law whenever the plant reads it, with ``e`` sampled (the contact plant:
+    one evaluation per plant step, not one step late).
     ``projection_gain``: ``gamma`` (1/s) of the path source's stabilised Eq. 20,
     ``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``; 0 = Eq. 20 as written."""
 
     boundary_layer: float = 0.0
     sample_rate: float = 0.0
+    hold: bool = True
     projection_gain: float = DEFAULT_PROJECTION_GAIN
 
 
@@ -140,8 +145,10 @@ class NominalConfig:
 class SimulationConfig:
     """How the loop is integrated and watched.
 
-    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller) or "kinematic"
-      (velocity-controlled robot, z = z_ref: Theorem 1).
+    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller), "kinematic"
+      (velocity-controlled robot, z = z_ref: Theorem 1) or "multibody" (the robot file
+      as a Drake MultibodyPlant with wheel-ground contact, see :class:`ContactConfig`;
+      the integrator then only integrates the controller's own state).
     - ``integrator``: a Drake integrator name (runge_kutta2, runge_kutta3, runge_kutta5,
       bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step,
       0 lets it control the error to ``accuracy`` with steps up to ``max_step`` (an
@@ -166,6 +173,38 @@ class SimulationConfig:
 
 
 @dataclass
+class ContactConfig:
+    """The contact plant of ``simulation.plant: multibody`` (Drake's MultibodyPlant).
+
+    - ``time_step``: the discrete plant's step, s.  With the law evaluated at every step
+      ``Kd_wheel time_step / I_wheel`` must stay below 2 (below 1 for a controller
+      sampled at ``controller.sample_rate``): a run checks it first.
+    - ``friction``: Coulomb coefficient of the ground (and of wheels made from the
+      wheel radius); Drake combines it with the file's wheel friction.
+    - ``contact_model``: "point", "hydroelastic_with_fallback" or "hydroelastic";
+      ``discrete_solver``: "sap", "similar", "lagged" or "tamsi".
+    - ``ground_stiffness``: point-contact stiffness of the floor, N/m (in series with
+      the file's ``drake:point_contact_stiffness`` of each tyre); the robot sinks in by
+      its weight over the combined stiffness and its wheels roll on a radius smaller by
+      about half of that than the model's ``R``.
+    - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
+      used only when the model file has no ``<collision>`` geometry (then the wheels
+      are cylinders of the model's wheel radius).
+    - ``max_tilt``: stop when the base's roll or pitch exceeds it, rad;
+      ``max_wheel_lift``: stop when a wheel axle rises that far above its rolling height, m.
+    """
+
+    time_step: float = 1e-3
+    friction: float = 1.0
+    contact_model: str = "point"
+    discrete_solver: str = "sap"
+    ground_stiffness: float = 1e8
+    casters: list[list[float]] = field(default_factory=list)
+    max_tilt: float = 0.3
+    max_wheel_lift: float = 0.01
+
+
+@dataclass
 class Scenario:
     """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
 
@@ -175,8 +214,8 @@ class Scenario:
       give ``wheel_radius`` and ``locked_joints``).
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2);
       ``z0`` left out is zero (of the model's size).
-    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
-      see their classes.
+    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``,
+      ``contact`` (the contact plant of ``simulation.plant: multibody``): see their classes.
     - ``limits``: effort, velocity and position limits in the loop
       (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
       file has limits, with per-joint overrides; the package's robot file has none.
@@ -196,6 +235,7 @@ class Scenario:
     nominal: NominalConfig = field(default_factory=NominalConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
+    contact: ContactConfig = field(default_factory=ContactConfig)
 
 
 def list_scenarios() -> list[str]:

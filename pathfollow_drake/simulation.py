@@ -62,8 +62,9 @@ class PathFollowingController(Diagram):
     Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
     ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
     ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``), the
-    sliding-mode options of :class:`SlidingModeController` and the ``projection_gain``
-    of :class:`BishopPathSource` (the planner is told the same).  ``limits``
+    sliding-mode options of :class:`SlidingModeController` (``boundary_layer``,
+    ``sample_period``, ``hold``) and the ``projection_gain`` of
+    :class:`BishopPathSource` (the planner is told the same).  ``limits``
     (:class:`~pathfollow_drake.limits.JointLimits`, optional): the planner respects the
     velocity limits and joint stops (then it evaluates the desired profile itself, with
     progress scaling), the controller's integral stops winding up at the effort limits
@@ -73,7 +74,8 @@ class PathFollowingController(Diagram):
     def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
                  sample_period=None, kinematic=False,
-                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None):
+                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None,
+                 hold=True):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -110,7 +112,7 @@ class PathFollowingController(Diagram):
                 effort = limits.effort
             controller = builder.AddNamedSystem("controller", SlidingModeController(
                 nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
-                sample_period=sample_period, effort_limits=effort))
+                sample_period=sample_period, effort_limits=effort, hold=hold))
             builder.ConnectInput("state", controller.GetInputPort("state"))
             builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
             builder.Connect(planner.GetOutputPort("z_ref_dot"),
@@ -166,10 +168,17 @@ class Result:
     summary: dict = field(default_factory=dict)
     scenario: Scenario | None = None
     path: Path | None = None
+    #: contact plant only: wheel slip (N, 4: longitudinal, lateral of the right wheel,
+    #: then of the left) in m/s and wheel normal forces (N, 2) in N
+    slip: np.ndarray | None = None
+    normal_forces: np.ndarray | None = None
 
     def arrays(self) -> dict:
-        """The log.npz arrays by name."""
-        return {name: getattr(self, name) for name in LOG_FIELDS}
+        """The log.npz arrays by name (plus ``slip``, ``normal_forces`` on the contact plant)."""
+        arrays = {name: getattr(self, name) for name in LOG_FIELDS}
+        if self.slip is not None:
+            arrays.update(slip=self.slip, normal_forces=self.normal_forces)
+        return arrays
 
 
 @dataclass
@@ -211,8 +220,9 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
             raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
         as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
     sim = scenario.simulation
-    if sim.plant not in ("dynamic", "kinematic"):
-        raise ValueError(f"simulation.plant must be 'dynamic' or 'kinematic', got '{sim.plant}'")
+    if sim.plant not in ("dynamic", "kinematic", "multibody"):
+        raise ValueError("simulation.plant must be 'dynamic', 'kinematic' or 'multibody', "
+                         f"got '{sim.plant}'")
     for name in ("fixed_step", "min_singularity_margin", "min_sigma_L"):
         if not getattr(sim, name) >= 0:
             raise ValueError(f"simulation.{name} must be >= 0")
@@ -243,6 +253,13 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     builder = DiagramBuilder()
     if kinematic:
         plant = builder.AddNamedSystem("plant", KinematicPlant(model, q0=q0))
+    elif scenario.simulation.plant == "multibody":
+        from .multibody_plant import add_multibody_robot, check_contact_config, check_wheel_loop
+
+        check_contact_config(scenario.contact)
+        check_wheel_loop(model, g.Kd, scenario.contact.time_step,
+                         1.0 / rate if rate > 0 and scenario.controller.hold else None)
+        plant = add_multibody_robot(builder, model, scenario.contact, q0=q0)
     elif limits is not None and limits.has_effort:
         plant = builder.AddNamedSystem("plant", MobileManipulatorPlant(
             model, q0=q0, z0=scenario.z0, effort_limits=limits.effort))
@@ -253,7 +270,8 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
         sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic,
-        projection_gain=scenario.controller.projection_gain, limits=limits))
+        projection_gain=scenario.controller.projection_gain, limits=limits,
+        hold=scenario.controller.hold))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))
@@ -279,6 +297,9 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
         log("tau", controller.GetOutputPort("control"))
     if limits is not None and limits.plans:
         log("progress_scale", controller.GetOutputPort("progress_scale"))
+    if scenario.simulation.plant == "multibody":
+        log("slip", plant.GetOutputPort("slip"))
+        log("normal_forces", plant.GetOutputPort("normal_forces"))
     if meshcat is not None:
         from .visualization import add_visualization
 
@@ -348,7 +369,8 @@ def _configure_integrator(simulator, sim):
 
 
 class SimulationStopped(ValueError):
-    """The monitor stopped a run (singularity margin or rank of L too small)."""
+    """The monitor stopped a run (singularity margin or rank of L too small, or the
+    contact plant tipped over)."""
 
 
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
@@ -358,8 +380,9 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
 
     ``duration`` overrides the scenario's.  The run stops with ``ValueError`` naming the
     cause if ``1 - k1 d2 - k2 d3`` or the smallest singular value of ``L`` falls below
-    the scenario's thresholds.  ``progress(t, wall_s)`` is called about once per wall
-    second.  With a ``meshcat`` the run is recorded for playback.  ``tuning=True`` adds
+    the scenario's thresholds, or if the contact plant tips over (``contact`` section).
+    ``progress(t, wall_s)`` is called about once per wall second.  With a ``meshcat``
+    the run is recorded for playback.  ``tuning=True`` adds
     the live sliders and buttons of :mod:`pathfollow_drake.tuning` to the ``meshcat``
     (the run ends early, with the logs so far, when "stop" is pressed);
     ``realtime_rate > 0`` paces the run (1: real time; 0: as fast as possible).
@@ -389,6 +412,11 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     margin_port = controller.GetOutputPort("singularity_margin")
     rank_port = controller.GetOutputPort("sigma_min_L")
     watch = {"margin": np.inf, "sigma": np.inf, "why": None, "next": time.perf_counter() + 1.0}
+    tipping = None
+    if sim.plant == "multibody":
+        from .multibody_plant import TippingMonitor
+
+        tipping = TippingMonitor(plant, plant.GetMyContextFromRoot(context))
     t_wall0 = time.perf_counter()
 
     def monitor(root_context):
@@ -403,6 +431,8 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         elif sigma < sim.min_sigma_L:
             watch["why"] = (f"L lost rank: smallest singular value {sigma:.3g} fell below "
                             f"{sim.min_sigma_L:g} at t = {t:.3f} s")
+        elif tipping is not None:
+            watch["why"] = tipping(t)
         if watch["why"]:
             return EventStatus.ReachedTermination(diagram, watch["why"])
         if progress is not None and time.perf_counter() >= watch["next"]:
@@ -526,6 +556,8 @@ def _result(built: _Built, context, scenario, wall, watch) -> Result:
         singularity_margin=data("singularity_margin")[:, 0],
         sigma_min_L=data("sigma_min_L")[:, 0], tau_command=tau_command,
         progress_scale=kappa, limits=limits, scenario=scenario, path=built.path)
+    if "slip" in built.loggers:
+        r.slip, r.normal_forces = data("slip"), data("normal_forces")
     simulated = float(context.get_time())
     r.summary = {
         "scenario": scenario.name,

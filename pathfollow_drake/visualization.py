@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.geometry import (Box, Capsule, Cylinder, Ellipsoid, MeshcatVisualizer,
                               MeshcatVisualizerParams, Rgba, Role, SceneGraph, Sphere)
 from pydrake.math import RigidTransform
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
@@ -134,25 +135,44 @@ class PathMarkers(LeafSystem):
 
 def add_visualization(builder, plant, model, path, controller, meshcat, duration,
                       s_range=None):
-    """Add SceneGraph + MeshcatVisualizer for the robot and the path markers."""
-    scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
-    visual = model.build_plant(scene_graph)  # the model's structure: same position order
-    to_pose = builder.AddNamedSystem("to_pose", MultibodyPositionToGeometryPose(visual))
-    builder.Connect(plant.GetOutputPort("positions"), to_pose.get_input_port())
-    builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(
-        visual.get_source_id()))
+    """Add SceneGraph + MeshcatVisualizer for the robot and the path markers.
+
+    A contact plant (:class:`~pathfollow_drake.multibody_plant.MultibodyRobot`) is drawn
+    by its own SceneGraph, with Drake's ContactVisualizer for the contact forces.
+    """
     params = MeshcatVisualizerParams()
     params.prefix = f"{PREFIX}/robot"
-    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    if plant.HasOutputPort("contact_results"):
+        visual = None
+        query = plant.GetOutputPort("query_object")
+        MeshcatVisualizer.AddToBuilder(builder, query, meshcat, params)
+        contact = ContactVisualizerParams()
+        contact.prefix = f"{PREFIX}/contact_forces"
+        contact.newtons_per_meter = 1000.0
+        ContactVisualizer.AddToBuilder(builder, plant.GetOutputPort("contact_results"), query,
+                                       meshcat, contact)
+    else:
+        scene_graph = builder.AddNamedSystem("scene_graph", SceneGraph())
+        visual = model.build_plant(scene_graph)  # the model's structure: same position order
+        to_pose = builder.AddNamedSystem("to_pose", MultibodyPositionToGeometryPose(visual))
+        builder.Connect(plant.GetOutputPort("positions"), to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(), scene_graph.get_source_pose_port(
+            visual.get_source_id()))
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
     meshcat.Delete(f"{PREFIX}/path")
     draw_path(meshcat, path, s_range)
     lo, hi = s_range if s_range is not None else (0.0, path.length)
     # the first view holds the drawn path and the robot at its start
     positions = plant.GetOutputPort("positions").Eval(plant.CreateDefaultContext())
+    if visual is None:  # the contact plant: the model's structure, only to frame the view
+        scene_graph = SceneGraph()
+        shape = model.build_plant(scene_graph)
+    else:
+        shape = visual
     frame_camera(meshcat, np.vstack([path.frame(np.linspace(lo, hi, 100)).r,
-                                     robot_points(visual, scene_graph, positions)]))
+                                     robot_points(shape, scene_graph, positions)]))
     markers = builder.AddNamedSystem("path_markers", PathMarkers(
-        meshcat, duration, keep_alive=(visual,)))
+        meshcat, duration, keep_alive=(visual,) if visual is not None else ()))
     builder.Connect(plant.GetOutputPort("ee_position"), markers.GetInputPort("ee_position"))
     builder.Connect(controller.GetOutputPort("frame"), markers.GetInputPort("frame"))
     return markers
