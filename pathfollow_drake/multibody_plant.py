@@ -306,6 +306,17 @@ class FloatingBaseAdapter(LeafSystem):
         output.SetFromVector(f)
 
 
+def _check_structure(model: MobileManipulatorModel) -> None:
+    """The contact plant takes the file as it is: its base origin is P and every joint
+    is a wheel or arm joint (locked joints and an offset base are not rebuilt here)."""
+    if model.locked_joints:
+        raise ValueError("the contact plant cannot lock joints yet: "
+                         f"{', '.join(model.locked_joints)} would move freely")
+    if not np.allclose(model.P_in_base, 0.0, atol=1e-12):
+        raise ValueError(f"the contact plant needs the base origin of '{model.config.base_body}'"
+                         " on the floor under the axle midpoint")
+
+
 def _add_contact_geometry(plant, model, contact):
     """Wheel cylinders from the model's wheel radius and the scenario's casters, for a
     robot file without ``<collision>`` elements."""
@@ -357,6 +368,7 @@ class MultibodyRobot(Diagram):
     def __init__(self, model: MobileManipulatorModel, contact, q0=None):
         Diagram.__init__(self)
         check_contact_config(contact)
+        _check_structure(model)
         self.model, self.contact = model, contact
         builder = DiagramBuilder()
         config = MultibodyPlantConfig(

@@ -97,7 +97,7 @@ def test_the_five_points_of_a_vendor_file(vendor):
     assert right[0] == pytest.approx(0.0013, abs=1e-4)
     assert vendor.wheel_radius == radius
     assert vendor.half_track == pytest.approx((left[1] - right[1]) / 2, rel=1e-15)
-    np.testing.assert_allclose(vendor._P_in_base(),
+    np.testing.assert_allclose(vendor.P_in_base,
                                [right[0], 0.0, right[2] - radius], rtol=0, atol=1e-15)
     # 5. the effort limits, lost by Drake without transmissions, are read from the file
     assert vendor.plant.num_actuators() == 0
@@ -386,5 +386,5 @@ def test_sdformat_efforts_come_from_its_actuators(tmp_path):
     lower, upper = model.position_limits
     assert (lower[5], upper[5]) == (-2.0, 2.0)
     assert model.wheel_radius == 0.09 and model.half_track == 0.2
-    np.testing.assert_allclose(model._P_in_base(), [0.02, 0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(model.P_in_base, [0.02, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(model.ee_position(np.zeros(7)), [0.58, 0.0, 0.3], atol=1e-15)

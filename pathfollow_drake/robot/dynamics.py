@@ -234,7 +234,7 @@ class MobileManipulatorModel:
     def describe(self) -> str:
         """The structure read from the file: base, wheels, arm, locked joints and limits."""
         loaded, cfg = self._loaded, self.config
-        base = (f"planar joint added, P at {np.round(self._P_in_base(), 6).tolist()} in "
+        base = (f"planar joint added, P at {np.round(self.P_in_base, 6).tolist()} in "
                 f"'{cfg.base_body}'" if loaded.base_joint_added
                 else f"planar joint '{loaded.base_joint.name()}' from the file")
         lines = [
@@ -262,7 +262,10 @@ class MobileManipulatorModel:
     def __str__(self):
         return self.describe()
 
-    def _P_in_base(self) -> np.ndarray:
+    @property
+    def P_in_base(self) -> np.ndarray:
+        """Position of frame P (the floor point under the axle midpoint) in the base
+        body's frame."""
         frame = self._loaded.base_joint.frame_on_child()
         return frame.CalcPoseInBodyFrame(self._context).translation()
 
