@@ -72,7 +72,7 @@ class KinematicPlanner(LeafSystem):
         - xi
         - d1
         - singularity_margin
-        - desired
+        - desired (without an owned profile)
         output_ports:
         - z_ref
         - z_ref_dot
@@ -110,11 +110,31 @@ class KinematicPlanner(LeafSystem):
     ``Kk`` (a number, 3 diagonal entries or a 3x3 matrix) is the default of a numeric
     parameter of the context, the whole 3x3 matrix row-major (9 numbers), so a running
     simulation may change it between steps (:meth:`set_gain`).
+
+    Live profile: given a ``profile`` without ``limits``, the planner owns it too (no
+    ``desired`` port), with the profile's own time ``tau`` as its continuous state.  In
+    both profile-owning modes the desired speed and offsets are numeric parameters
+    ``v_d``, ``d2_d``, ``d3_d`` (one number each; defaults: ``speed``, or the profile's
+    ``s_d'`` at its start, and its ``d2``, ``d3`` there).  The profile is time-warped
+    and shifted: with the rate ``r = v_d / v_d0`` (``v_d0`` the default) and the offsets
+    ``o = (0, d2_d - d2_0, d3_d - d3_0)``,
+
+    ``tau' = r`` (``tau' = kappa r`` with limits), ``xi_d = x(tau) + o``,
+    ``xi_d' = tau' x'(tau)``, ``xi_d'' = tau'' x'(tau) + tau'^2 x''(tau)``
+
+    (Eq. 55 generalised).  ``s_d`` is the integral of ``tau'``, so a change of ``v_d``
+    keeps it continuous (only its rate steps) and ``v_d = 0`` stops it; a change of an
+    offset is a step of ``xi_d``, which the loop removes as ``exp(-Kk t)`` (Theorem 1).
+    ``tau`` never decreases (``r >= 0``) and ``x`` is only evaluated at ``tau``, so
+    ``s_d`` takes only values the profile takes: on a finite path it never passes the
+    end, and the profile's smooth stop is kept, traversed at the rate ``r`` (a brake of
+    ``stop_time / r`` seconds, still C2 while ``r`` holds).  With the defaults
+    (``r = 1``, ``o = 0``) the warp is the identity, bit for bit.
     """
 
     def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False,
                  limits: JointLimits | None = None, profile: PiecewisePolynomial | None = None,
-                 projection_gain: float = DEFAULT_PROJECTION_GAIN):
+                 projection_gain: float = DEFAULT_PROJECTION_GAIN, speed: float | None = None):
         LeafSystem.__init__(self)
         self.model = model
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
@@ -128,7 +148,8 @@ class KinematicPlanner(LeafSystem):
         self._d1 = self.DeclareVectorInputPort("d1", 1)
         self._margin = self.DeclareVectorInputPort("singularity_margin", 1)
         self.limits = limits if limits is not None and limits.plans else None
-        if self.limits is None:
+        self.owns_profile = self.limits is not None or profile is not None
+        if not self.owns_profile:
             self._desired = self.DeclareVectorInputPort("desired", 9)
             calc, tickets = self._calc_plan, {self.all_input_ports_ticket(),
                                               self.all_parameters_ticket()}
@@ -137,10 +158,15 @@ class KinematicPlanner(LeafSystem):
                 raise ValueError("a planner with limits needs the desired profile, a "
                                  "3-vector trajectory (s_d, d2_d, d3_d)")
             self.profile = profile
-            self.DeclareContinuousState(BasicVector([0.0, 1.0]))  # (tau, kappa)
-            calc, tickets = self._calc_limited_plan, {self.all_input_ports_ticket(),
-                                                      self.all_parameters_ticket(),
-                                                      self.xc_ticket()}
+            self._declare_profile_parameters(profile, speed)
+            if self.limits is None:
+                self.DeclareContinuousState(BasicVector([0.0]))  # tau
+                calc = self._calc_plan
+            else:
+                self.DeclareContinuousState(BasicVector([0.0, 1.0]))  # (tau, kappa)
+                calc = self._calc_limited_plan
+            tickets = {self.all_input_ports_ticket(), self.all_parameters_ticket(),
+                       self.xc_ticket()}
         # Eq. 27 and its rate in one pass: they share L, J*, (L L^T) and the port reads
         self._plan = self.DeclareCacheEntry(
             "kinematic_plan",
@@ -163,21 +189,66 @@ class KinematicPlanner(LeafSystem):
             self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
                 0, c.get_continuous_state_vector()[1]), {self.xc_ticket()})
 
+    def _declare_profile_parameters(self, profile, speed):
+        """The live profile's parameters ``v_d``, ``d2_d``, ``d3_d`` and their defaults."""
+        t0 = profile.start_time()
+        if speed is None:
+            speed = float(profile.EvalDerivative(t0, 1)[0, 0])  # s_d' at the start
+            if not (np.isfinite(speed) and speed > 0):
+                raise ValueError(f"the desired profile starts with s_d' = {speed}: give "
+                                 "the planner its speed (a positive number)")
+        elif not (np.isfinite(speed) and speed > 0):
+            raise ValueError(f"desired speed must be positive, got {speed}")
+        self.speed = float(speed)
+        self._offsets0 = profile.value(t0)[1:3, 0].astype(float)
+        for name, value in (("v_d", self.speed), ("d2_d", self._offsets0[0]),
+                            ("d3_d", self._offsets0[1])):
+            self.parameter_index[name] = self.DeclareNumericParameter(BasicVector([value]))
+
     def set_gain(self, context, name: str, value):
-        """Set gain ``name`` (``Kk``) in this system's ``context``, given as the
-        constructor takes it."""
+        """Set gain ``name`` in this system's ``context``: ``Kk`` as the constructor
+        takes it; with an owned profile also ``v_d`` (m/s, >= 0), ``d2_d``, ``d3_d`` (m)."""
         if name not in self.parameter_index:
             raise ValueError(f"KinematicPlanner has no gain '{name}'")
-        context.get_mutable_numeric_parameter(self.parameter_index[name]).SetFromVector(
-            as_gain_matrix(value, 3, name).ravel())
+        if name == "Kk":
+            vector = as_gain_matrix(value, 3, name).ravel()
+        else:
+            if np.ndim(value) != 0 or not np.isfinite(value):
+                raise ValueError(f"{name} must be one finite number, got {value}")
+            if name == "v_d" and value < 0:
+                raise ValueError(f"v_d must be >= 0, got {value}")
+            vector = [float(value)]
+        context.get_mutable_numeric_parameter(self.parameter_index[name]).SetFromVector(vector)
 
-    def get_gain(self, context, name: str) -> np.ndarray:
-        """Gain ``name`` (``Kk``) in ``context`` as a 3x3 matrix."""
-        return context.get_numeric_parameter(self.parameter_index[name]).value().reshape(
-            3, 3).copy()
+    def get_gain(self, context, name: str):
+        """Gain ``name`` in ``context``: ``Kk`` as a 3x3 matrix, ``v_d``, ``d2_d``,
+        ``d3_d`` as numbers."""
+        if name not in self.parameter_index:
+            raise ValueError(f"KinematicPlanner has no gain '{name}'")
+        value = context.get_numeric_parameter(self.parameter_index[name]).value()
+        return value.reshape(3, 3).copy() if name == "Kk" else float(value[0])
 
     def _Kk(self, context) -> np.ndarray:
         return context.get_numeric_parameter(self.parameter_index["Kk"]).value().reshape(3, 3)
+
+    def _warp(self, context):
+        """The live profile's rate ``r = v_d / v_d0`` and offsets ``o`` (3)."""
+        index = self.parameter_index
+        rate = context.get_numeric_parameter(index["v_d"]).GetAtIndex(0) / self.speed
+        offsets = np.array([0.0, context.get_numeric_parameter(index["d2_d"]).GetAtIndex(0)
+                            - self._offsets0[0],
+                            context.get_numeric_parameter(index["d3_d"]).GetAtIndex(0)
+                            - self._offsets0[1]])
+        return rate, offsets
+
+    def _owned_profile(self, context) -> np.ndarray:
+        """``(x(tau) + o, r x'(tau), r^2 x''(tau))`` (9): the warped profile per unit
+        ``kappa`` (Eq. 55 generalised, see the class docstring)."""
+        tau = context.get_continuous_state_vector()[0]
+        rate, offsets = self._warp(context)
+        return np.concatenate([self.profile.value(tau)[:, 0] + offsets,
+                               rate * self.profile.EvalDerivative(tau, 1)[:, 0],
+                               rate**2 * self.profile.EvalDerivative(tau, 2)[:, 0]])
 
     def _calc_plan(self, context, value):
         model = self.model
@@ -186,7 +257,8 @@ class KinematicPlanner(LeafSystem):
         frame = frame_from_vector(self._frame.Eval(context))
         xi = self._xi.Eval(context)
         margin = self._margin.Eval(context)[0]
-        desired = self._desired.Eval(context)
+        desired = (self._owned_profile(context) if self.owns_profile
+                   else self._desired.Eval(context))
         Kk = self._Kk(context)
         terms = kinematic_control(model, q, frame, xi, margin, desired, Kk)  # Eq. 27
         z = terms.z_ref if self.kinematic else x[model.nq:]
@@ -199,10 +271,8 @@ class KinematicPlanner(LeafSystem):
         model = self.model
         x = self._state.Eval(context)
         q = x[: model.nq]
-        tau, kappa = context.get_continuous_state_vector().CopyToVector()
-        profile = np.concatenate([self.profile.value(tau)[:, 0],
-                                  self.profile.EvalDerivative(tau, 1)[:, 0],
-                                  self.profile.EvalDerivative(tau, 2)[:, 0]])
+        kappa = context.get_continuous_state_vector()[1]
+        profile = self._owned_profile(context)
         frame = frame_from_vector(self._frame.Eval(context))
         xi = self._xi.Eval(context)
         margin = self._margin.Eval(context)[0]
@@ -221,5 +291,8 @@ class KinematicPlanner(LeafSystem):
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.limits is not None:
             kappa = context.get_continuous_state_vector()[1]
+            rate, _ = self._warp(context)
             derivatives.get_mutable_vector().SetFromVector(
-                [kappa, self._plan.Eval(context)[0].kappa_dot])  # tau' = kappa
+                [kappa * rate, self._plan.Eval(context)[0].kappa_dot])  # tau' = kappa r
+        elif self.owns_profile:
+            derivatives.get_mutable_vector().SetAtIndex(0, self._warp(context)[0])  # tau' = r

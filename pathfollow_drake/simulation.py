@@ -68,12 +68,17 @@ class PathFollowingController(Diagram):
     velocity limits and joint stops (then it evaluates the desired profile itself, with
     progress scaling), the controller's integral stops winding up at the effort limits
     (with ``anti_windup``); ``control`` stays the commanded torque.
+    ``tunable_profile=True``: the planner evaluates the desired profile itself too
+    (without limits as well), so its speed and offsets ``v_d``, ``d2_d``, ``d3_d`` are
+    live parameters of the planner (:class:`KinematicPlanner`, ``set_gain``); otherwise,
+    without limits, the profile is a ``TrajectorySource`` named ``desired``.
     """
 
     def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
                  sample_period=None, kinematic=False,
-                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None):
+                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None,
+                 tunable_profile: bool = False):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -91,6 +96,9 @@ class PathFollowingController(Diagram):
             planner = builder.AddNamedSystem("planner", KinematicPlanner(
                 nominal, Kk=Kk, kinematic=kinematic, limits=limits, profile=desired,
                 projection_gain=gamma))
+        elif tunable_profile:  # the planner owns the profile, with its live speed and offsets
+            planner = builder.AddNamedSystem("planner", KinematicPlanner(
+                nominal, Kk=Kk, kinematic=kinematic, profile=desired, projection_gain=gamma))
         else:
             profile = builder.AddNamedSystem(
                 "desired", TrajectorySource(desired, output_derivative_order=2))
@@ -227,7 +235,7 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
 
 
 def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0,
-           tuning: bool = False):
+           tuning: bool = False, tunable_profile: bool | None = None):
     model, nominal = _models(scenario)
     _check(scenario, model)
     path = path if path is not None else make_path(scenario.path)
@@ -253,7 +261,8 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=scenario.controller.boundary_layer,
         sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic,
-        projection_gain=scenario.controller.projection_gain, limits=limits))
+        projection_gain=scenario.controller.projection_gain, limits=limits,
+        tunable_profile=tuning if tunable_profile is None else tunable_profile))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))
@@ -303,7 +312,7 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
 
 
 def build_diagram(scenario, meshcat=None, path: Path | None = None,
-                  tuning: bool = False) -> Diagram:
+                  tuning: bool = False, tunable_profile: bool | None = None) -> Diagram:
     """The scenario's closed loop as a Drake diagram.
 
     Subsystems: ``plant`` (:class:`MobileManipulatorPlant`, or :class:`KinematicPlant`
@@ -317,8 +326,12 @@ def build_diagram(scenario, meshcat=None, path: Path | None = None,
     :class:`~pathfollow_drake.tuning.MeshcatTuning` subsystem ``tuning`` (its push drives
     the plant's ``disturbance``, logged by ``log_disturbance``); attach it to the
     simulator's context: ``diagram.GetSubsystemByName("tuning").attach(context)``.
+    ``tunable_profile`` (default: as ``tuning``) makes the desired speed and offsets
+    live parameters of the planner (see :class:`PathFollowingController`); without it
+    and without limits the profile is the ``TrajectorySource`` ``desired``.
     """
-    return _build(load_scenario(scenario), meshcat=meshcat, path=path, tuning=tuning).diagram
+    return _build(load_scenario(scenario), meshcat=meshcat, path=path, tuning=tuning,
+                  tunable_profile=tunable_profile).diagram
 
 
 def configure_integrator(simulator, scenario):

@@ -23,7 +23,9 @@ class Tunable:
     ``system`` names the attribute of :class:`~pathfollow_drake.PathFollowingController`
     that holds the system (``planner`` or ``controller``); that system's
     ``set_gain(context, name, value)`` receives the slider's number.  For a matrix gain
-    a number means ``value * I``.  The slider spans ``[minimum, maximum]`` in increments
+    a number means ``value * I``.  A system without that name in its
+    ``parameter_index`` (e.g. a planner fed by a ``TrajectorySource``, which has no
+    ``v_d``) gets no slider for it.  The slider spans ``[minimum, maximum]`` in increments
     of ``step``.
     """
 
@@ -42,6 +44,9 @@ TUNABLES = (
     Tunable("K", "controller", 0.0, 100.0, 0.5),               # Eq. 34
     Tunable("Lambda", "controller", 0.01, 10.0, 0.01),         # Eq. 35
     Tunable("boundary_layer", "controller", 0.0, 0.5, 0.001),  # sat(sigma / phi)
+    Tunable("v_d", "planner", 0.0, 0.5, 0.005),                # s_d' (Eq. 55), m/s
+    Tunable("d2_d", "planner", -0.2, 0.2, 0.005),              # xi_d offsets (Eq. 55), m
+    Tunable("d3_d", "planner", -0.2, 0.2, 0.005),
 )
 
 #: The default push: a shove on the arm, 500 N m about q1, 1000 N along q2, 200 N m
@@ -72,7 +77,10 @@ class MeshcatTuning(LeafSystem):
     and the two buttons:
 
     - A slider whose value changed since the last read sets its gain (see
-      :data:`TUNABLES`) to ``value * I`` (a number for the boundary layer).  A gain
+      :data:`TUNABLES`) to ``value * I`` (a number for the boundary layer, the desired
+      speed ``v_d`` and the offsets ``d2_d``, ``d3_d``; a new speed time-warps the
+      profile, so ``s_d`` stays continuous, see
+      :class:`~pathfollow_drake.planner.KinematicPlanner`).  A gain
       given as a matrix keeps its matrix until its slider moves; the slider starts at
       the mean of its diagonal.  Untouched sliders change nothing.
     - "push" (each click): ``disturbance`` becomes the half-sine pulse
@@ -98,7 +106,7 @@ class MeshcatTuning(LeafSystem):
         buttons of an earlier tuned run in it are replaced).
     systems : dict
         ``Tunable.system`` name -> the system; entries whose system is missing (e.g. no
-        ``controller`` in a kinematic loop) get no slider.
+        ``controller`` in a kinematic loop) or lacks the parameter get no slider.
     context : Context
         A context of those systems to read the sliders' starting values from.
     push_force : vector, optional
@@ -120,7 +128,8 @@ class MeshcatTuning(LeafSystem):
         if not (np.isfinite(push_duration) and push_duration > 0):
             raise ValueError(f"push duration must be positive, got {push_duration}")
         self._meshcat = meshcat
-        self._tunables = [t for t in tunables if systems.get(t.system) is not None]
+        self._tunables = [t for t in tunables if systems.get(t.system) is not None
+                          and t.name in systems[t.system].parameter_index]
         self._systems = {t.name: systems[t.system] for t in self._tunables}
         self._root = None
         # controls of an earlier tuned run in this viewer go first

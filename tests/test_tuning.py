@@ -60,12 +60,15 @@ def test_controls_appear_with_the_gains_as_starting_values(meshcat):
     assert built.tuning.slider_names == [t.name for t in TUNABLES]
     assert set(meshcat.GetButtonNames()) >= {"push", "stop"}
     g = scenario.gains
+    d = scenario.desired
     for name, value in (("Kk", g.Kk[0]), ("Kd", g.Kd[0]), ("K", g.K[0]),
-                        ("Lambda", g.Lambda[0]), ("boundary_layer", 0.0)):
+                        ("Lambda", g.Lambda[0]), ("boundary_layer", 0.0),
+                        ("v_d", d.speed), ("d2_d", d.d2), ("d3_d", d.d3)):
         assert meshcat.GetSliderValue(name) == pytest.approx(value, rel=1e-12)
     # a kinematic loop has no sliding-mode gains and no disturbance input
     built, _, _ = start(variant(**KINEMATIC), meshcat)
-    assert built.tuning.slider_names == ["Kk"] and built.tuning.push_force is None
+    assert built.tuning.slider_names == ["Kk", "v_d", "d2_d", "d3_d"]
+    assert built.tuning.push_force is None
     assert "push" not in meshcat.GetButtonNames()
 
 
