@@ -8,9 +8,15 @@ import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 
-from pathfollow_drake import load_scenario
-from pathfollow_drake.simulation import _build, configure_integrator
+from pathfollow_drake import (BishopPathSource, KinematicPlanner, MobileManipulatorPlant,
+                              SlidingModeController, desired_profile, load_scenario,
+                              simulate)
+from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.scenarios import make_path
+from pathfollow_drake.simulation import _build, _models, configure_integrator
 from pathfollow_drake.tuning import DEFAULT_PUSH, TUNABLES
 
 
@@ -30,9 +36,10 @@ def variant(name="paper", **changes):
     return scenario
 
 
-def start(scenario, meshcat=None, tuning=True, log_rate=200.0):
+def start(scenario, meshcat=None, tuning=True, log_rate=200.0, tunable_profile=None):
     """A built loop and its initialized simulator (tuning attached)."""
-    built = _build(scenario, meshcat=meshcat, tuning=tuning, log_rate=log_rate)
+    built = _build(scenario, meshcat=meshcat, tuning=tuning, log_rate=log_rate,
+                   tunable_profile=tunable_profile)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     configure_integrator(simulator, scenario)
@@ -241,3 +248,205 @@ def test_tuning_needs_a_meshcat_and_the_root_context(meshcat):
     meshcat.SetSliderValue("Kk", 5.0)
     with pytest.raises(RuntimeError, match="attach"):
         simulator.AdvanceTo(0.1)
+
+
+# ------------------------------------------------------------ the desired speed and offsets
+#: rate limits 10 % below the largest rates of the kinematic loop's first 0.8 s: the
+#: planner scales its progress (kappa < 1) and carries (tau, kappa)
+RATE_LIMITED = {"limits": LimitsConfig(joints=[
+    JointLimitOverride(name, velocity=v) for name, v in
+    (("wheel_right_joint", 0.14), ("wheel_left_joint", 0.24), ("q1", 0.8), ("q2", 0.55),
+     ("q3", 0.6))])}
+
+
+def s_desired(built, context):
+    """``s_d`` from the logs: ``xi - e_xi``."""
+    t, xi = logs(built, context, "xi")
+    _, e = logs(built, context, "e_xi")
+    return t, xi[:, 0] - e[:, 0]
+
+
+@pytest.mark.parametrize("limited", [False, True], ids=["unlimited", "rate_limited"])
+def test_speed_slider_at_zero_stops_s_d(meshcat, limited):
+    """v_d = 0 from code: s_d follows the profile s0 + v_d t up to the read, then stays
+    at the value it had there (continuous, constant); with limits too, through the
+    planner's (tau, kappa)."""
+    scenario = variant(**KINEMATIC)
+    if limited:
+        scenario = dataclasses.replace(scenario, **RATE_LIMITED)
+    built, simulator, context = start(scenario, meshcat)
+    planner = built.controller.planner
+    planner_context = planner.GetMyContextFromRoot(context)
+    assert planner.get_gain(planner_context, "v_d") == scenario.desired.speed
+    simulator.AdvanceTo(0.32)
+    meshcat.SetSliderValue("v_d", 0.0)
+    simulator.AdvanceTo(0.34)
+    assert planner.get_gain(planner_context, "v_d") == scenario.desired.speed
+    simulator.AdvanceTo(0.36)  # the read at 0.35 has set it
+    assert planner.get_gain(planner_context, "v_d") == 0.0
+    simulator.AdvanceTo(0.8)
+    t, s_d = s_desired(built, context)
+    t_read = 7 * built.tuning.period
+    before, after = t <= t_read + 1e-12, t >= t_read - 1e-12
+    assert after.sum() > 80
+    if limited:
+        kappa = logs(built, context, "progress_scale")[1][:, 0]
+        assert kappa[before].min() < 0.9  # the progress scaling was at work
+        assert np.all(np.diff(s_d[before]) > 0)
+    else:
+        np.testing.assert_allclose(s_d[before], built.s0 + scenario.desired.speed * t[before],
+                                   rtol=0, atol=1e-12)  # Eq. 55
+    stopped = s_d[np.argmin(np.abs(t - t_read))]
+    assert stopped > built.s0 + 0.01
+    np.testing.assert_allclose(s_d[after], stopped, rtol=0, atol=1e-12)
+
+
+def test_offset_slider_moves_the_end_effector_with_exp_minus_Kk_t(meshcat):
+    """A new d2_d read at t_r: xi_d jumps there, and d2 goes to it as
+    d2(t) - d2_d = (d2(t_r) - d2_d) exp(-Kk (t - t_r)) (Theorem 1); s_d is untouched."""
+    scenario = variant(**KINEMATIC)
+    built, simulator, context = start(scenario, meshcat, log_rate=1000.0)
+    simulator.AdvanceTo(0.52)
+    meshcat.SetSliderValue("d2_d", 0.05)
+    simulator.AdvanceTo(2.0)
+    planner = built.controller.planner
+    d2_d = planner.get_gain(planner.GetMyContextFromRoot(context), "d2_d")
+    assert d2_d == pytest.approx(0.05, abs=1e-12)
+    t, xi = logs(built, context, "xi")
+    _, e = logs(built, context, "e_xi")
+    t_read = 11 * built.tuning.period
+    i_read = int(np.argmin(np.abs(t - t_read)))
+    assert abs(t[i_read] - t_read) < 1e-9
+    gap = xi[i_read, 1] - d2_d  # the new offset error, from the path source's d2
+    assert abs(gap) > 0.04
+    Kk = 2.0
+    for t_check in (0.6, 0.8, 1.0, 1.5, 2.0):
+        i = int(np.argmin(np.abs(t - t_check)))
+        predicted = gap * np.exp(-Kk * (t[i] - t_read))
+        assert abs(e[i, 1] - predicted) <= 1e-3 * abs(predicted), t_check
+        assert abs(xi[i, 1] - d2_d - predicted) <= 1e-3 * abs(predicted), t_check
+    _, s_d = s_desired(built, context)
+    np.testing.assert_allclose(s_d, built.s0 + scenario.desired.speed * t, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("case", ["dynamic", "kinematic_rate_limited"])
+def test_live_speed_change_equals_a_change_made_by_other_means(meshcat, case):
+    """v_d (and d3_d) moved at t_r give the trajectory of a loop without tuning whose
+    planner parameters are set in its context at t_r, to 1e-9."""
+    if case == "dynamic":
+        scenario, t_read, t_end = load_scenario("paper-ideal"), 0.2, 0.45
+        changes = {"v_d": 0.3, "d3_d": 0.02}
+    else:
+        scenario = dataclasses.replace(variant(**KINEMATIC), **RATE_LIMITED)
+        t_read, t_end, changes = 0.3, 0.8, {"v_d": 0.04}  # slower: the limits allow it
+    built, simulator, context = start(scenario, meshcat)
+    simulator.AdvanceTo(t_read)
+    for name, value in changes.items():
+        meshcat.SetSliderValue(name, value)
+    simulator.AdvanceTo(t_end)
+
+    ref, ref_simulator, ref_context = start(scenario, meshcat, tuning=False,
+                                            tunable_profile=True)
+    ref_simulator.AdvanceTo(t_read)
+    planner = ref.controller.planner
+    for name, value in changes.items():
+        planner.set_gain(planner.GetMyMutableContextFromRoot(ref_context), name, value)
+    ref_simulator.AdvanceTo(t_end)
+    names = ("state", "xi", "e_xi", "z_ref") + (("tau", "sigma") if "tau" in ref.loggers
+                                                else ("progress_scale",))
+    for name in names:
+        t, live = logs(built, context, name)
+        t_ref, expected = logs(ref, ref_context, name)
+        np.testing.assert_array_equal(t, t_ref)
+        after = t > t_read
+        assert np.any(after[:-1] != after[1:])
+        np.testing.assert_allclose(live[after], expected[after], rtol=0, atol=1e-9,
+                                   err_msg=name)
+    # the change matters: s_d runs at another rate from t_read on, continuous there
+    plain, plain_simulator, plain_context = start(scenario, tuning=False)
+    plain_simulator.AdvanceTo(t_end)
+    t, s_live = s_desired(built, context)
+    _, s_plain = s_desired(plain, plain_context)
+    i_read = int(np.argmin(np.abs(t - t_read)))
+    assert abs(s_live[i_read] - s_plain[i_read]) < 1e-9
+    assert abs(s_live[-1] - s_plain[-1]) > 0.02
+
+
+def test_speed_raised_on_a_finite_path_still_stops_at_its_end(meshcat):
+    """line-arc-line, v_d raised fivefold at 0.1 s: s_d rises monotonically, never
+    passes the path's end and comes to rest exactly there (the smooth stop, warped)."""
+    scenario = variant("line-arc-line", simulation={"plant": "kinematic"},
+                       gains={"Kk": [5.0, 5.0, 5.0]})
+    built, simulator, context = start(scenario, meshcat, log_rate=100.0)
+    simulator.AdvanceTo(0.1)
+    meshcat.SetSliderValue("v_d", 0.5)
+    simulator.AdvanceTo(2.6)
+    t, s_d = s_desired(built, context)
+    length = built.path.length
+    assert np.all(np.diff(s_d) >= -1e-12)
+    rate = np.diff(s_d) / np.diff(t)
+    assert 0.49 < rate.max() <= 0.5 + 1e-9  # the new speed, never more
+    assert s_d.max() <= length + 1e-12
+    np.testing.assert_allclose(s_d[t >= 2.5], length, rtol=0, atol=1e-12)
+    # without the change s_d would still be far from the end
+    assert built.s0 + 0.1 * 2.6 < length - 0.5
+
+
+@pytest.mark.parametrize("name", ["paper", "paper-ideal"])
+def test_paper_logs_unchanged_when_tuning_is_off(name):
+    """Without tuning the paper's loop is the TrajectorySource of the desired profile
+    into the planner, bit for bit as a loop assembled here from the package's systems."""
+    scenario = load_scenario(name)
+    duration = 0.3
+    run = simulate(scenario, duration=duration)
+    built = _build(scenario)
+    assert built.controller.GetSubsystemByName("desired").get_name() == "desired"
+    assert built.controller.planner.HasInputPort("desired")
+    assert built.controller.planner.num_continuous_states() == 0
+    assert "v_d" not in built.controller.planner.parameter_index
+
+    model, nominal = _models(scenario)
+    path = make_path(scenario.path)
+    q0 = np.asarray(scenario.q0, dtype=float)
+    s0 = path.project(model.ee_position(q0))
+    g, d = scenario.gains, scenario.desired
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MobileManipulatorPlant(model, q0=q0, z0=scenario.z0))
+    source = builder.AddSystem(BishopPathSource(
+        path, s0=s0, projection_gain=scenario.controller.projection_gain))
+    profile = builder.AddSystem(TrajectorySource(desired_profile(
+        s0, speed=d.speed, length=path.length, d2=d.d2, d3=d.d3, stop_time=d.stop_time),
+        output_derivative_order=2))
+    planner = builder.AddSystem(KinematicPlanner(nominal, Kk=g.Kk,
+                                                 projection_gain=source.projection_gain))
+    smc = builder.AddSystem(SlidingModeController(nominal, Kd=g.Kd, K=g.K, Lambda=g.Lambda))
+    builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
+    for name in ("frame", "xi", "d1", "singularity_margin"):
+        builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
+    for name in ("ee_position", "ee_velocity"):
+        builder.Connect(plant.GetOutputPort(name), source.GetInputPort(name))
+    builder.Connect(plant.GetOutputPort("state"), planner.GetInputPort("state"))
+    builder.Connect(plant.GetOutputPort("state"), smc.GetInputPort("state"))
+    for name in ("z_ref", "z_ref_dot"):
+        builder.Connect(planner.GetOutputPort(name), smc.GetInputPort(name))
+    builder.Connect(smc.GetOutputPort("control"), plant.GetInputPort("control"))
+    sinks = {}
+    for name, port in (("state", plant.GetOutputPort("state")),
+                       ("e_xi", planner.GetOutputPort("e_xi")),
+                       ("z_ref", planner.GetOutputPort("z_ref")),
+                       ("sigma", smc.GetOutputPort("sigma")),
+                       ("tau", smc.GetOutputPort("control"))):
+        sinks[name] = builder.AddSystem(VectorLogSink(port.size(), 1.0 / 200.0))
+        builder.Connect(port, sinks[name].get_input_port())
+    simulator = Simulator(builder.Build())
+    configure_integrator(simulator, scenario)
+    simulator.AdvanceTo(duration)
+    context = simulator.get_context()
+
+    def log(name):
+        return sinks[name].FindLog(context).data().T
+
+    np.testing.assert_array_equal(run.q, log("state")[:, :8])
+    np.testing.assert_array_equal(run.z, log("state")[:, 8:])
+    for name in ("e_xi", "z_ref", "sigma", "tau"):
+        np.testing.assert_array_equal(getattr(run, name), log(name), name)
