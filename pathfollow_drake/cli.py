@@ -39,7 +39,7 @@ def _parser():
                      help="log samples per second (default: 200)")
     run.add_argument("--realtime", action="store_true",
                      help="with --meshcat: run at real-time rate with live sliders for the "
-                          "gains and push/stop buttons")
+                          "gains, the desired speed and offsets, and push/stop buttons")
     return parser
 
 
@@ -129,8 +129,8 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     duration = args.duration if args.duration is not None else scenario.duration
     progress = _progress(duration) if sys.stdout.isatty() else None
     if args.realtime:
-        print("Live tuning: sliders for the gains, 'push' and 'stop' in the viewer's "
-              "Controls panel")
+        print("Live tuning: sliders for the gains, the desired speed v_d and offsets "
+              "d2_d, d3_d, 'push' and 'stop' in the viewer's Controls panel")
     result = simulate(scenario, duration=args.duration, meshcat=meshcat,
                       log_rate=args.log_rate, progress=progress, tuning=args.realtime,
                       realtime_rate=1.0 if args.realtime else 0.0)

@@ -1,7 +1,8 @@
-"""Live tuning in Meshcat: sliders for the gains, a "push" button and a "stop" button.
+"""Live tuning in Meshcat: sliders for the gains and the desired speed and offsets, a
+"push" button and a "stop" button.
 
 :class:`MeshcatTuning` reads the controls at a fixed rate while a simulation runs and
-writes the gains into the controller's numeric parameters; :func:`add_tuning` wires it
+writes them into the planner's and the controller's numeric parameters; :func:`add_tuning` wires it
 into a closed loop (``build_diagram(..., tuning=True)`` does it for a scenario).  The
 caller creates the ``Meshcat``; nothing here opens a browser.
 """

@@ -106,7 +106,8 @@ def dump_dom(url, budget_ms=10000):
 
 def test_live_run_shows_the_tuning_controls(tmp_path):
     """run --meshcat --realtime prints the viewer's address; the page it serves holds a
-    slider per gain, at the scenario's values, and the push and stop buttons."""
+    slider per gain and for the desired speed and offsets, at the scenario's values, and
+    the push and stop buttons."""
     need_chromium()
     proc = subprocess.Popen(
         [sys.executable, "-u", "-m", "pathfollow_drake.cli", "run", "--scenario", "paper",
@@ -126,8 +127,11 @@ def test_live_run_shows_the_tuning_controls(tmp_path):
     assert proc.returncode == 0, err
     assert (tmp_path / "o" / "replay.html").is_file()
     names = re.findall(r'<span class="property-name"[^>]*>([^<]+)</span>', dom)
-    assert names[-7:] == ["Kk", "Kd", "K", "Lambda", "boundary_layer", "push", "stop"], names
-    # slider fill = (value - min) / (max - min): Kk 100 in [1, 300], Kd 200 in [1, 1000]
+    assert names[-10:] == ["Kk", "Kd", "K", "Lambda", "boundary_layer", "v_d", "d2_d",
+                           "d3_d", "push", "stop"], names
+    # slider fill = (value - min) / (max - min): Kk 100 in [1, 300], Kd 200 in [1, 1000],
+    # v_d 0.1 in [0, 0.5], d2_d and d3_d 0 in [-0.2, 0.2]
     fills = [float(w) for w in re.findall(r'class="slider-fg" style="width: ([0-9.]+)%', dom)]
-    np.testing.assert_allclose(fills[-5:], [100 * 99 / 299, 100 * 199 / 999, 10.0,
-                                            100 * 0.09 / 9.99, 0.0], rtol=1e-4)
+    np.testing.assert_allclose(fills[-8:], [100 * 99 / 299, 100 * 199 / 999, 10.0,
+                                            100 * 0.09 / 9.99, 0.0, 20.0, 50.0, 50.0],
+                               rtol=1e-4)
