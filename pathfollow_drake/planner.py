@@ -155,8 +155,9 @@ class KinematicPlanner(LeafSystem):
                                               self.all_parameters_ticket()}
         else:
             if profile is None or profile.rows() != 3 or profile.cols() != 1:
-                raise ValueError("a planner with limits needs the desired profile, a "
-                                 "3-vector trajectory (s_d, d2_d, d3_d)")
+                needs = "with limits needs" if profile is None else "needs"
+                raise ValueError(f"a planner {needs} the desired profile as a 3-vector "
+                                 "trajectory (s_d, d2_d, d3_d)")
             self.profile = profile
             self._declare_profile_parameters(profile, speed)
             if self.limits is None:

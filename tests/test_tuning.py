@@ -10,6 +10,7 @@ from pydrake.geometry import Meshcat, MeshcatParams
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+from pydrake.trajectories import PiecewisePolynomial
 
 from pathfollow_drake import (BishopPathSource, KinematicPlanner, MobileManipulatorPlant,
                               SlidingModeController, desired_profile, load_scenario,
@@ -450,3 +451,29 @@ def test_paper_logs_unchanged_when_tuning_is_off(name):
     np.testing.assert_array_equal(run.z, log("state")[:, 8:])
     for name in ("e_xi", "z_ref", "sigma", "tau"):
         np.testing.assert_array_equal(getattr(run, name), log(name), name)
+
+
+def test_live_profile_parameters_reject_bad_values():
+    scenario = load_scenario("paper")
+    model, _ = _models(scenario)
+    planner = KinematicPlanner(model, profile=desired_profile(0.0, speed=0.2, d2=0.01))
+    context = planner.CreateDefaultContext()
+    assert (planner.get_gain(context, "v_d"), planner.get_gain(context, "d2_d"),
+            planner.get_gain(context, "d3_d")) == (0.2, 0.01, 0.0)
+    for name, value, message in (("v_d", -0.1, "v_d must be >= 0"),
+                                 ("d2_d", np.nan, "d2_d must be one finite number"),
+                                 ("d3_d", [0.1, 0.2], "d3_d must be one finite number")):
+        with pytest.raises(ValueError, match=message):
+            planner.set_gain(context, name, value)
+    assert planner.get_gain(context, "v_d") == 0.2
+    with pytest.raises(ValueError, match="has no gain 'v_d'"):  # fed by a TrajectorySource
+        KinematicPlanner(model).set_gain(context, "v_d", 0.1)
+    resting = PiecewisePolynomial(np.zeros((3, 1)))  # s_d' = 0 at the start: no v_d0
+    with pytest.raises(ValueError, match="give the planner its speed"):
+        KinematicPlanner(model, profile=resting)
+    with pytest.raises(ValueError, match="desired speed must be positive"):
+        KinematicPlanner(model, profile=desired_profile(0.0), speed=0.0)
+    slow = KinematicPlanner(model, profile=resting, speed=0.05)
+    assert slow.get_gain(slow.CreateDefaultContext(), "v_d") == 0.05
+    with pytest.raises(ValueError, match="needs the desired profile as a 3-vector"):
+        KinematicPlanner(model, profile=PiecewisePolynomial(np.zeros((2, 1))))
