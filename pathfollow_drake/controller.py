@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from .laws import as_gain_matrix, sliding_mode_control
+from .limits import effort_vector
 from .robot import MobileManipulatorModel
 
 __all__ = ["SlidingModeController"]
@@ -91,13 +92,7 @@ class SlidingModeController(LeafSystem):
             name: self.DeclareNumericParameter(BasicVector(self._gain_vector(name, value)))
             for name, value in (("Kd", self.Kd), ("K", self.K), ("Lambda", self.Lambda),
                                 ("boundary_layer", self.boundary_layer))}
-        self._effort = None
-        if effort_limits is not None:
-            effort = np.asarray(effort_limits, dtype=float)
-            if effort.shape != (nz,) or np.any(np.isnan(effort)) or np.any(effort <= 0):
-                raise ValueError(f"effort_limits must be {nz} positive numbers (inf for none)")
-            if np.any(np.isfinite(effort)):
-                self._effort = effort
+        self._effort = effort_vector(effort_limits, nz)
         self._state = self.DeclareVectorInputPort("state", nominal.nq + nominal.nz)
         self._z_ref = self.DeclareVectorInputPort("z_ref", nz)
         self._z_ref_dot = self.DeclareVectorInputPort("z_ref_dot", nz)

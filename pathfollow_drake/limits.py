@@ -195,6 +195,17 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
     return limits if limits.any else None
 
 
+def effort_vector(effort_limits, nz: int) -> np.ndarray | None:
+    """Checked actuator limits (``nz`` positive numbers, ``inf`` for none), or None when
+    there are no limits or none is finite."""
+    if effort_limits is None:
+        return None
+    effort = np.asarray(effort_limits, dtype=float)
+    if effort.shape != (nz,) or np.any(np.isnan(effort)) or np.any(effort <= 0):
+        raise ValueError(f"effort_limits must be {nz} positive numbers (inf for none)")
+    return effort if np.any(np.isfinite(effort)) else None
+
+
 def saturate(tau, effort) -> np.ndarray:
     """The actuator: each ``tau_i`` clipped to ``[-effort_i, effort_i]``."""
     return np.clip(tau, -effort, effort)

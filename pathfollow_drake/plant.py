@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
-from .limits import saturate
+from .limits import effort_vector, saturate
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlant", "MobileManipulatorPlant"]
@@ -104,13 +104,7 @@ class MobileManipulatorPlant(_RobotOutputs):
             raise ValueError("the plant needs a model without dropped terms (a true model)")
         self._model = model
         nz = model.nz
-        self._effort = None
-        if effort_limits is not None:
-            effort = np.asarray(effort_limits, dtype=float)
-            if effort.shape != (nz,) or np.any(np.isnan(effort)) or np.any(effort <= 0):
-                raise ValueError(f"effort_limits must be {nz} positive numbers (inf for none)")
-            if np.any(np.isfinite(effort)):
-                self._effort = effort
+        self._effort = effort_vector(effort_limits, nz)
         # (q, z) as plain continuous state (z is not q'); default: (q0, z0), else zeros
         self.DeclareContinuousState(BasicVector(np.concatenate(_default_state(model, q0, z0))))
         self._control = self.DeclareVectorInputPort("control", nz)
