@@ -5,6 +5,7 @@ import dataclasses
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -25,9 +26,13 @@ from pathfollow_drake.limits import (
     weighted_solution,
 )
 from pathfollow_drake.planner import desired_profile
+from pathfollow_drake.robot import ModelFileWarning
 from pathfollow_drake.scenarios import make_path
 
 INF5 = np.full(5, np.inf)
+DATA = Path(__file__).parent / "data"
+# the vendor-style file's one expected parser warning (a finger's inertia, repaired)
+VENDOR_WARNING = "ignore:.*triangle inequality:pathfollow_drake.robot.ModelFileWarning"
 
 
 @pytest.fixture(scope="module")
@@ -246,6 +251,40 @@ def test_null_space_term_keeps_a_joint_inside_its_stop():
     assert np.linalg.norm(with_term.e_xi[after, 1:], axis=1).max() < 5e-3
 
 
+def test_null_space_term_keeps_a_vendor_joint_inside_its_file_stop():
+    """The vendor-style robot with its file's own limits, velocity-controlled: from the arm
+    raised 0.121 rad short of the shoulder lift's stop (-1.221 rad), a vertical line up
+    drives shoulder_lift_joint through that stop without the null-space term; with it the
+    joint stays inside with margin, every other stop and rate limit holds, and the path
+    error stays at the integrator's level (Theorem 1: the term leaves xi' unchanged)."""
+    base = load_scenario(str(DATA / "vendor_mobile_manipulator.yaml"))
+    base.simulation.plant = "kinematic"
+    base.q0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, -1.1, 0.0, 1.1, 0.0, 0.0, 0.0]
+    with pytest.warns(ModelFileWarning, match="triangle inequality"):
+        vendor = MobileManipulatorModel(base.model_file, config=base.robot)
+    shoulder = 3 + 2 + base.robot.arm_joints.index("shoulder_lift_joint")  # in q
+    lower = vendor.position_limits[0][shoulder]
+    assert lower == -1.221  # the file's stop, no override
+    base.path.type = "StraightLine"
+    base.path.r0 = vendor.ee_position(np.array(base.q0)).tolist()  # on the path at t = 0
+    base.path.direction = [0.0, 0.0, 1.0]
+    base.desired.speed = 0.15
+    runs = {}
+    for gain in (0.0, 10.0):
+        s = dataclasses.replace(base, limits=LimitsConfig(cost_gain=gain, cost_margin=0.1))
+        with pytest.warns(ModelFileWarning, match="triangle inequality"):
+            runs[gain] = simulate(s, duration=3.0)
+    assert runs[0.0].q[:, shoulder].min() < lower - 0.05  # through the stop without it
+    with_term = runs[10.0]
+    lim = with_term.limits
+    assert with_term.q[:, shoulder].min() > lower + 0.05
+    assert with_term.summary["min_distance_to_stops"][shoulder] > 0.05
+    assert all(d > 0 for d in with_term.summary["min_distance_to_stops"] if d is not None)
+    assert np.all(np.abs(with_term.z) <= lim.velocity)
+    path_error = np.linalg.norm(with_term.e_xi[:, 1:], axis=1)
+    assert path_error.max() < 5e-3 and path_error.max() < 1e-6
+
+
 def test_anti_windup_reduces_the_overshoot():
     efforts = {"wheel_right_joint": 20.0, "wheel_left_joint": 20.0, "q1": 100.0,
                "q2": 600.0, "q3": 60.0}
@@ -276,7 +315,9 @@ def check_every_limit(r, settle):
 
 
 # A robot with limits in its model file is one more (scenario, duration, settle) entry.
-LIMITED = [("paper-limited", 3.0, 2.0)]
+LIMITED = [("paper-limited", 3.0, 2.0),
+           pytest.param(str(DATA / "vendor_mobile_manipulator_helix.yaml"), 5.0, 1.0,
+                        id="vendor-helix", marks=pytest.mark.filterwarnings(VENDOR_WARNING))]
 
 
 @pytest.mark.parametrize("scenario, duration, settle", LIMITED)

@@ -1,0 +1,47 @@
+# The vendor-style test robot following a helix with all its limits on: the file's
+# effort, velocity and position limits (read from vendor_mobile_manipulator.urdf, no
+# override), enforced.  Its wheels give 8.85 N m each: on 0.0613 m wheels that pushes
+# the 107.8 kg robot at 2.7 m/s^2 at most, so the helix is one a real robot of this size
+# follows at a brisk arm speed, not a race: 0.15 m radius, 0.2 m rise, 0.25 m/s along
+# it (centripetal 0.4 m/s^2 at the gripper; measured: the base drives at most
+# 0.22 m/s, turns at most 0.32 rad/s, and after the first 0.2 s needs at most 2.5 N m
+# per wheel).
+name: vendor-mobile-manipulator-helix
+# the whole helix: 0.963 m at 0.25 m/s, then s_d stops smoothly over 2 s (4.85 s)
+duration: 5.0
+model_file: vendor_mobile_manipulator.urdf
+robot:
+  base_body: base_link
+  wheel_joints: [r_wheel_joint, l_wheel_joint]
+  arm_joints: [torso_lift_joint, shoulder_pan_joint, shoulder_lift_joint, upperarm_roll_joint,
+               elbow_flex_joint, forearm_roll_joint, wrist_flex_joint, wrist_roll_joint]
+  end_effector_frame: gripper_link
+# x, y, phi, thetaR, thetaL, then the arm: the torso parked at its lower stop (0 m), the
+# arm raised forward as in the robot's other scenario; the gripper at (1.009, 0, 0.809),
+# 9 mm from the helix's start.  At rest with the profile already at 0.25 m/s, the
+# wheels, the torso and the shoulder pan saturate for 5 to 25 ms.
+q0: [0, 0, 0, 0, 0, 0.0, 0.0, -0.6, 0.0, 1.2, 0.0, -0.6, 0.0]
+# about the vertical through (0.86, 0, 0.8): it starts at (1.01, 0, 0.8), 9 mm below the
+# gripper, and turns left as it rises
+path: {type: Helix, center: [0.86, 0.0, 0.8], radius: 0.15, pitch: 0.2, turns: 1.0}
+desired: {speed: 0.25}
+# Kd and K as in the robot's other scenario (scaled to each joint's inertia).  Kk = 10:
+# the path error decays as exp(-10 t) on the velocity level (Theorem 1).  Lambda = 5:
+# on the sliding surface e_z decays as exp(-Lambda t) (Eq. 35); with Lambda = 2 the
+# light wrist joints lag the plan after the start and the path error rises again to
+# 4.2 mm near t = 0.8 s, even with the exact model (measured).
+gains: {Kk: 10, Kd: [12, 12, 1800, 30, 50, 4, 10, 0.4, 2.5, 0.1],
+        K: [0.6, 0.6, 90, 1.5, 2.5, 0.2, 0.5, 0.02, 0.125, 0.005], Lambda: 5}
+# the controller's model errors of the robot's other scenario: no joint damping (the
+# torso's 100 N s/m), a gripper of 2.0 kg (true 1.5175)
+nominal:
+  drop_damping: true
+  overrides: [{body: gripper_link, mass: 2.0}]
+limits:
+  # The joint-limit cost acts within 0.1 m (or rad) of a stop; at the stop it asks
+  # cost_gain * cost_margin = 0.1 m/s of the parked torso, its whole rate limit, more
+  # than velocity_margin (0.95) leaves: for the first 0.19 s the planner slows the
+  # progress (kappa down to 0.08) while the torso leaves its stop, then kappa is 1 again
+  # (measured).  The torso ends 0.1 m up, at the edge of the margin.
+  cost_gain: 1.0
+  cost_margin: 0.1
