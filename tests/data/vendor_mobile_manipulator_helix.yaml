@@ -7,7 +7,8 @@
 # 0.22 m/s, turns at most 0.32 rad/s, and after the first 0.2 s needs at most 2.5 N m
 # per wheel).
 name: vendor-mobile-manipulator-helix
-# the whole helix: 0.963 m at 0.25 m/s, then s_d stops smoothly over 2 s (4.85 s)
+# the whole helix (0.963 m): s_d at 0.25 m/s, stopping smoothly at its end over the
+# last 2 s (4.85 s in all)
 duration: 5.0
 model_file: vendor_mobile_manipulator.urdf
 robot:
@@ -18,8 +19,7 @@ robot:
   end_effector_frame: gripper_link
 # x, y, phi, thetaR, thetaL, then the arm: the torso parked at its lower stop (0 m), the
 # arm raised forward as in the robot's other scenario; the gripper at (1.009, 0, 0.809),
-# 9 mm from the helix's start.  At rest with the profile already at 0.25 m/s, the
-# wheels, the torso and the shoulder pan saturate for 5 to 25 ms.
+# 9 mm from the helix's start.
 q0: [0, 0, 0, 0, 0, 0.0, 0.0, -0.6, 0.0, 1.2, 0.0, -0.6, 0.0]
 # about the vertical through (0.86, 0, 0.8): it starts at (1.01, 0, 0.8), 9 mm below the
 # gripper, and turns left as it rises
@@ -40,8 +40,12 @@ nominal:
 limits:
   # The joint-limit cost acts within 0.1 m (or rad) of a stop; at the stop it asks
   # cost_gain * cost_margin = 0.1 m/s of the parked torso, its whole rate limit, more
-  # than velocity_margin (0.95) leaves: for the first 0.19 s the planner slows the
-  # progress (kappa down to 0.08) while the torso leaves its stop, then kappa is 1 again
-  # (measured).  The torso ends 0.1 m up, at the edge of the margin.
+  # than velocity_margin (0.95) leaves.  Measured: the planner slows the progress
+  # (kappa falls to 0.08 at t = 0.05 s) until the torso is 5 mm up, and kappa is 1
+  # again from t = 0.19 s; the torso ends 0.1 m up, at the edge of the margin.  The
+  # actuators saturate only in that start: the torso (450 N) for 10 ms and the
+  # shoulder pan at t = 0 as the arm starts from rest, the wheels and the shoulder pan
+  # for 5 to 20 ms near t = 0.055 s, when the progress speeds up again
+  # (kappa_rate 50/s).
   cost_gain: 1.0
   cost_margin: 0.1
