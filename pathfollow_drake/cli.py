@@ -1,4 +1,4 @@
-"""Command line: ``pathfollow-drake run``.
+"""Command line: ``pathfollow-drake run`` and ``pathfollow-drake study``.
 
 Writes ``summary.json``, ``log.npz``, the four figures and ``replay.html`` into the
 output folder, all at once at the end (a failed run leaves nothing behind).
@@ -36,6 +36,15 @@ def _parser():
                      help="serve a live Meshcat view while running (URL printed)")
     run.add_argument("--log-rate", type=float, default=200.0,
                      help="log samples per second (default: 200)")
+    study = sub.add_parser("study", help="run a robustness study on Dask and write its report")
+    study.add_argument("study", help="paper-robustness or a study YAML file")
+    study.add_argument("--count", type=int, default=None, help="items (default: the study's)")
+    study.add_argument("--duration", type=float, default=None,
+                       help="simulated time of each run in s (default: the study's)")
+    study.add_argument("--scheduler", default=None,
+                       help="Dask scheduler address tcp://HOST:PORT (default: a LocalCluster "
+                            "with one worker per core)")
+    study.add_argument("--out", default=None, help="output folder (default: results/<study>)")
     return parser
 
 
@@ -55,6 +64,8 @@ def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "run":
         return _run(args)
+    if args.command == "study":
+        return _study(args)
     return _fail(f"unknown command {args.command}")  # pragma: no cover
 
 
@@ -137,6 +148,30 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     if args.meshcat and sys.stdin.isatty():
         input("Meshcat is showing the replay; press Enter to exit.")
     return ["summary.json", "log.npz", *FIGURES, "replay.html"]
+
+
+def _study(args) -> int:
+    from .study import FIGURE, SUMMARY, TABLE, load_study, run_study
+
+    if args.count is not None and args.count < 1:
+        return _fail(f"--count must be a positive integer, got {args.count}")
+    if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
+        return _fail(f"--duration must be positive, got {args.duration}")
+    try:
+        study = load_study(args.study, count=args.count, duration=args.duration)
+        out = Path(args.out) if args.out else Path("results") / study.name
+        summary = run_study(study, out, client=args.scheduler, progress=True)
+    except ValueError as err:
+        return _fail(err)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"{PROG}: interrupted; the rows so far are in {out / TABLE}; "
+                         "run again to resume\n")
+        return 130
+    print(f"{study.name}: {summary['rows']} of {summary['count']} runs, "
+          f"{summary['failed']} failed, convergence rate {summary['convergence_rate']:.3f} "
+          f"({summary['criterion']})")
+    print(f"results in {out}/: {TABLE}, {SUMMARY}, {FIGURE}")
+    return 0
 
 
 if __name__ == "__main__":

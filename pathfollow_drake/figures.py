@@ -3,8 +3,8 @@
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_velocity_errors",
-           "save_figures"]
+__all__ = ["FIGURES", "plot_controls", "plot_path", "plot_path_errors", "plot_study",
+           "plot_velocity_errors", "save_figures"]
 
 
 def plot_path(result, path=None):
@@ -78,3 +78,53 @@ def save_figures(result, out_dir, path=None, dpi=110):
         plt.close(fig)
         written.append(target)
     return written
+
+
+def plot_study(table, parameters, threshold=None, bins=8):
+    """A study's report: convergence rate and median final |e_xi| against each varied
+    parameter (binned), and a histogram of the final errors.  ``table`` is the study's
+    DataFrame (``read_table``), ``parameters`` its varied columns."""
+    n = len(parameters) + 1
+    cols = min(n, 3)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.0 * rows), squeeze=False)
+    axes = axes.ravel()
+    for ax, name in zip(axes, parameters):
+        x = table[name].to_numpy(dtype=float)
+        converged = table["converged"].to_numpy(dtype=float)
+        final = table["final_e_xi"].to_numpy(dtype=float)
+        edges = np.unique(x) if len(np.unique(x)) <= bins else np.linspace(x.min(), x.max(),
+                                                                            bins + 1)
+        if len(np.unique(x)) <= bins:  # a few distinct values: one bin each
+            which = np.searchsorted(edges, x)
+            centers = edges
+        else:
+            which = np.clip(np.digitize(x, edges) - 1, 0, bins - 1)
+            centers = 0.5 * (edges[:-1] + edges[1:])
+        rate = np.array([converged[which == k].mean() if np.any(which == k) else np.nan
+                         for k in range(len(centers))])
+        median = np.array([np.nanmedian(final[which == k]) if np.any(
+            (which == k) & np.isfinite(final)) else np.nan for k in range(len(centers))])
+        ax.plot(centers, rate, "o-", color="C0")
+        ax.set_ylim(-0.05, 1.05)
+        ax.set_xlabel(name)
+        ax.set_ylabel("convergence rate", color="C0")
+        twin = ax.twinx()
+        twin.semilogy(centers, median, "s--", color="C3")
+        twin.set_ylabel("median final |e_xi| [m]", color="C3")
+        ax.grid(True, alpha=0.3)
+    ax = axes[len(parameters)]
+    final = table["final_e_xi"].to_numpy(dtype=float) if len(table) else np.zeros(0)
+    final = final[np.isfinite(final) & (final > 0)]
+    if len(final):
+        ax.hist(final, bins=np.geomspace(final.min(), final.max() * 1.0001, 20))
+        ax.set_xscale("log")
+    if threshold is not None:
+        ax.axvline(threshold, color="k", ls=":", label="threshold")
+        ax.legend()
+    ax.set_xlabel("final |e_xi| [m]")
+    ax.set_ylabel("runs")
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    fig.tight_layout()
+    return fig

@@ -25,6 +25,7 @@ from .robot import BodyOverride, RobotConfig
 __all__ = [
     "ControllerConfig",
     "DesiredConfig",
+    "DisturbanceConfig",
     "GainsConfig",
     "NominalConfig",
     "PathConfig",
@@ -135,6 +136,17 @@ class SimulationConfig:
 
 
 @dataclass
+class DisturbanceConfig:
+    """A bounded sinusoidal disturbance on the plant's generalized forces, one entry per
+    velocity (z order): ``amplitude[i] sin(2 pi frequency[i] t + phase[i])`` (N m or N),
+    added through the plant's ``disturbance`` input.  Empty ``amplitude``: none."""
+
+    amplitude: list[float] = field(default_factory=list)
+    frequency: list[float] = field(default_factory=list)
+    phase: list[float] = field(default_factory=list)
+
+
+@dataclass
 class Scenario:
     """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
 
@@ -143,7 +155,7 @@ class Scenario:
       in a scenario file is relative to that file); ``robot`` names its parts.
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``:
-      see their classes.
+      see their classes; ``disturbance``: see :class:`DisturbanceConfig`.
     """
 
     name: str = "custom"
@@ -159,6 +171,7 @@ class Scenario:
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     nominal: NominalConfig = field(default_factory=NominalConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
 
 
 def list_scenarios() -> list[str]:

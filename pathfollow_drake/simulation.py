@@ -1,17 +1,16 @@
 """The closed loop: the controller diagram, the scenario diagram, simulation and results."""
 
+import contextlib
 import dataclasses
-import multiprocessing
+import logging
 import os
-import pickle
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
-from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Sine, TrajectorySource, VectorLogSink
 
 from .controller import SlidingModeController
 from .laws import as_gain_matrix
@@ -23,7 +22,7 @@ from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
 
 __all__ = ["PathFollowingController", "Result", "build_diagram", "configure_integrator",
-           "simulate", "simulate_many"]
+           "simulate", "simulate_many", "dask_client"]
 
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1")
 
@@ -188,6 +187,17 @@ def _check(scenario: Scenario, model: MobileManipulatorModel):
             raise ValueError(f"simulation.{name} must be positive")
     if scenario.controller.sample_rate < 0:
         raise ValueError("controller.sample_rate must be >= 0")
+    dist = scenario.disturbance
+    if dist.amplitude:
+        for name in ("amplitude", "frequency", "phase"):
+            value = getattr(dist, name)
+            if name != "amplitude" and not value:
+                continue  # frequency and phase default to zeros
+            if len(value) != model.nz or not np.all(np.isfinite(value)):
+                raise ValueError(f"disturbance.{name} must be {model.nz} finite numbers, "
+                                 f"got {list(value)}")
+        if sim.plant == "kinematic":
+            raise ValueError("a disturbance needs simulation.plant: dynamic")
 
 
 def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0):
@@ -219,6 +229,14 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
         builder.Connect(controller.GetOutputPort("z_ref"), plant.GetInputPort("z"))
     else:
         builder.Connect(controller.GetOutputPort("control"), plant.GetInputPort("control"))
+        if scenario.disturbance.amplitude:
+            dist = scenario.disturbance
+            zeros = [0.0] * model.nz
+            sine = builder.AddNamedSystem("disturbance", Sine(
+                np.asarray(dist.amplitude, dtype=float),
+                2.0 * np.pi * np.asarray(dist.frequency or zeros, dtype=float),
+                np.asarray(dist.phase or zeros, dtype=float)))
+            builder.Connect(sine.get_output_port(0), plant.GetInputPort("disturbance"))
 
     period = 1.0 / log_rate
     loggers = {}
@@ -361,22 +379,69 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     return _result(built, context, scenario, wall, watch)
 
 
+def available_cores() -> int:
+    """The CPUs this process may use."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+@contextlib.contextmanager
+def dask_client(client=None, workers: int | None = None, dashboard: bool = False):
+    """A Dask ``distributed.Client``: the one given, or a temporary ``LocalCluster``.
+
+    ``client`` may be a ``Client`` (used as is, left open), a scheduler address
+    (``tcp://HOST:PORT``: connected for the block) or None: a ``LocalCluster`` of
+    ``workers`` worker processes (default: one per core), one thread each, closed at the
+    end of the block; its dashboard is served only with ``dashboard=True``.
+    """
+    from distributed import Client, LocalCluster
+
+    if isinstance(client, Client):
+        yield client
+        return
+    if client is not None:
+        if not isinstance(client, str):
+            raise ValueError(f"client must be a distributed.Client or a scheduler address, "
+                             f"got {client!r}")
+        try:
+            connected = Client(client, timeout="10s")
+        except Exception as err:  # noqa: BLE001 - OSError, TimeoutError, ValueError
+            raise ValueError(f"cannot connect to the Dask scheduler {client}: "
+                             f"{' '.join(str(err).split())}") from None
+        with connected:
+            yield connected
+        return
+    workers = workers or available_cores()
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                           dashboard_address=":0" if dashboard else None,
+                           silence_logs=logging.ERROR)
+    with cluster, Client(cluster) as local:
+        yield local
+
+
 def simulate_many(scenarios, duration: float | None = None, processes: int | None = None,
-                  log_rate: float = 200.0, path: Path | None = None) -> list[Result]:
-    """Run several scenarios in parallel processes (a sweep over gains or model errors).
+                  log_rate: float = 200.0, path: Path | None = None,
+                  client=None) -> list[Result]:
+    """Run several scenarios in parallel on Dask distributed (a sweep over gains or model
+    errors).
 
     Each item is what :func:`simulate` takes: a name, a YAML file or a :class:`Scenario`
     (e.g. ``dataclasses.replace`` of a loaded one).  Every item runs as
-    ``simulate(item, duration, log_rate=log_rate, path=path)`` in a worker process, and
-    the results come back in the order of the items.  A ``path`` goes to the workers by
-    pickle: a ``ParametricCurve`` of a lambda cannot, and needs ``processes=1``.  ``processes`` defaults to the CPUs this process
-    may use (at most one per item); 1 runs the items here, one after the other.  Drake's
-    ``MonteCarloSimulation`` runs serially from Python, hence processes.
+    ``simulate(item, duration, log_rate=log_rate, path=path)`` as one Dask task, and the
+    results come back in the order of the items, equal bit for bit to runs in this
+    process.  ``client`` is a ``distributed.Client`` (or a scheduler address) of a cluster
+    whose workers have the package installed; when None, a temporary ``LocalCluster``
+    runs ``processes`` worker processes (default: one per core, at most one per item),
+    one thread each.  ``processes=1`` without a client runs the items here, one after the
+    other.  A ``path`` goes to the workers by cloudpickle (a ``ParametricCurve`` of a
+    lambda does too).  Drake's ``MonteCarloSimulation`` runs serially from Python, hence
+    Dask.
 
     All items are loaded and checked before any run starts.  A run that fails raises its
     ``ValueError`` (e.g. :class:`SimulationStopped`) with the item's index and name; the
-    runs not yet started are cancelled.  Workers are started by ``spawn``: from a script,
-    call this under ``if __name__ == "__main__":``.
+    runs not yet finished are cancelled.  Local workers are started by ``spawn``: from a
+    script, call this under ``if __name__ == "__main__":``.
     """
     if isinstance(scenarios, (str, os.PathLike, Scenario)):
         scenarios = [scenarios]
@@ -386,16 +451,18 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
     if not (np.isfinite(log_rate) and log_rate > 0):
         raise ValueError(f"log rate must be positive, got {log_rate}")
     if processes is None:
-        processes = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
-            else (os.cpu_count() or 1)
+        processes = available_cores()
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise ValueError(f"processes must be a positive integer, got {processes!r}")
     processes = min(processes, max(len(loaded), 1))
     if path is not None and not isinstance(path, Path):
         raise ValueError("path must be a pathfollow_drake.paths.Path")
-    if path is not None and processes > 1:
+    in_process = processes == 1 and client is None
+    if path is not None and not in_process:
+        import cloudpickle
+
         try:
-            pickle.dumps(path)
+            cloudpickle.dumps(path)
         except Exception as err:  # noqa: BLE001 - pickle raises several kinds
             raise ValueError(f"the path cannot be sent to worker processes ({err}); "
                              "use processes=1") from None
@@ -407,7 +474,7 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
         except Exception:  # noqa: BLE001 - a subclass with another signature
             return ValueError(message)
 
-    if processes == 1:
+    if in_process:
         results = []
         for k, scenario in enumerate(loaded):
             try:
@@ -415,18 +482,18 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
             except ValueError as err:
                 raise failed(k, err) from None
         return results
-    with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = [pool.submit(simulate, scenario, duration, log_rate=log_rate, path=path)
-                   for scenario in loaded]
+    with dask_client(client, workers=processes) as dask:
+        futures = [dask.submit(simulate, scenario, duration, log_rate=log_rate, path=path,
+                               pure=False) for scenario in loaded]
         results = []
-        for k, future in enumerate(futures):
-            try:
-                results.append(future.result())
-            except Exception as err:
-                pool.shutdown(cancel_futures=True)
-                if isinstance(err, ValueError):
+        try:
+            for k, future in enumerate(futures):
+                try:
+                    results.append(future.result())
+                except ValueError as err:
                     raise failed(k, err) from None
-                raise
+        finally:
+            dask.cancel(futures)
     return results
 
 

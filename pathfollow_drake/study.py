@@ -1,0 +1,577 @@
+"""Robustness studies: many closed-loop runs over model errors, disturbances, initial
+poses and gains, on Dask distributed, streamed to a Parquet table.
+
+A study is a base scenario, named variations (random with a seed, or a grid) and a
+count, declared in YAML (named studies live in ``studies.yaml`` beside this module)::
+
+    name: my-study
+    scenario: paper            # a named scenario or a scenario YAML file
+    count: 50
+    seed: 1
+    duration: 5.0              # 0 = the scenario's
+    variations:
+      - {name: link3_mass, parameter: mass_scale, body: link3, range: [0.5, 1.5]}
+      - {name: gravity_dropped, parameter: drop_gravity, values: [0, 1]}
+      - {name: K, parameter: gain, gain: K, values: [5, 10, 20]}
+
+Each item is a :class:`~pathfollow_drake.scenarios.Scenario` with an id reproducible
+from the study definition; :func:`run_study` runs the missing ids into a folder.
+"""
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+
+import numpy as np
+from pydrake.common.yaml import yaml_load, yaml_load_typed
+
+from .robot import BodyOverride, MobileManipulatorModel
+from .scenarios import Scenario, load_scenario
+
+__all__ = [
+    "ConvergenceConfig",
+    "Study",
+    "StudyItem",
+    "Variation",
+    "list_studies",
+    "load_study",
+    "read_table",
+    "run_item",
+    "run_study",
+    "study_items",
+    "summarize",
+]
+
+_NAMED = FilePath(__file__).with_name("studies.yaml")
+TABLE = "study.parquet"  # a folder of Parquet part files, one per session
+SUMMARY = "study_summary.json"
+FIGURE = "study.png"
+DEFINITION = "study.json"
+
+PARAMETERS = {
+    # parameter: what it needs ("body", "index", "gain")
+    "mass_scale": "body",
+    "inertia_scale": "body",
+    "com_scale": "body",
+    "drop_gravity": "",
+    "drop_coriolis": "",
+    "drop_inertia_entry": "",
+    "disturbance_amplitude": "index",
+    "disturbance_frequency": "index",
+    "q0_offset": "index",
+    "gain": "gain",
+}
+
+
+@dataclass
+class Variation:
+    """One varied parameter of the study (a column of the table).
+
+    - ``name``: the column name.
+    - ``parameter``: what it changes, one of
+
+      - ``mass_scale``, ``inertia_scale``, ``com_scale`` of ``body`` in the controller's
+        model, relative to the model file's values: the mass (the rotational inertia
+        follows it, as ``BodyOverride.mass`` does), the moment about the body's z axis
+        through its centre of mass on top of the mass scaling (``yaw_inertia``; the
+        other moments follow the mass, so the triangle inequality bounds it), the
+        centre of mass in the body frame;
+      - ``drop_gravity``, ``drop_coriolis`` (a value >= 0.5 drops the term from the
+        controller's model), ``drop_inertia_entry`` (a value k >= 0 drops the diagonal
+        entry ``Q*_kk``; -1 drops none);
+      - ``disturbance_amplitude`` (N m or N), ``disturbance_frequency`` (Hz) of the
+        sinusoidal disturbance on velocity ``index`` (-1: every velocity);
+      - ``q0_offset``: added to ``q0[index]``;
+      - ``gain``: the entry ``index`` (-1: every entry) of gain ``gain`` (Kk, Kd, K,
+        Lambda).
+
+    - ``range``: ``[low, high]``, sampled uniformly (random studies) or at ``points``
+      equally spaced values (grid studies); or ``values``: a list, drawn at random
+      (random studies) or taken in turn (grid studies).
+    """
+
+    name: str = ""
+    parameter: str = ""
+    body: str = ""
+    index: int = -1
+    gain: str = ""
+    range: list[float] = field(default_factory=list)
+    values: list[float] = field(default_factory=list)
+    points: int = 0
+
+
+@dataclass
+class ConvergenceConfig:
+    """The convergence criterion: a run converged when it finished (no stop, no error)
+    and ``max |e_xi|`` over the part of the run after ``transient`` (a fraction of the
+    duration) is below ``threshold`` (m)."""
+
+    transient: float = 0.5
+    threshold: float = 0.02
+
+
+@dataclass
+class Study:
+    """A robustness study.
+
+    - ``name``; ``scenario``: the base scenario (a name or a YAML file).
+    - ``variations``: see :class:`Variation`.
+    - ``sampling``: ``random`` (``count`` items drawn with ``seed``; item k draws from
+      its own generator, so the first items do not depend on ``count``) or ``grid``
+      (every combination of the variations' values; ``count`` 0 = all of them).
+    - ``duration``: simulated time of every run (0 = the scenario's); ``log_rate``:
+      log samples per second of each run (the table is computed from them).
+    - ``convergence``: see :class:`ConvergenceConfig`.
+    """
+
+    name: str = "study"
+    scenario: str = "paper"
+    variations: list[Variation] = field(default_factory=list)
+    sampling: str = "random"
+    count: int = 100
+    seed: int = 0
+    duration: float = 0.0
+    log_rate: float = 50.0
+    convergence: ConvergenceConfig = field(default_factory=ConvergenceConfig)
+
+
+@dataclass
+class StudyItem:
+    """One run of a study: its ``id``, its ``index``, the varied ``values`` by name and
+    the ``scenario`` they make."""
+
+    id: str
+    index: int
+    values: dict
+    scenario: Scenario
+
+
+def list_studies() -> list[str]:
+    """Names of the studies shipped with the package."""
+    return list(yaml_load(filename=str(_NAMED)).keys())
+
+
+def _one_line(err) -> str:
+    return " ".join(str(err).split())
+
+
+def load_study(name_or_path, count: int | None = None, duration: float | None = None) -> Study:
+    """A named study (``paper-robustness``) or a YAML file of a :class:`Study`, checked.
+
+    ``count`` and ``duration`` override the study's.  Raises ``ValueError`` with one line
+    for an unknown name or file, an unknown field, body, parameter or scenario, a
+    reversed range or a non-positive count.
+    """
+    if isinstance(name_or_path, Study):
+        study = dataclasses.replace(name_or_path)
+    else:
+        text = str(name_or_path)
+        try:
+            if text in list_studies():
+                study = yaml_load_typed(schema=Study, filename=str(_NAMED), child_name=text)
+            else:
+                path = FilePath(text)
+                if path.suffix.lower() not in (".yaml", ".yml"):
+                    raise ValueError(f"unknown study '{text}' (named: "
+                                     f"{', '.join(list_studies())}; or give a .yaml file)")
+                if not path.is_file():
+                    raise ValueError(f"study file not found: {text}")
+                study = yaml_load_typed(schema=Study, filename=str(path))
+                if isinstance(study, Study) and study.scenario.lower().endswith(
+                        (".yaml", ".yml")) and not FilePath(study.scenario).is_absolute():
+                    study.scenario = str((path.parent / study.scenario).resolve())
+        except ValueError:
+            raise
+        except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
+            raise ValueError(f"cannot read study {text}: {_one_line(err)}") from None
+        if not isinstance(study, Study):
+            raise ValueError(f"study {text} is not a mapping of study fields")
+    if count is not None:
+        study.count = count
+    if duration is not None:
+        study.duration = duration
+    _check(study)
+    return study
+
+
+def _check(study: Study):
+    if isinstance(study.count, bool) or not isinstance(study.count, int) or study.count < 0 \
+            or (study.count == 0 and study.sampling != "grid"):
+        raise ValueError(f"count must be a positive integer, got {study.count!r}")
+    if not (np.isfinite(study.duration) and study.duration >= 0):
+        raise ValueError(f"duration must be positive (or 0 for the scenario's), "
+                         f"got {study.duration}")
+    if not (np.isfinite(study.log_rate) and study.log_rate > 0):
+        raise ValueError(f"log_rate must be positive, got {study.log_rate}")
+    if study.sampling not in ("random", "grid"):
+        raise ValueError(f"sampling must be 'random' or 'grid', got '{study.sampling}'")
+    c = study.convergence
+    if not (0 <= c.transient < 1):
+        raise ValueError(f"convergence.transient must be in [0, 1), got {c.transient}")
+    if not c.threshold > 0:
+        raise ValueError(f"convergence.threshold must be positive, got {c.threshold}")
+    base = load_scenario(study.scenario)
+    model = MobileManipulatorModel(base.model_file or None, config=base.robot)
+    names = set()
+    for v in study.variations:
+        where = f"variation '{v.name}'"
+        if not v.name or v.name in names or v.name in _RESERVED:
+            raise ValueError(f"{where}: needs a unique name (not one of the table's columns)")
+        names.add(v.name)
+        if v.parameter not in PARAMETERS:
+            raise ValueError(f"{where}: unknown parameter '{v.parameter}' (one of "
+                             f"{', '.join(PARAMETERS)})")
+        need = PARAMETERS[v.parameter]
+        if need == "body":
+            if not model.plant.HasBodyNamed(v.body):
+                raise ValueError(f"{where}: unknown body '{v.body}'")
+            if v.parameter != "com_scale" and model.body_mass(v.body) <= 0:
+                raise ValueError(f"{where}: body '{v.body}' is massless")
+        size = {"disturbance_amplitude": model.nz, "disturbance_frequency": model.nz,
+                "q0_offset": model.nq}.get(v.parameter)
+        if need == "gain":
+            if v.gain not in ("Kk", "Kd", "K", "Lambda"):
+                raise ValueError(f"{where}: unknown gain '{v.gain}' (Kk, Kd, K or Lambda)")
+            size = 3 if v.gain == "Kk" else model.nz
+        if size is not None and not -1 <= v.index < size:
+            raise ValueError(f"{where}: index {v.index} outside -1..{size - 1}")
+        if bool(v.range) == bool(v.values):
+            raise ValueError(f"{where}: give either range [low, high] or values")
+        if v.range:
+            if len(v.range) != 2 or not np.all(np.isfinite(v.range)):
+                raise ValueError(f"{where}: range must be [low, high], got {v.range}")
+            if v.range[0] > v.range[1]:
+                raise ValueError(f"{where}: reversed range {v.range}")
+            if study.sampling == "grid" and v.points < 1:
+                raise ValueError(f"{where}: a grid over a range needs points >= 1")
+        elif not np.all(np.isfinite(v.values)):
+            raise ValueError(f"{where}: values must be finite numbers")
+
+
+_RESERVED = ("id", "index", "converged", "final_e_xi", "max_e_xi_after_transient",
+             "max_abs_tau", "wall_time_s", "error")
+
+
+def _grid_axis(v: Variation) -> list[float]:
+    if v.values:
+        return [float(x) for x in v.values]
+    return np.linspace(v.range[0], v.range[1], v.points).tolist()
+
+
+def _draw(v: Variation, rng) -> float:
+    if v.values:
+        return float(v.values[int(rng.integers(len(v.values)))])
+    return float(rng.uniform(v.range[0], v.range[1]))
+
+
+def _definition(study: Study) -> dict:
+    """The fields that make the items (``count`` excluded: more items keep the first)."""
+    d = dataclasses.asdict(study)
+    d.pop("count")
+    d.pop("name")
+    return d
+
+
+def _digest(obj) -> str:
+    return hashlib.sha1(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def study_items(study: Study) -> list[StudyItem]:
+    """The study's items in order, each a scenario with a reproducible id."""
+    study = load_study(study)
+    base = load_scenario(study.scenario)
+    if study.duration > 0:
+        base = dataclasses.replace(base, duration=float(study.duration))
+    model = MobileManipulatorModel(base.model_file or None, config=base.robot)
+    if study.sampling == "grid":
+        axes = [_grid_axis(v) for v in study.variations]
+        combos = [[]]
+        for axis in axes:
+            combos = [c + [x] for c in combos for x in axis]
+        if study.count:
+            combos = combos[: study.count]
+    else:
+        combos = []
+        for k in range(study.count):
+            rng = np.random.default_rng([study.seed, k])
+            combos.append([_draw(v, rng) for v in study.variations])
+    definition = _definition(study)
+    items = []
+    for k, combo in enumerate(combos):
+        values = {v.name: x for v, x in zip(study.variations, combo)}
+        digest = _digest([definition, k, values])[:10]
+        scenario = _apply(base, model, study.variations, combo)
+        scenario = dataclasses.replace(scenario, name=f"{base.name}-{k:05d}")
+        items.append(StudyItem(f"{k:05d}-{digest}", k, values, scenario))
+    return items
+
+
+def _set_entries(values, index, x):
+    values = list(values)
+    for i in range(len(values)) if index < 0 else (index,):
+        values[i] = x
+    return values
+
+
+def _apply(base: Scenario, model: MobileManipulatorModel, variations, combo) -> Scenario:
+    """The base scenario with the variations' values applied (Sec. 7.2 model errors)."""
+    overrides = {o.body: dataclasses.replace(o) for o in base.nominal.overrides}
+    nominal = dataclasses.replace(base.nominal, overrides=[],
+                                  drop_inertia_entries=list(base.nominal.drop_inertia_entries))
+    gains = dataclasses.replace(base.gains)
+    dist = dataclasses.replace(base.disturbance)
+    q0 = list(base.q0)
+    scales = {}
+    for v, x in zip(variations, combo):
+        p = v.parameter
+        if p in ("mass_scale", "inertia_scale", "com_scale"):
+            scales.setdefault(v.body, {})[p] = x
+        elif p == "drop_gravity":
+            nominal.drop_gravity = x >= 0.5
+        elif p == "drop_coriolis":
+            nominal.drop_coriolis = x >= 0.5
+        elif p == "drop_inertia_entry":
+            if x >= 0 and [int(x), int(x)] not in nominal.drop_inertia_entries:
+                nominal.drop_inertia_entries.append([int(x), int(x)])
+        elif p in ("disturbance_amplitude", "disturbance_frequency"):
+            nz = model.nz
+            dist.amplitude = list(dist.amplitude) or [0.0] * nz
+            dist.frequency = list(dist.frequency) or [0.0] * nz
+            name = "amplitude" if p == "disturbance_amplitude" else "frequency"
+            setattr(dist, name, _set_entries(getattr(dist, name), v.index, x))
+        elif p == "q0_offset":
+            for i in range(len(q0)) if v.index < 0 else (v.index,):
+                q0[i] += x
+        elif p == "gain":
+            setattr(gains, v.gain, _set_entries(getattr(gains, v.gain), v.index, x))
+    for body, s in scales.items():
+        # absolute values from the model file's own body parameters
+        mass = model.body_mass(body)
+        M = model.body_spatial_inertia(body)
+        com = np.asarray(M.get_com())
+        o = overrides.setdefault(body, BodyOverride(body=body))
+        m_scale = s.get("mass_scale", 1.0)
+        if "mass_scale" in s:
+            o.mass = m_scale * mass
+        if "inertia_scale" in s:
+            I_zz = M.Shift(com).CalcRotationalInertia().get_moments()[2]
+            o.yaw_inertia = float(s["inertia_scale"] * m_scale * I_zz)
+        if "com_scale" in s:
+            o.com = (s["com_scale"] * com).tolist()
+    nominal.overrides = list(overrides.values())
+    return dataclasses.replace(base, nominal=nominal, gains=gains, disturbance=dist, q0=q0)
+
+
+def run_item(item: StudyItem, convergence: ConvergenceConfig, log_rate: float) -> dict:
+    """Run one item and return its row; a run that raises is a row with its message.
+
+    Row: ``id``, ``index``, the varied values, ``converged`` (the run finished and
+    ``max |e_xi|`` after the transient is below the threshold), ``final_e_xi`` and
+    ``max_e_xi_after_transient`` (norms, m), ``max_abs_tau`` (largest ``|tau_i|`` of the
+    run), ``wall_time_s`` and ``error`` ("" for a run that finished).
+    """
+    from .simulation import simulate
+
+    row = {"id": item.id, "index": item.index, **item.values}
+    t0 = time.perf_counter()
+    try:
+        result = simulate(item.scenario, log_rate=log_rate)
+    except Exception as err:  # noqa: BLE001 - any failure of one run is a row
+        row.update(converged=False, final_e_xi=math.nan, max_e_xi_after_transient=math.nan,
+                   max_abs_tau=math.nan, wall_time_s=time.perf_counter() - t0,
+                   error=f"{type(err).__name__}: {_one_line(err)}")
+        return row
+    norm = np.linalg.norm(result.e_xi, axis=1)
+    after = result.t >= convergence.transient * item.scenario.duration
+    late = float(np.max(norm[after]))
+    finite = bool(np.all(np.isfinite(norm)))
+    row.update(converged=finite and late < convergence.threshold,
+               final_e_xi=float(norm[-1]), max_e_xi_after_transient=late,
+               max_abs_tau=float(np.max(np.abs(result.tau))),
+               wall_time_s=time.perf_counter() - t0,
+               error="" if finite else "non-finite e_xi")
+    return row
+
+
+def _schema(study: Study):
+    import pyarrow as pa
+
+    fields = [pa.field("id", pa.string()), pa.field("index", pa.int64())]
+    fields += [pa.field(v.name, pa.float64()) for v in study.variations]
+    fields += [pa.field("converged", pa.bool_()), pa.field("final_e_xi", pa.float64()),
+               pa.field("max_e_xi_after_transient", pa.float64()),
+               pa.field("max_abs_tau", pa.float64()), pa.field("wall_time_s", pa.float64()),
+               pa.field("error", pa.string())]
+    return pa.schema(fields)
+
+
+def read_table(out):
+    """The study's rows in a folder as a pandas DataFrame (every part file), by index."""
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    parts = sorted((FilePath(out) / TABLE).glob("part-*.parquet"))
+    tables = []
+    for part in parts:
+        try:
+            tables.append(pq.read_table(part).to_pandas())
+        except Exception:  # noqa: BLE001 - a part whose writer was killed has no footer
+            continue
+    if not tables:
+        return pd.DataFrame()
+    frame = pd.concat(tables, ignore_index=True).drop_duplicates("id", keep="first")
+    return frame.sort_values("index").reset_index(drop=True)
+
+
+def _prepare_folder(study: Study, out: FilePath):
+    """Check the folder holds nothing or the same study; return the ids already done."""
+    definition = _definition(study)
+    saved = out / DEFINITION
+    if saved.is_file():
+        try:
+            previous = json.loads(saved.read_text())
+        except (OSError, ValueError) as err:
+            raise ValueError(f"cannot read {saved}: {_one_line(err)}") from None
+        if previous != json.loads(json.dumps(definition)):
+            raise ValueError(f"{out} holds another study (its {DEFINITION} differs); "
+                             "use another --out")
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ValueError(f"{out} exists and is not an empty folder or a study's folder")
+    done = read_table(out)
+    return set(done["id"]) if len(done) else set()
+
+
+def run_study(study, out, client=None, processes: int | None = None, retries: int = 2,
+              progress: bool = False, on_row=None, echo=print) -> dict:
+    """Run a study into the folder ``out`` and write its report; return the summary.
+
+    ``study`` is a :class:`Study`, a name or a YAML file.  Only the ids not yet in the
+    folder's table run (resume): running the same study again into the same folder
+    finishes it, with no lost work.  Items run as Dask tasks on ``client`` (a
+    ``distributed.Client`` or a scheduler address), or on a temporary ``LocalCluster`` of
+    ``processes`` worker processes (default one per core; ``processes=1`` without a
+    client runs them here).  A task whose worker dies is retried by Dask (at most
+    ``retries`` times, and ``distributed.scheduler.allowed-failures`` worker deaths).
+
+    Rows (see :func:`run_item`) are written to ``out/study.parquet/part-*.parquet`` as
+    runs finish, one row group each; on Ctrl-C (``KeyboardInterrupt``) the part is
+    closed, so the table stays readable and complete up to that point, and the
+    interrupt propagates.  ``on_row(row)`` is called after each row is written;
+    ``progress`` shows a tqdm bar.  At the end ``study_summary.json`` and ``study.png``
+    are written (see :func:`summarize`).
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    study = load_study(study)
+    out = FilePath(out)
+    items = study_items(study)
+    done = _prepare_folder(study, out)
+    todo = [item for item in items if item.id not in done]
+    ran = []
+    if todo:
+        try:
+            (out / TABLE).mkdir(parents=True, exist_ok=True)
+            (out / DEFINITION).write_text(json.dumps(_definition(study), indent=2) + "\n")
+        except OSError as err:
+            raise ValueError(f"cannot write to {out}: {err.strerror or err}") from None
+        part = out / TABLE / f"part-{time.time_ns()}.parquet"
+        schema = _schema(study)
+        writer = pq.ParquetWriter(str(part) + ".tmp", schema)
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(items), initial=len(items) - len(todo), unit="run",
+                       desc=study.name)
+
+        def write(row):
+            writer.write_table(pa.Table.from_pylist([row], schema=schema))
+            ran.append(row["id"])
+            if bar is not None:
+                bar.update(1)
+            if on_row is not None:
+                on_row(row)
+
+        try:
+            _execute(study, todo, write, client, processes, retries, echo)
+        finally:
+            writer.close()
+            if bar is not None:
+                bar.close()
+            FilePath(str(part) + ".tmp").replace(part)
+    summary = summarize(study, out)
+    summary["ran"] = len(ran)
+    return summary
+
+
+def _execute(study, todo, write, client, processes, retries, echo):
+    if processes == 1 and client is None:
+        for item in todo:
+            write(run_item(item, study.convergence, study.log_rate))
+        return
+    from distributed import as_completed
+
+    from .simulation import available_cores, dask_client
+
+    workers = min(processes or available_cores(), len(todo))
+    with dask_client(client, workers=workers, dashboard=client is None) as dask:
+        if echo is not None:
+            echo(f"Dask dashboard: {dask.dashboard_link}")
+        futures = [dask.submit(run_item, item, study.convergence, study.log_rate,
+                               key=f"run-{item.id}-{time.time_ns()}", retries=retries,
+                               pure=False) for item in todo]
+        try:
+            for future in as_completed(futures):
+                write(future.result())
+        finally:
+            dask.cancel(futures)
+
+
+def summarize(study: Study, out) -> dict:
+    """Write ``study_summary.json`` and ``study.png`` from the folder's table.
+
+    Summary: ``count`` (items of the study), ``rows`` (of them, in the table),
+    ``failed`` (runs that stopped with an error), ``convergence_rate`` (converged rows /
+    rows), the criterion, and percentiles (5, 25, 50, 75, 95) of ``final_e_xi``,
+    ``max_e_xi_after_transient`` and ``max_abs_tau`` over the runs that finished.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from .figures import plot_study
+
+    study = load_study(study)
+    out = FilePath(out)
+    ids = {item.id for item in study_items(study)}
+    table = read_table(out)
+    if len(table):
+        table = table[table["id"].isin(ids)]
+    finished = table[table["error"] == ""] if len(table) else table
+    summary = {
+        "study": study.name,
+        "scenario": study.scenario,
+        "count": len(ids),
+        "rows": int(len(table)),
+        "failed": int(len(table) - len(finished)),
+        "convergence_rate": float(table["converged"].mean()) if len(table) else math.nan,
+        "criterion": (f"finished and max |e_xi| over t >= {study.convergence.transient:g} "
+                      f"* duration below {study.convergence.threshold:g} m"),
+        "percentiles": {},
+    }
+    for column in ("final_e_xi", "max_e_xi_after_transient", "max_abs_tau"):
+        values = finished[column].to_numpy() if len(finished) else np.zeros(0)
+        summary["percentiles"][column] = {
+            str(p): float(np.percentile(values, p)) if len(values) else math.nan
+            for p in (5, 25, 50, 75, 95)}
+    (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
+    fig = plot_study(table, [v.name for v in study.variations], study.convergence.threshold)
+    fig.savefig(out / FIGURE, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return summary
