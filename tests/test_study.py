@@ -1,0 +1,275 @@
+"""Robustness studies: items, Dask execution, resume, faults, bad study files."""
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from pathfollow_drake.robot import default_model_file
+from pathfollow_drake.simulation import _build
+from pathfollow_drake.study import (
+    DEFINITION,
+    FIGURE,
+    SUMMARY,
+    TABLE,
+    Study,
+    Variation,
+    load_study,
+    read_table,
+    run_study,
+    study_items,
+)
+
+DURATION = 1.0  # s of simulated time per run
+
+
+def short_study(count=8, **changes):
+    variations = [
+        Variation(name="link3_mass", parameter="mass_scale", body="link3", range=[0.5, 1.5]),
+        Variation(name="platform_yaw", parameter="inertia_scale", body="platform",
+                  range=[0.5, 1.0]),
+        Variation(name="gravity_dropped", parameter="drop_gravity", values=[0, 1]),
+        Variation(name="amplitude", parameter="disturbance_amplitude", index=2,
+                  range=[0.0, 20.0]),
+        Variation(name="frequency", parameter="disturbance_frequency", range=[0.5, 2.0]),
+        Variation(name="x0", parameter="q0_offset", index=0, range=[-0.05, 0.05]),
+        Variation(name="K", parameter="gain", gain="K", values=[5.0, 10.0, 20.0]),
+    ]
+    fields = dict(name="short", scenario="paper", variations=variations, count=count, seed=3,
+                  duration=DURATION, log_rate=50.0)
+    fields.update(changes)
+    return Study(**fields)
+
+
+@pytest.fixture(scope="module")
+def client():
+    from distributed import Client, LocalCluster
+
+    import logging
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as c:
+        yield c
+
+
+def _urdf_inertial(body):
+    root = ET.parse(default_model_file()).getroot()
+    link = root.find(f"link[@name='{body}']")
+    mass = float(link.find("inertial/mass").get("value"))
+    izz = float(link.find("inertial/inertia").get("izz"))
+    return mass, izz
+
+
+def test_items_apply_the_variations_to_the_model_files_values():
+    """Absolute overrides are the scales times the URDF's own numbers; the rest of the
+    base scenario (the paper's Sec. 7.2 errors) is kept."""
+    items = study_items(short_study(count=3))
+    m3, _ = _urdf_inertial("link3")
+    mp, izz = _urdf_inertial("platform")
+    for item in items:
+        v = item.values
+        over = {o.body: o for o in item.scenario.nominal.overrides}
+        assert over["link3"].mass == pytest.approx(v["link3_mass"] * m3, rel=1e-12)
+        # platform: the paper's mass (no mass scale) and the yaw moment scaled
+        assert over["platform"].mass is None
+        assert over["platform"].yaw_inertia == pytest.approx(v["platform_yaw"] * izz, rel=1e-12)
+        assert item.scenario.nominal.drop_gravity == (v["gravity_dropped"] == 1.0)
+        assert item.scenario.nominal.drop_inertia_entries == [[3, 3], [4, 4]]
+        assert item.scenario.disturbance.amplitude == [0, 0, v["amplitude"], 0, 0]
+        assert item.scenario.disturbance.frequency == [v["frequency"]] * 5
+        assert item.scenario.q0[0] == 0.5 + v["x0"]
+        assert item.scenario.gains.K == [v["K"]] * 5
+        assert item.scenario.duration == DURATION
+
+
+def test_ids_are_reproducible_and_keep_the_first_items():
+    a = [i.id for i in study_items(short_study(count=5))]
+    assert a == [i.id for i in study_items(short_study(count=5))]
+    assert [i.id for i in study_items(short_study(count=8))][:5] == a
+    assert len(set(a)) == 5
+    other = [i.id for i in study_items(short_study(count=5, seed=4))]
+    assert not set(other) & set(a)
+    grid = Study(scenario="paper", sampling="grid", count=0, variations=[
+        Variation(name="a", parameter="gain", gain="Kk", range=[50, 150], points=3),
+        Variation(name="b", parameter="drop_coriolis", values=[0, 1])])
+    combos = [(i.values["a"], i.values["b"]) for i in study_items(grid)]
+    assert combos == [(a, b) for a in (50.0, 100.0, 150.0) for b in (0.0, 1.0)]
+
+
+def test_disturbance_is_the_stated_sinusoid():
+    """The plant's disturbance input is A sin(2 pi f t + phase) on each velocity."""
+    import dataclasses
+
+    from pathfollow_drake import load_scenario
+
+    A, f, ph = [0.0, 1.0, 2.0, 3.0, 4.0], [0.5, 1.0, 1.5, 2.0, 0.25], [0, 0.1, 0.2, 0.3, 0.4]
+    scenario = load_scenario("paper")
+    scenario = dataclasses.replace(scenario, disturbance=dataclasses.replace(
+        scenario.disturbance, amplitude=A, frequency=f, phase=ph))
+    built = _build(scenario)
+    context = built.diagram.CreateDefaultContext()
+    for t in (0.0, 0.37, 1.9):
+        context.SetTime(t)
+        value = built.plant.GetInputPort("disturbance").Eval(
+            built.plant.GetMyContextFromRoot(context))
+        np.testing.assert_allclose(value, np.array(A) * np.sin(2 * np.pi * np.array(f) * t
+                                                               + np.array(ph)), atol=1e-12)
+    with pytest.raises(ValueError, match="disturbance.amplitude must be 5"):
+        _build(dataclasses.replace(scenario, disturbance=dataclasses.replace(
+            scenario.disturbance, amplitude=[1.0])))
+
+
+def _rows(frame):
+    return frame.drop(columns=["wall_time_s"])
+
+
+def test_local_cluster_rows_equal_in_process_rows(client, tmp_path):
+    study = short_study(count=8)
+    summary = run_study(study, tmp_path / "dask", client=client)
+    run_study(study, tmp_path / "here", processes=1)
+    dask, here = read_table(tmp_path / "dask"), read_table(tmp_path / "here")
+    assert list(dask["id"]) == [i.id for i in study_items(study)]
+    assert (dask["error"] == "").all()
+    for column in _rows(here).columns:
+        np.testing.assert_array_equal(dask[column].to_numpy(), here[column].to_numpy(),
+                                      err_msg=column)
+    # the items differ, so the comparison is not of eight copies of one run
+    assert len(set(dask["final_e_xi"])) == 8
+    assert summary["rows"] == 8 and summary["ran"] == 8
+    assert summary["convergence_rate"] == pytest.approx(dask["converged"].mean())
+    written = json.loads((tmp_path / "dask" / SUMMARY).read_text())
+    assert written["percentiles"]["final_e_xi"]["50"] == pytest.approx(
+        float(np.median(dask["final_e_xi"])))
+    assert (tmp_path / "dask" / FIGURE).stat().st_size > 10_000
+
+
+class Stop(KeyboardInterrupt):
+    pass
+
+
+def test_interrupted_study_resumes_with_only_the_missing_ids(client, tmp_path):
+    study = short_study(count=6)
+    first = []
+
+    def interrupt(row):
+        first.append(row["id"])
+        if len(first) == 2:
+            raise Stop  # as Ctrl-C
+    with pytest.raises(Stop):
+        run_study(study, tmp_path, client=client, on_row=interrupt)
+    table = read_table(tmp_path)  # readable, and holds exactly the rows reported
+    assert sorted(table["id"]) == sorted(first)
+    second = []
+    summary = run_study(study, tmp_path, client=client, on_row=lambda r: second.append(r["id"]))
+    ids = [i.id for i in study_items(study)]
+    assert sorted(second) == sorted(set(ids) - set(first))
+    assert summary["ran"] == 4 and summary["rows"] == 6
+    final = read_table(tmp_path)
+    assert list(final["id"]) == ids  # every id exactly once, in order
+    third = run_study(study, tmp_path, client=client)  # nothing left to run
+    assert third["ran"] == 0
+    with pytest.raises(ValueError, match="holds another study"):
+        run_study(short_study(count=6, seed=9), tmp_path, processes=1)
+
+
+def test_failing_item_is_a_row_and_the_study_completes(tmp_path):
+    study = Study(name="fails", scenario="paper", sampling="grid", count=0, duration=0.2,
+                  variations=[Variation(name="K", parameter="gain", gain="K",
+                                        values=[10.0, -5.0, 20.0])])
+    summary = run_study(study, tmp_path, processes=1)
+    table = read_table(tmp_path)
+    assert list(table["K"]) == [10.0, -5.0, 20.0]
+    assert list(table["error"] == "") == [True, False, True]
+    assert "gains.K" in table["error"][1] and "ValueError" in table["error"][1]
+    assert not table["converged"][1] and math.isnan(table["final_e_xi"][1])
+    assert summary["failed"] == 1 and summary["rows"] == 3
+
+
+def test_killed_worker_is_retried_and_every_row_written(client, tmp_path):
+    study = short_study(count=6, duration=2.0)
+    killed = []
+
+    def kill_a_busy_worker(row):
+        if killed:
+            return
+        pids = client.run(os.getpid)
+        busy = [w for w, keys in client.processing().items() if keys]
+        if busy:
+            os.kill(pids[busy[0]], signal.SIGKILL)
+            killed.append(pids[busy[0]])
+    summary = run_study(study, tmp_path, client=client, on_row=kill_a_busy_worker)
+    assert killed
+    table = read_table(tmp_path)
+    assert list(table["id"]) == [i.id for i in study_items(study)]
+    assert (table["error"] == "").all() and summary["rows"] == 6
+    deadline = time.time() + 60  # the nanny restarts the worker
+    while len(client.scheduler_info()["workers"]) < 2 and time.time() < deadline:
+        time.sleep(0.5)
+    assert killed[0] not in client.run(os.getpid).values()
+
+
+BAD = {
+    "unknown body": ("variations: [{name: a, parameter: mass_scale, body: link9, "
+                     "range: [0.5, 1.5]}]", "unknown body 'link9'"),
+    "unknown parameter": ("variations: [{name: a, parameter: friction, range: [0, 1]}]",
+                          "unknown parameter 'friction'"),
+    "reversed range": ("variations: [{name: a, parameter: mass_scale, body: link3, "
+                       "range: [1.5, 0.5]}]", r"reversed range \[1.5, 0.5\]"),
+    "negative count": ("count: -3", "count must be a positive integer"),
+    "unknown scenario": ("scenario: paper-nonesuch", "unknown scenario 'paper-nonesuch'"),
+    "unknown field": ("runs: 3", "cannot read study"),
+}
+
+
+@pytest.mark.parametrize("case", BAD, ids=list(BAD))
+def test_bad_study_file_is_one_line_and_writes_nothing(case, tmp_path):
+    text, message = BAD[case]
+    file = tmp_path / "bad.yaml"
+    file.write_text(textwrap.dedent(text) + "\n")
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=message) as err:
+        run_study(str(file), out, processes=1)
+    assert "\n" not in str(err.value)
+    assert not out.exists()
+
+
+def test_cli_study_bad_file_and_run_on_a_scheduler(client, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BAD["reversed range"][0] + "\n")
+    proc = subprocess.run([sys.executable, "-m", "pathfollow_drake.cli", "study", str(bad),
+                           "--out", str(tmp_path / "bad")], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode != 0 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().count("\n") == 0 and "reversed range" in proc.stderr
+    assert not (tmp_path / "bad").exists()
+    good = tmp_path / "good.yaml"
+    good.write_text("name: tiny\nscenario: paper-ideal\ncount: 2\nduration: 0.3\n"
+                    "variations: [{name: m, parameter: mass_scale, body: link2, "
+                    "range: [0.8, 1.2]}]\n")
+    out = tmp_path / "good"
+    proc = subprocess.run([sys.executable, "-m", "pathfollow_drake.cli", "study", str(good),
+                           "--count", "3", "--scheduler", client.scheduler.address,
+                           "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "convergence rate" in proc.stdout and "Dask dashboard" in proc.stdout
+    summary = json.loads((out / SUMMARY).read_text())
+    assert summary["rows"] == 3 and summary["count"] == 3
+    assert sorted(p.name for p in out.iterdir()) == sorted([TABLE, SUMMARY, FIGURE, DEFINITION])
+    assert len(read_table(out)) == 3
+    assert summary["convergence_rate"] == float(read_table(out)["converged"].mean())
+
+
+def test_named_study_loads():
+    study = load_study("paper-robustness")
+    assert study.count == 200 and study.scenario == "paper"
+    bodies = {v.body for v in study.variations if v.parameter == "mass_scale"}
+    assert bodies == {"platform", "wheel_right", "wheel_left", "link2", "link3"}
