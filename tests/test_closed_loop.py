@@ -317,6 +317,9 @@ def test_simulate_many_equals_serial_runs_in_order():
     items = ["paper", variant("paper-ideal", gains={"K": [0.0] * 5})]
     serial = [simulate(item, duration=0.1, log_rate=500.0) for item in items]
     parallel = simulate_many(items, duration=0.1, processes=2, log_rate=500.0)
+    here = simulate_many(items, duration=0.1, processes=1, log_rate=500.0)
+    for mine, theirs in zip(serial, here):
+        np.testing.assert_array_equal(theirs.tau, mine.tau)
     assert [r.summary["scenario"] for r in parallel] == ["paper", "paper-ideal"]
     for mine, theirs in zip(serial, parallel):
         for name in ("t", "q", "z", "e_xi", "tau", "sigma"):
@@ -335,9 +338,16 @@ def test_simulate_many_with_a_path_of_your_own():
     for result in theirs:
         np.testing.assert_array_equal(result.e_xi, mine.e_xi)
         np.testing.assert_array_equal(result.tau, mine.tau)
+    # a curve of a lambda goes by cloudpickle; one holding a generator cannot go at all
     curve = ParametricCurve(lambda u: np.array([u, 0.1 * u, 0.2 + 0.0 * u]), (0.0, 2.0))
+    mine = simulate(item, duration=0.1, path=curve)
+    theirs = simulate_many([item], duration=0.1, processes=2, path=curve)
+    np.testing.assert_array_equal(theirs[0].e_xi, mine.e_xi)
+    gen = (k for k in range(3))
+    held = ParametricCurve(lambda u: np.array([u, 0.1 * u, 0.2 + 0.0 * u]) if gen else None,
+                           (0.0, 2.0))
     with pytest.raises(ValueError, match="cannot be sent to worker processes"):
-        simulate_many([item, item], duration=0.1, processes=2, path=curve)
+        simulate_many([item, item], duration=0.1, processes=2, path=held)
 
 
 def test_simulate_many_errors_name_the_item():

@@ -19,7 +19,7 @@ PREAMBLE = (
 
 
 def test_there_are_notebooks():
-    assert len(NOTEBOOKS) == 3
+    assert len(NOTEBOOKS) == 4
 
 
 @pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
@@ -31,6 +31,9 @@ def test_notebook_runs(notebook, tmp_path):
     script = tmp_path / f"{notebook.stem}.py"
     script.write_text(PREAMBLE + source)
     env = dict(os.environ, PATHFOLLOW_NOTEBOOK_TEST="1", MPLBACKEND="Agg")
-    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+    # run from -c under another name: worker processes started by spawn (Dask's
+    # LocalCluster) find no main file to re-run, as in a Jupyter kernel
+    runner = f"import runpy; runpy.run_path({str(script)!r}, run_name='notebook')"
+    proc = subprocess.run([sys.executable, "-c", runner], cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
