@@ -381,10 +381,7 @@ def run_item(item: StudyItem, convergence: ConvergenceConfig, log_rate: float) -
     try:
         result = simulate(item.scenario, log_rate=log_rate)
     except Exception as err:  # noqa: BLE001 - any failure of one run is a row
-        row.update(converged=False, final_e_xi=math.nan, max_e_xi_after_transient=math.nan,
-                   max_abs_tau=math.nan, wall_time_s=time.perf_counter() - t0,
-                   error=f"{type(err).__name__}: {_one_line(err)}")
-        return row
+        return _error_row(item, err, time.perf_counter() - t0)
     norm = np.linalg.norm(result.e_xi, axis=1)
     after = result.t >= convergence.transient * item.scenario.duration
     late = float(np.max(norm[after]))
@@ -395,6 +392,13 @@ def run_item(item: StudyItem, convergence: ConvergenceConfig, log_rate: float) -
                wall_time_s=time.perf_counter() - t0,
                error="" if finite else "non-finite e_xi")
     return row
+
+
+def _error_row(item: StudyItem, err, wall) -> dict:
+    return {"id": item.id, "index": item.index, **item.values, "converged": False,
+            "final_e_xi": math.nan, "max_e_xi_after_transient": math.nan,
+            "max_abs_tau": math.nan, "wall_time_s": wall,
+            "error": f"{type(err).__name__}: {_one_line(err)}"}
 
 
 def _schema(study: Study):
@@ -522,14 +526,18 @@ def _execute(study, todo, write, client, processes, retries, echo):
     with dask_client(client, workers=workers, dashboard=client is None) as dask:
         if echo is not None:
             echo(f"Dask dashboard: {dask.dashboard_link}")
-        futures = [dask.submit(run_item, item, study.convergence, study.log_rate,
+        futures = {dask.submit(run_item, item, study.convergence, study.log_rate,
                                key=f"run-{item.id}-{time.time_ns()}", retries=retries,
-                               pure=False) for item in todo]
+                               pure=False): item for item in todo}
         try:
             for future in as_completed(futures):
-                write(future.result())
+                try:
+                    row = future.result()
+                except Exception as err:  # noqa: BLE001 - e.g. KilledWorker after the retries
+                    row = _error_row(futures[future], err, math.nan)
+                write(row)
         finally:
-            dask.cancel(futures)
+            dask.cancel(list(futures))
 
 
 def summarize(study: Study, out) -> dict:
