@@ -30,6 +30,7 @@ from .simulation import (
     simulate,
     simulate_many,
 )
+from .study import Study, Variation, load_study, run_study
 
 __all__ = [
     "BishopFrame",
@@ -59,4 +60,8 @@ __all__ = [
     "MobileManipulatorPlant",
     "RobotConfig",
     "default_model_file",
+    "Study",
+    "Variation",
+    "load_study",
+    "run_study",
 ]

@@ -22,6 +22,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
@@ -478,14 +479,14 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
     todo = [item for item in items if item.id not in done]
     ran = []
     if todo:
-        try:
-            (out / TABLE).mkdir(parents=True, exist_ok=True)
-            (out / DEFINITION).write_text(json.dumps(_definition(study), indent=2) + "\n")
-        except OSError as err:
-            raise ValueError(f"cannot write to {out}: {err.strerror or err}") from None
-        part = out / TABLE / f"part-{time.time_ns()}.parquet"
+        existing = out
+        while not existing.exists():
+            existing = existing.parent
+        if not os.access(existing, os.W_OK):
+            raise ValueError(f"cannot write to {out}: permission denied")
         schema = _schema(study)
-        writer = pq.ParquetWriter(str(part) + ".tmp", schema)
+        part = out / TABLE / f"part-{time.time_ns()}.parquet"
+        writer = []  # opened with the first row: nothing is written before a run ends
         bar = None
         if progress:
             from tqdm import tqdm
@@ -494,7 +495,11 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
                        desc=study.name)
 
         def write(row):
-            writer.write_table(pa.Table.from_pylist([row], schema=schema))
+            if not writer:
+                (out / TABLE).mkdir(parents=True, exist_ok=True)
+                (out / DEFINITION).write_text(json.dumps(_definition(study), indent=2) + "\n")
+                writer.append(pq.ParquetWriter(str(part) + ".tmp", schema))
+            writer[0].write_table(pa.Table.from_pylist([row], schema=schema))
             ran.append(row["id"])
             if bar is not None:
                 bar.update(1)
@@ -504,10 +509,11 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
         try:
             _execute(study, todo, write, client, processes, retries, echo)
         finally:
-            writer.close()
             if bar is not None:
                 bar.close()
-            FilePath(str(part) + ".tmp").replace(part)
+            if writer:
+                writer[0].close()
+                FilePath(str(part) + ".tmp").replace(part)
     summary = summarize(study, out)
     summary["ran"] = len(ran)
     return summary

@@ -268,6 +268,19 @@ def test_cli_study_bad_file_and_run_on_a_scheduler(client, tmp_path):
     assert summary["convergence_rate"] == float(read_table(out)["converged"].mean())
 
 
+def test_simulate_many_on_a_client_equals_runs_here(client):
+    from pathfollow_drake import load_scenario, simulate, simulate_many
+
+    items = study_items(short_study(count=2, duration=0.1))
+    theirs = simulate_many([i.scenario for i in items], client=client)
+    for item, result in zip(items, theirs):
+        mine = simulate(item.scenario)
+        np.testing.assert_array_equal(result.tau, mine.tau)
+        np.testing.assert_array_equal(result.e_xi, mine.e_xi)
+    assert not np.array_equal(theirs[0].tau, theirs[1].tau)
+    assert load_scenario("paper").disturbance.amplitude == []  # the paper run is unchanged
+
+
 def test_named_study_loads():
     study = load_study("paper-robustness")
     assert study.count == 200 and study.scenario == "paper"
