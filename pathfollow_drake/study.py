@@ -459,8 +459,10 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
     finishes it, with no lost work.  Items run as Dask tasks on ``client`` (a
     ``distributed.Client`` or a scheduler address), or on a temporary ``LocalCluster`` of
     ``processes`` worker processes (default one per core; ``processes=1`` without a
-    client runs them here).  A task whose worker dies is retried by Dask (at most
-    ``retries`` times, and ``distributed.scheduler.allowed-failures`` worker deaths).
+    client runs them here).  A task whose worker dies is rescheduled by Dask on another
+    worker, at most ``distributed.scheduler.allowed-failures`` times (Dask's setting,
+    default 3), then it is a row with the error; ``retries`` reruns a task that raised
+    outside the run itself (e.g. while unpacking it on the worker).
 
     Rows (see :func:`run_item`) are written to ``out/study.parquet/part-*.parquet`` as
     runs finish, one row group each; on Ctrl-C (``KeyboardInterrupt``) the part is
