@@ -34,6 +34,7 @@ from .simulation import (
     simulate,
     simulate_many,
 )
+from .study import Study, Variation, load_study, run_study
 from .tuning import MeshcatTuning, add_tuning
 
 __all__ = [
@@ -74,4 +75,8 @@ __all__ = [
     "ContactConfig",
     "MultibodyRobot",
     "add_multibody_robot",
+    "Study",
+    "Variation",
+    "load_study",
+    "run_study",
 ]

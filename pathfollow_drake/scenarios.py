@@ -29,6 +29,7 @@ __all__ = [
     "ContactConfig",
     "ControllerConfig",
     "DesiredConfig",
+    "DisturbanceConfig",
     "GainsConfig",
     "NominalConfig",
     "PathConfig",
@@ -205,6 +206,17 @@ class ContactConfig:
 
 
 @dataclass
+class DisturbanceConfig:
+    """A bounded sinusoidal disturbance on the plant's generalized forces, one entry per
+    velocity (z order): ``amplitude[i] sin(2 pi frequency[i] t + phase[i])`` (N m or N),
+    added through the plant's ``disturbance`` input.  Empty ``amplitude``: none."""
+
+    amplitude: list[float] = field(default_factory=list)
+    frequency: list[float] = field(default_factory=list)
+    phase: list[float] = field(default_factory=list)
+
+
+@dataclass
 class Scenario:
     """A closed-loop run.  Defaults: the paper's simulation study (Sec. 7).
 
@@ -215,7 +227,8 @@ class Scenario:
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2);
       ``z0`` left out is zero (of the model's size).
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``,
-      ``contact`` (the contact plant of ``simulation.plant: multibody``): see their classes.
+      ``contact`` (the contact plant of ``simulation.plant: multibody``): see their classes;
+      ``disturbance``: see :class:`DisturbanceConfig`.
     - ``limits``: effort, velocity and position limits in the loop
       (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
       file has limits, with per-joint overrides; the package's robot file has none.
@@ -236,6 +249,7 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     contact: ContactConfig = field(default_factory=ContactConfig)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
 
 
 def list_scenarios() -> list[str]:

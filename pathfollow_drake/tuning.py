@@ -215,11 +215,14 @@ class MeshcatTuning(LeafSystem):
 
 
 def add_tuning(builder, meshcat, controller, plant=None, push_force=None,
-               push_duration: float = 0.2, rate: float = 20.0, tunables=TUNABLES):
+               push_duration: float = 0.2, rate: float = 20.0, tunables=TUNABLES,
+               disturbance_port=None):
     """Add a :class:`MeshcatTuning` named ``tuning`` for ``controller`` (a
     :class:`~pathfollow_drake.PathFollowingController` in ``builder``).
 
-    With a ``plant`` that has a ``disturbance`` input, the push button drives it;
+    With a ``plant`` that has a ``disturbance`` input, the push button drives it (or
+    drives ``disturbance_port``, e.g. an input of an ``Adder`` that also carries another
+    disturbance into the plant);
     ``push_force`` defaults to :data:`DEFAULT_PUSH` (generalized forces in ``z``
     coordinates; a robot with another ``n_z`` gets no push button unless given one).
     Returns the system; call its :meth:`~MeshcatTuning.attach` with the simulator's
@@ -227,19 +230,21 @@ def add_tuning(builder, meshcat, controller, plant=None, push_force=None,
     """
     systems = {"planner": controller.planner, "controller": controller.controller}
     context = controller.CreateDefaultContext()
-    pushable = plant is not None and plant.HasInputPort("disturbance")
+    if disturbance_port is None and plant is not None and plant.HasInputPort("disturbance"):
+        disturbance_port = plant.GetInputPort("disturbance")
+    pushable = disturbance_port is not None
     if pushable and push_force is None:
         # the default fits the package's robot; another robot needs its own push_force
-        pushable = plant.GetInputPort("disturbance").size() == len(DEFAULT_PUSH)
+        pushable = disturbance_port.size() == len(DEFAULT_PUSH)
         push_force = DEFAULT_PUSH
     tuning = builder.AddNamedSystem("tuning", MeshcatTuning(
         meshcat, systems, context, push_force=push_force if pushable else None,
         push_duration=push_duration, rate=rate, tunables=tunables))
     if pushable:
-        size = plant.GetInputPort("disturbance").size()
+        size = disturbance_port.size()
         if tuning.push_force.size != size:
             raise ValueError(f"push force must have {size} entries, got "
                              f"{tuning.push_force.size}")
-        builder.Connect(tuning.GetOutputPort("disturbance"), plant.GetInputPort("disturbance"))
+        builder.Connect(tuning.GetOutputPort("disturbance"), disturbance_port)
     return tuning
 
