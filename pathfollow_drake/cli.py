@@ -11,6 +11,7 @@ import logging
 import shutil
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 __all__ = ["main"]
@@ -65,8 +66,22 @@ def _progress(total):
     return report
 
 
+def _format_warning(message, category, filename, lineno, line=None):
+    """A robot file's repaired defect as one line (the file and the problem); other
+    warnings as Python shows them."""
+    from .robot import ModelFileWarning
+
+    if issubclass(category, ModelFileWarning):
+        return f"{category.__name__}: {message}\n"
+    return _PYTHON_FORMAT(message, category, filename, lineno, line)
+
+
+_PYTHON_FORMAT = warnings.formatwarning
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
+    warnings.formatwarning = _format_warning
     if args.command == "run":
         return _run(args)
     if args.command == "study":

@@ -190,3 +190,17 @@ def test_realtime_run_is_paced_and_writes_the_outputs(tmp_path):
     # untouched sliders: the same logs as the unpaced run without controls
     free_log, log = np.load(tmp_path / "f" / "log.npz"), np.load(tmp_path / "o" / "log.npz")
     np.testing.assert_allclose(log["e_xi"], free_log["e_xi"], rtol=0, atol=1e-9)
+
+
+def test_a_repaired_robot_file_warns_in_one_line(tmp_path):
+    """A vendor-style file with a defect Drake repairs (a finger's inertia fails the
+    triangle inequality) runs, and the command line shows the warning as one line naming
+    the file and the problem."""
+    yaml_file = Path(__file__).parent / "data" / "vendor_mobile_manipulator.yaml"
+    proc = cli("run", "--scenario", str(yaml_file), "--duration", "0.02", "--out",
+               str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stderr.splitlines() if "warning" in line.lower()]
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("ModelFileWarning: ")
+    assert "vendor_mobile_manipulator.urdf" in lines[0] and "triangle inequality" in lines[0]
