@@ -33,6 +33,7 @@ from pydrake.multibody.tree import RpyFloatingJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import MatrixGain
 
+from .laws import as_gain_matrix
 from .robot import MobileManipulatorModel
 
 __all__ = [
@@ -107,8 +108,7 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
     raises a one-line ``ValueError`` naming the gain, the step, and a gain and a step
     that would work.
     """
-    Kd = np.asarray(Kd, dtype=float)
-    kd = float(np.max(np.diag(Kd)[:2] if Kd.ndim == 2 else Kd[:2]))
+    kd = float(np.max(np.diag(as_gain_matrix(Kd, model.nz, "Kd"))[:2]))  # the wheels' gains
     inertia = wheel_spin_inertia(model)
     sampled = sample_period is not None and sample_period > 0
     h = max(time_step, sample_period) if sampled else time_step
