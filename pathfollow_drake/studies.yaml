@@ -8,17 +8,20 @@ paper-robustness:
   count: 200
   seed: 0
   variations:
-    # the nominal mass of every body with mass, scaled independently (the rotational
-    # inertia follows the mass)
+    # the nominal mass and the nominal rotational inertia of every body with mass, each
+    # scaled independently of the others
     - {name: platform_mass, parameter: mass_scale, body: platform, range: [0.5, 1.5]}
+    - {name: platform_inertia, parameter: inertia_scale, body: platform, range: [0.5, 1.5]}
     - {name: wheel_right_mass, parameter: mass_scale, body: wheel_right, range: [0.5, 1.5]}
+    - {name: wheel_right_inertia, parameter: inertia_scale, body: wheel_right,
+       range: [0.5, 1.5]}
     - {name: wheel_left_mass, parameter: mass_scale, body: wheel_left, range: [0.5, 1.5]}
+    - {name: wheel_left_inertia, parameter: inertia_scale, body: wheel_left,
+       range: [0.5, 1.5]}
     - {name: link2_mass, parameter: mass_scale, body: link2, range: [0.5, 1.5]}
+    - {name: link2_inertia, parameter: inertia_scale, body: link2, range: [0.5, 1.5]}
     - {name: link3_mass, parameter: mass_scale, body: link3, range: [0.5, 1.5]}
-    # the platform's yaw inertia, on top of its mass scaling (above 1.03 it would break
-    # the triangle inequality of the platform's inertia)
-    - {name: platform_yaw_inertia, parameter: inertia_scale, body: platform,
-       range: [0.5, 1.0]}
+    - {name: link3_inertia, parameter: inertia_scale, body: link3, range: [0.5, 1.5]}
     # gravity in the controller's model or not, at random
     - {name: gravity_dropped, parameter: drop_gravity, values: [0, 1]}
     # a bounded sinusoidal disturbance on every joint (N m, N), 0.2-2 Hz

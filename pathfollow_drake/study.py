@@ -77,10 +77,10 @@ class Variation:
 
       - ``mass_scale``, ``inertia_scale``, ``com_scale`` of ``body`` in the controller's
         model, relative to the model file's values: the mass (the rotational inertia
-        follows it, as ``BodyOverride.mass`` does), the moment about the body's z axis
-        through its centre of mass on top of the mass scaling (``yaw_inertia``; the
-        other moments follow the mass, so the triangle inequality bounds it), the
-        centre of mass in the body frame;
+        follows it, as ``BodyOverride.mass`` does, unless ``inertia_scale`` is varied
+        too), the whole rotational inertia about the centre of mass
+        (``BodyOverride.inertia_scale``: independent of the mass), the centre of mass in
+        the body frame;
       - ``drop_gravity``, ``drop_coriolis`` (a value >= 0.5 drops the term from the
         controller's model), ``drop_inertia_entry`` (a value k >= 0 drops the diagonal
         entry ``Q*_kk``; -1 drops none);
@@ -354,13 +354,11 @@ def _apply(base: Scenario, model: MobileManipulatorModel, variations, combo) -> 
         mass = model.body_mass(body)
         M = model.body_spatial_inertia(body)
         com = np.asarray(M.get_com())
-        o = overrides.setdefault(body, BodyOverride(body=body))
-        m_scale = s.get("mass_scale", 1.0)
+        o = overrides[body] = BodyOverride(body=body)  # replaces the base estimate
         if "mass_scale" in s:
-            o.mass = m_scale * mass
+            o.mass = s["mass_scale"] * mass
         if "inertia_scale" in s:
-            I_zz = M.Shift(com).CalcRotationalInertia().get_moments()[2]
-            o.yaw_inertia = float(s["inertia_scale"] * m_scale * I_zz)
+            o.inertia_scale = float(s["inertia_scale"])
         if "com_scale" in s:
             o.com = (s["com_scale"] * com).tolist()
     nominal.overrides = list(overrides.values())

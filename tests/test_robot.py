@@ -149,6 +149,24 @@ def test_yaw_inertia_override(paper_lagrangian):
         assert rel(nominal.Q_star(q), Q) < 1e-9
 
 
+def test_inertia_scale_override(paper_lagrangian):
+    """inertia_scale scales the file's central inertia, whatever the mass: the platform's
+    yaw inertia 0.8 Iz enters Q* as the derivation says; link3 at 33.3 kg keeps the file's
+    m3 l3^2 / 12 when its inertia scale is 1."""
+    nominal = MobileManipulatorModel(overrides=[BodyOverride("platform", inertia_scale=0.8)])
+    for q, z in random_states(3, 3, seed=16):
+        Q, _, _ = reduced(paper_lagrangian, q, z, ROBOT["R"], ROBOT["L"],
+                          (0.8 * ROBOT["Iz"], ROBOT["m3"]))
+        assert rel(nominal.Q_star(q), Q) < 1e-9
+    heavy = MobileManipulatorModel(overrides=[BodyOverride("link3", mass=33.3, inertia_scale=1.0)])
+    M = heavy.body_spatial_inertia("link3")
+    I_cm = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+    assert M.get_mass() == pytest.approx(33.3)
+    assert I_cm[2, 2] == pytest.approx(ROBOT["m3"] * ROBOT["l3"] ** 2 / 12, rel=1e-12)
+    with pytest.raises(ValueError, match="inertia_scale must be positive"):
+        MobileManipulatorModel(overrides=[BodyOverride("link3", inertia_scale=0.0)])
+
+
 def test_com_override_moves_centre_of_mass():
     nominal = MobileManipulatorModel(overrides=[BodyOverride("link2", com=[0.1, 0.0, 0.0])])
     M = nominal.body_spatial_inertia("link2")

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from pathfollow_drake.robot import default_model_file
+from pathfollow_drake.robot import MobileManipulatorModel, default_model_file
 from pathfollow_drake.simulation import _build
 from pathfollow_drake.study import (
     DEFINITION,
@@ -34,8 +34,8 @@ DURATION = 1.0  # s of simulated time per run
 def short_study(count=8, **changes):
     variations = [
         Variation(name="link3_mass", parameter="mass_scale", body="link3", range=[0.5, 1.5]),
-        Variation(name="platform_yaw", parameter="inertia_scale", body="platform",
-                  range=[0.5, 1.0]),
+        Variation(name="platform_inertia", parameter="inertia_scale", body="platform",
+                  range=[0.5, 1.5]),
         Variation(name="gravity_dropped", parameter="drop_gravity", values=[0, 1]),
         Variation(name="amplitude", parameter="disturbance_amplitude", index=2,
                   range=[0.0, 20.0]),
@@ -79,9 +79,13 @@ def test_items_apply_the_variations_to_the_model_files_values():
         v = item.values
         over = {o.body: o for o in item.scenario.nominal.overrides}
         assert over["link3"].mass == pytest.approx(v["link3_mass"] * m3, rel=1e-12)
-        # platform: the paper's mass (no mass scale) and the yaw moment scaled
+        # platform: the paper's mass (no mass scale), its whole inertia scaled
         assert over["platform"].mass is None
-        assert over["platform"].yaw_inertia == pytest.approx(v["platform_yaw"] * izz, rel=1e-12)
+        nominal = MobileManipulatorModel(overrides=item.scenario.nominal.overrides)
+        M = nominal.body_spatial_inertia("platform")
+        I_cm = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+        assert M.get_mass() == pytest.approx(mp, rel=1e-12)
+        assert I_cm[2, 2] == pytest.approx(v["platform_inertia"] * izz, rel=1e-12)
         assert item.scenario.nominal.drop_gravity == (v["gravity_dropped"] == 1.0)
         assert item.scenario.nominal.drop_inertia_entries == [[3, 3], [4, 4]]
         assert item.scenario.disturbance.amplitude == [0, 0, v["amplitude"], 0, 0]

@@ -58,6 +58,9 @@ class BodyOverride:
         body: name of the body in the model file.
         mass: new mass in kg; the unit inertia and centre of mass are kept, so the
             rotational inertia scales in proportion (as ``RigidBody.SetMass`` does).
+        inertia_scale: the rotational inertia about the centre of mass is the model
+            file's times this positive factor, whatever ``mass`` says (a scaled inertia
+            stays physical).
         yaw_inertia: new moment of inertia about the body's z axis through its centre
             of mass, kg m^2 (the other central moments are kept).
         com: new centre of mass in the body frame, m (central inertia kept).
@@ -65,6 +68,7 @@ class BodyOverride:
 
     body: str = ""
     mass: float | None = None
+    inertia_scale: float | None = None
     yaw_inertia: float | None = None
     com: list[float] | None = None
 
@@ -287,6 +291,7 @@ class MobileManipulatorModel:
             mass = M_BBo_B.get_mass()
             p_BoBcm = M_BBo_B.get_com()
             I_Bcm = M_BBo_B.Shift(p_BoBcm).CalcRotationalInertia().CopyToFullMatrix3()
+            I_file = I_Bcm
             if item.mass is not None:
                 if not (np.isfinite(item.mass) and item.mass > 0):
                     raise ValueError(f"override of '{item.body}': mass must be positive")
@@ -294,6 +299,10 @@ class MobileManipulatorModel:
                     raise ValueError(f"override of '{item.body}': body is massless")
                 I_Bcm = I_Bcm * (item.mass / mass)
                 mass = float(item.mass)
+            if item.inertia_scale is not None:
+                if not (np.isfinite(item.inertia_scale) and item.inertia_scale > 0):
+                    raise ValueError(f"override of '{item.body}': inertia_scale must be positive")
+                I_Bcm = I_file * float(item.inertia_scale)
             if item.yaw_inertia is not None:
                 if not (np.isfinite(item.yaw_inertia) and item.yaw_inertia >= 0):
                     raise ValueError(f"override of '{item.body}': yaw_inertia must be >= 0")
