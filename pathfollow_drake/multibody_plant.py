@@ -30,7 +30,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import RpyFloatingJoint
-from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import MatrixGain
 
 from .robot import MobileManipulatorModel
@@ -53,6 +53,24 @@ DISCRETE_SOLVERS = ("sap", "similar", "lagged", "tamsi")
 #: loop ``w+ = (1 - a) w`` is stable for ``a < 2``, with the law sampled at that step and
 #: acting one step late ``w+ = w - a w-`` is stable for ``a < 1``.
 WHEEL_LOOP_BOUND = {"continuous": 2.0, "sampled": 1.0}
+_E_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _cross(a, b) -> np.ndarray:
+    """``np.cross`` of two 3-vectors, the same products and differences without its
+    axis handling (which costs more than the arithmetic)."""
+    a0, a1, a2 = a
+    b0, b1, b2 = b
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+class _Kinematics:
+    """A cache value of :class:`FloatingBaseAdapter`: a plant context at the input state
+    and the outputs computed from it."""
+
+    def __init__(self, context):
+        self.context = context
+        self.state = self.ee_position = self.ee_velocity = None
 
 
 def _one_line(err) -> str:
@@ -167,15 +185,15 @@ class FloatingBaseAdapter(LeafSystem):
         self._plant = plant
         self._model = model
         cfg = model.config
-        self._ctx = plant.CreateDefaultContext()
-        self._x_last = None
         self.base = plant.GetBodyByName(cfg.base_body)
         self.base_joint = plant.GetJointByName(f"{cfg.base_body}_floating")
-        self._yaw_idx = self.base_joint.position_start() + 2  # (roll, pitch, yaw, x, y, z)
+        yaw = self.base_joint.position_start() + 2  # (roll, pitch, yaw, x, y, z)
         joints = [plant.GetJointByName(n) for n in [*cfg.wheel_joints, *cfg.arm_joints]]
         self._wheels = [(j.child_body(), j.revolute_axis()) for j in joints[:2]]
-        self._q_idx = np.array([j.position_start() for j in joints])
-        self._v_idx = np.array([plant.num_positions() + j.velocity_start() for j in joints])
+        #: where (q, z) is in the plant's state (x, y of P replaced from the base pose)
+        self._state_idx = np.array([yaw, yaw, yaw, *[j.position_start() for j in joints],
+                                    *[plant.num_positions() + j.velocity_start()
+                                      for j in joints]])
         self._v_joint = np.array([j.velocity_start() for j in joints])
         actuator_of = {}
         for index in plant.GetJointActuatorIndices():
@@ -197,63 +215,65 @@ class FloatingBaseAdapter(LeafSystem):
         self._contact = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
-        state_ticket = {self._mb_state.ticket()}
+        self._kin = self.DeclareCacheEntry(
+            "kinematics", ValueProducer(allocate=self._allocate_kinematics,
+                                        calc=self._calc_kinematics),
+            {self._mb_state.ticket()})
+        state_ticket = {self._kin.ticket()}
         self._state_out = self.DeclareVectorOutputPort(
             "state", nq + nz, self._calc_state, prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("ee_position", 3, self._calc_ee_position,
-                                     prerequisites_of_calc={self._mb_state.ticket()})
+                                     prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("ee_velocity", 3, self._calc_ee_velocity,
-                                     prerequisites_of_calc={self._mb_state.ticket()})
+                                     prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("positions", model.plant.num_positions(),
                                      self._calc_positions, prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort(
             "slip", 4, self._calc_slip,
-            prerequisites_of_calc={self._mb_state.ticket(), self._contact.ticket()})
+            prerequisites_of_calc={self._kin.ticket(), self._contact.ticket()})
         self.DeclareVectorOutputPort("normal_forces", 2, self._calc_normal_forces,
                                      prerequisites_of_calc={self._contact.ticket()})
         self.DeclareVectorOutputPort("tipping", 3, self._calc_tipping,
-                                     prerequisites_of_calc={self._mb_state.ticket()})
+                                     prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("generalized_force", plant.num_velocities(),
                                      self._calc_generalized_force,
                                      prerequisites_of_calc={self._disturbance.ticket()})
 
     # ---------------------------------------------------------------- kinematics
-    def _kinematics(self, context):
-        """The private plant context at the input state, and the state, ee position and
-        ee velocity outputs computed from it (all only when the input changed)."""
+    def _allocate_kinematics(self):
+        # each context of the adapter gets its own plant context to evaluate poses in
+        return AbstractValue.Make(_Kinematics(self._plant.CreateDefaultContext()))
+
+    def _calc_kinematics(self, context, value):
+        """The private plant context set to the input state, with the outputs read at
+        every step: ``(q, z)``, ee position and ee velocity."""
+        kin = value.get_mutable_value()
         x = self._mb_state.Eval(context)
-        if self._x_last is None or not np.array_equal(x, self._x_last):
-            ctx, plant = self._ctx, self._plant
-            plant.SetPositionsAndVelocities(ctx, x)
-            self._x_last = x.copy()
-            X_WB = plant.EvalBodyPoseInWorld(ctx, self.base)
-            p_WA = X_WB.multiply(np.array([0.0, 0.0, self._R]))  # axle midpoint, P below it
-            self._outputs = (
-                np.concatenate([[p_WA[0], p_WA[1], x[self._yaw_idx]], x[self._q_idx],
-                                x[self._v_idx]]),
-                self._ee.CalcPoseInWorld(ctx).translation(),
-                self._ee.CalcSpatialVelocityInWorld(ctx).translational())
-        return self._ctx, x
+        ctx, plant = kin.context, self._plant
+        plant.SetPositionsAndVelocities(ctx, x)
+        # axle midpoint A = X_WB p_BA, p_BA = (0, 0, R): P is on the floor below it
+        X_WB = plant.EvalBodyPoseInWorld(ctx, self.base).GetAsMatrix34()
+        state = x[self._state_idx]
+        state[:2] = X_WB[:2, 2] * self._R + X_WB[:2, 3]
+        kin.state = state
+        kin.ee_position = self._ee.CalcPoseInWorld(ctx).translation()
+        kin.ee_velocity = self._ee.CalcSpatialVelocityInWorld(ctx).translational()
 
     def _calc_state(self, context, output):
-        self._kinematics(context)
-        output.SetFromVector(self._outputs[0])
+        output.SetFromVector(self._kin.Eval(context).state)
 
     def _calc_positions(self, context, output):
-        q = self._state_out.Eval(context)[: self._model.nq]
+        q = self._kin.Eval(context).state[: self._model.nq]
         output.SetFromVector(self._model.plant_positions(q))
 
     def _calc_ee_position(self, context, output):
-        self._kinematics(context)
-        output.SetFromVector(self._outputs[1])
+        output.SetFromVector(self._kin.Eval(context).ee_position)
 
     def _calc_ee_velocity(self, context, output):
-        self._kinematics(context)
-        output.SetFromVector(self._outputs[2])
+        output.SetFromVector(self._kin.Eval(context).ee_velocity)
 
-    def _calc_slip(self, context, output):
-        ctx, _ = self._kinematics(context)
-        e_z = np.array([0.0, 0.0, 1.0])
+    def _wheel_contact_points(self, context) -> dict:
+        """Drake's contact points on each wheel, by body index."""
         points = {index: [] for index in self._wheel_bodies}
         results = self._contact.Eval(context)
         for i in range(results.num_point_pair_contacts()):
@@ -261,20 +281,27 @@ class FloatingBaseAdapter(LeafSystem):
             for index in (info.bodyA_index(), info.bodyB_index()):
                 if index in points:
                     points[index].append(info.contact_point())
+        return points
+
+    def _calc_slip(self, context, output):
+        ctx = self._kin.Eval(context).context
+        points = self._wheel_contact_points(context)
         slip = []
         for (body, axis), index in zip(self._wheels, self._wheel_bodies):
             X_WW = self._plant.EvalBodyPoseInWorld(ctx, body)
             V_WW = self._plant.EvalBodySpatialVelocityInWorld(ctx, body)
-            a = X_WW.rotation().multiply(axis)
-            if points[index]:  # where Drake's point contact acts (a tyre edge, often)
+            a = X_WW.rotation().matrix() @ axis
+            if len(points[index]) == 1:  # where Drake's point contact acts (a tyre edge)
+                p_WoC = points[index][0] - X_WW.translation()
+            elif points[index]:
                 p_WoC = np.mean(points[index], axis=0) - X_WW.translation()
             else:  # off the floor: the point at the bottom of the tyre
-                down = -(e_z - (e_z @ a) * a)
+                down = -(_E_Z - (_E_Z @ a) * a)
                 p_WoC = self._R * down / np.linalg.norm(down)
-            v_C = V_WW.translational() + np.cross(V_WW.rotational(), p_WoC)
-            forward = np.cross(a, e_z)
+            v_C = V_WW.translational() + _cross(V_WW.rotational(), p_WoC)
+            forward = _cross(a, _E_Z)
             forward /= np.linalg.norm(forward)
-            slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
+            slip += [v_C @ forward, v_C @ _cross(_E_Z, forward)]
         output.SetFromVector(slip)
 
     def _calc_normal_forces(self, context, output):
@@ -291,7 +318,7 @@ class FloatingBaseAdapter(LeafSystem):
         output.SetFromVector(forces)
 
     def _calc_tipping(self, context, output):
-        ctx, _ = self._kinematics(context)
+        ctx = self._kin.Eval(context).context
         R = self._plant.EvalBodyPoseInWorld(ctx, self.base).rotation().matrix()
         lift = max(self._plant.EvalBodyPoseInWorld(ctx, body).translation()[2] - self._R
                    for body, _ in self._wheels)
@@ -501,22 +528,26 @@ class TippingMonitor:
     time (a robot takes tens of milliseconds to tip; checking every step costs more)."""
 
     def __init__(self, robot: MultibodyRobot, context, period: float = 5e-3):
-        self._robot, self._context, self._period = robot, context, period
+        self._contact, self._context, self._period = robot.contact, context, period
+        self._tipping = robot.GetOutputPort("tipping")
         self._next = -np.inf
 
     def __call__(self, t: float) -> str | None:
         if t < self._next:
             return None
         self._next = t + self._period
-        return tipping_message(self._robot, self._context, t)
+        return _tipping_why(self._contact, self._tipping.Eval(self._context), t)
 
 
 def tipping_message(robot: MultibodyRobot, context, t: float) -> str | None:
     """Why the run must stop (the base tilted, a wheel left the ground, the state blew
     up), or None; ``context`` is the robot's."""
-    roll, pitch, lift = robot.GetOutputPort("tipping").Eval(context)
-    contact = robot.contact
-    if not np.all(np.isfinite([roll, pitch, lift])):
+    return _tipping_why(robot.contact, robot.GetOutputPort("tipping").Eval(context), t)
+
+
+def _tipping_why(contact, tipping, t: float) -> str | None:
+    roll, pitch, lift = tipping
+    if not (math.isfinite(roll) and math.isfinite(pitch) and math.isfinite(lift)):
         return f"the contact plant's state is not finite at t = {t:.3f} s"
     tilt = max(abs(roll), abs(pitch))
     if tilt > contact.max_tilt:
