@@ -126,7 +126,10 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
     that would work.
     """
     Kd = np.asarray(Kd, dtype=float)
-    kd = float(np.max(np.diag(Kd)[:2] if Kd.ndim == 2 else Kd[:2]))
+    if Kd.ndim == 0:  # one number: Kd I, as the controller takes it
+        kd = float(Kd)
+    else:
+        kd = float(np.max(np.diag(Kd)[:2] if Kd.ndim == 2 else Kd[:2]))
     inertia = wheel_spin_inertia(model)
     sampled = sample_period is not None and sample_period > 0
     h = max(time_step, sample_period) if sampled else time_step
