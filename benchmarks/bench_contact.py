@@ -2,11 +2,13 @@
 
 `paper-contact` (the robot file as a Drake MultibodyPlant with wheel-ground contact) and
 `paper-contact-reduced` (the same scenario on Eq. 7) run alternately `--repeat` times
-each; the fastest run of each is kept (noise on a shared machine only adds time).
-Printed: wall time, process CPU time, real-time factor and final |e_xi| of each, the
-speed ratio (contact / reduced, which must be at least 0.5; by wall time and, less
-disturbed by other processes on a shared machine, by CPU time) and the ratio of the
-final |e_xi| (which must be at most 2).  Written as JSON.
+each, so that both see the same machine.  Each run is timed around the whole
+``simulate`` call (diagram built, simulated, logs collected) by wall time and by process
+CPU time; the fastest run of each scenario is kept for each clock separately (noise on a
+shared machine only adds time).  Printed: both times, real-time factor and final
+|e_xi| of each, the speed ratio contact / reduced by CPU time (less disturbed by other
+processes on a shared machine) and by wall time, which must be at least 0.5, and the
+ratio of the final |e_xi|, which must be at most 2.  Written as JSON.
 
     .venv/bin/python benchmarks/bench_contact.py [--duration 20] [--repeat 3] [--json FILE]
 """
@@ -24,6 +26,12 @@ from pathfollow_drake import simulate
 CONTACT, REDUCED = "paper-contact", "paper-contact-reduced"
 
 
+def _timed(name, duration):
+    wall, cpu = time.perf_counter(), time.process_time()
+    summary = simulate(name, duration=duration).summary
+    return summary, time.perf_counter() - wall, time.process_time() - cpu
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=20.0)
@@ -33,38 +41,38 @@ def main():
     runs = {CONTACT: [], REDUCED: []}
     for _ in range(max(args.repeat, 1)):
         for name in runs:  # alternate, so both see the same machine
-            cpu = time.process_time()
-            summary = simulate(name, duration=args.duration).summary
-            summary["cpu_time_s"] = time.process_time() - cpu
-            runs[name].append(summary)
-    best = {name: min(summaries, key=lambda s: s["wall_time_s"])
-            for name, summaries in runs.items()}
+            runs[name].append(_timed(name, args.duration))
     results = {
         "machine": {"python": platform.python_version(),
                     "cpu": platform.processor() or platform.machine(),
-                    "cores": len(os.sched_getaffinity(0))},
+                    "cores": len(os.sched_getaffinity(0)),
+                    "load_average_1min": os.getloadavg()[0]},
         "duration_s": args.duration,
+        "repeat": max(args.repeat, 1),
     }
-    for name, s in best.items():
+    for name, timed in runs.items():
+        summary = timed[0][0]  # deterministic: every run ends at the same e_xi
         results[name] = {
-            "wall_time_s": s["wall_time_s"],
-            "wall_time_all_runs_s": [r["wall_time_s"] for r in runs[name]],
-            "cpu_time_s": min(r["cpu_time_s"] for r in runs[name]),
-            "realtime_factor": s["realtime_factor"],
-            "final_e_xi": s["final_e_xi"],
-            "final_e_xi_norm": float(np.linalg.norm(s["final_e_xi"])),
+            "wall_time_s": min(wall for _, wall, _ in timed),
+            "cpu_time_s": min(cpu for _, _, cpu in timed),
+            "wall_time_all_runs_s": [wall for _, wall, _ in timed],
+            "cpu_time_all_runs_s": [cpu for _, _, cpu in timed],
+            "realtime_factor_best": max(s["realtime_factor"] for s, _, _ in timed),
+            "final_e_xi": summary["final_e_xi"],
+            "final_e_xi_norm": float(np.linalg.norm(summary["final_e_xi"])),
         }
-        print(f"{name:<24} wall {s['wall_time_s']:7.2f} s  cpu {results[name]['cpu_time_s']:7.2f}"
-              f" s  {s['realtime_factor']:5.2f}x real time  final |e_xi| "
-              f"{results[name]['final_e_xi_norm']:.3e} m")
-    speed = best[REDUCED]["wall_time_s"] / best[CONTACT]["wall_time_s"]
+        r = results[name]
+        print(f"{name:<24} wall {r['wall_time_s']:7.2f} s  cpu {r['cpu_time_s']:7.2f} s  "
+              f"{r['realtime_factor_best']:5.2f}x real time  final |e_xi| "
+              f"{r['final_e_xi_norm']:.3e} m")
     cpu_speed = results[REDUCED]["cpu_time_s"] / results[CONTACT]["cpu_time_s"]
-    results["cpu_speed_ratio_contact_over_reduced"] = cpu_speed
+    speed = results[REDUCED]["wall_time_s"] / results[CONTACT]["wall_time_s"]
     error = results[CONTACT]["final_e_xi_norm"] / results[REDUCED]["final_e_xi_norm"]
+    results["cpu_speed_ratio_contact_over_reduced"] = cpu_speed
     results["speed_ratio_contact_over_reduced"] = speed
     results["final_e_xi_ratio_contact_over_reduced"] = error
-    print(f"speed of the contact plant / reduced twin: {speed:.2f} by wall time, "
-          f"{cpu_speed:.2f} by CPU time (must be >= 0.5); final |e_xi| ratio {error:.2f} "
+    print(f"speed of the contact plant / reduced twin: {cpu_speed:.2f} by CPU time, "
+          f"{speed:.2f} by wall time (must be >= 0.5); final |e_xi| ratio {error:.2f} "
           "(must be <= 2)")
     with open(args.json, "w") as f:
         json.dump(results, f, indent=2)

@@ -211,7 +211,7 @@ class FloatingBaseAdapter(LeafSystem):
             self.actuation_matrix[actuator_of[j.index()], k] = 1.0
         self._ee = plant.GetFrameByName(cfg.end_effector_frame)
         self._R = model.wheel_radius
-        self._wheel_bodies = [b.index() for b, _ in self._wheels]
+        self._wheel_slot = {b.index(): k for k, (b, _) in enumerate(self._wheels)}
         nx = plant.num_positions() + plant.num_velocities()
         nq, nz = model.nq, model.nz
         self._mb_state = self.DeclareVectorInputPort("multibody_state", nx)
@@ -231,11 +231,15 @@ class FloatingBaseAdapter(LeafSystem):
                                      prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("positions", model.plant.num_positions(),
                                      self._calc_positions, prerequisites_of_calc=state_ticket)
+        self._wheel_contacts = self.DeclareCacheEntry(
+            "wheel_contacts", ValueProducer(allocate=AbstractValue.Make(object()).Clone,
+                                            calc=self._calc_wheel_contacts),
+            {self._contact.ticket()})
         self.DeclareVectorOutputPort(
             "slip", 4, self._calc_slip,
-            prerequisites_of_calc={self._kin.ticket(), self._contact.ticket()})
+            prerequisites_of_calc={self._kin.ticket(), self._wheel_contacts.ticket()})
         self.DeclareVectorOutputPort("normal_forces", 2, self._calc_normal_forces,
-                                     prerequisites_of_calc={self._contact.ticket()})
+                                     prerequisites_of_calc={self._wheel_contacts.ticket()})
         self.DeclareVectorOutputPort("tipping", 3, self._calc_tipping,
                                      prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("generalized_force", plant.num_velocities(),
@@ -275,29 +279,36 @@ class FloatingBaseAdapter(LeafSystem):
     def _calc_ee_velocity(self, context, output):
         output.SetFromVector(self._kin.Eval(context).ee_velocity)
 
-    def _wheel_contact_points(self, context) -> dict:
-        """Drake's contact points on each wheel, by body index."""
-        points = {index: [] for index in self._wheel_bodies}
+    def _calc_wheel_contacts(self, context, value):
+        """Drake's contact points on each wheel and the vertical contact force on it
+        (right, then left), from one pass over the contact results."""
+        slot = self._wheel_slot
+        points, forces = ([], []), np.zeros(2)
         results = self._contact.Eval(context)
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            for index in (info.bodyA_index(), info.bodyB_index()):
-                if index in points:
-                    points[index].append(info.contact_point())
-        return points
+            k_A, k_B = slot.get(info.bodyA_index()), slot.get(info.bodyB_index())
+            if k_A is None and k_B is None:
+                continue
+            f_z = info.contact_force()[2]  # on body B, in the world frame
+            for k, sign in ((k_A, -1.0), (k_B, 1.0)):
+                if k is not None:
+                    points[k].append(info.contact_point())
+                    forces[k] += sign * f_z
+        value.set_value((points, forces))
 
     def _calc_slip(self, context, output):
         ctx = self._kin.Eval(context).context
-        points = self._wheel_contact_points(context)
+        points = self._wheel_contacts.Eval(context)[0]
         slip = []
-        for (body, axis), index in zip(self._wheels, self._wheel_bodies):
+        for (body, axis), on_wheel in zip(self._wheels, points):
             X_WW = self._plant.EvalBodyPoseInWorld(ctx, body)
             V_WW = self._plant.EvalBodySpatialVelocityInWorld(ctx, body)
             a = X_WW.rotation().matrix() @ axis
-            if len(points[index]) == 1:  # where Drake's point contact acts (a tyre edge)
-                p_WoC = points[index][0] - X_WW.translation()
-            elif points[index]:
-                p_WoC = np.mean(points[index], axis=0) - X_WW.translation()
+            if len(on_wheel) == 1:  # where Drake's point contact acts (a tyre edge)
+                p_WoC = on_wheel[0] - X_WW.translation()
+            elif on_wheel:
+                p_WoC = np.mean(on_wheel, axis=0) - X_WW.translation()
             else:  # off the floor: the point at the bottom of the tyre
                 down = -(_E_Z - (_E_Z @ a) * a)
                 p_WoC = self._R * down / np.linalg.norm(down)
@@ -308,17 +319,7 @@ class FloatingBaseAdapter(LeafSystem):
         output.SetFromVector(slip)
 
     def _calc_normal_forces(self, context, output):
-        results = self._contact.Eval(context)
-        forces = np.zeros(2)
-        for i in range(results.num_point_pair_contacts()):
-            info = results.point_pair_contact_info(i)
-            f_z = info.contact_force()[2]  # on body B, in the world frame
-            for k, index in enumerate(self._wheel_bodies):
-                if info.bodyB_index() == index:
-                    forces[k] += f_z
-                elif info.bodyA_index() == index:
-                    forces[k] -= f_z
-        output.SetFromVector(forces)
+        output.SetFromVector(self._wheel_contacts.Eval(context)[1])
 
     def _calc_tipping(self, context, output):
         ctx = self._kin.Eval(context).context
