@@ -203,6 +203,30 @@ def test_heading_is_unwrapped():
                                2 * math.pi + 0.3, atol=1e-9)
 
 
+def test_each_context_has_its_own_kinematics():
+    """Two contexts of one contact plant, one standing level, one rolled by 0.1 rad and
+    turned: evaluated in turn, each reports its own state, end-effector position (the
+    reduced model's forward kinematics of its q, for the level one) and tipping."""
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, MODEL, ContactConfig())
+    diagram = builder.Build()
+    q_level = np.array([0.5, 0.2, 0.3, 0.1, -0.2, math.pi / 4, 0.5, -math.pi / 2])
+    q_rolled = np.array([-1.0, 2.0, 2.5, 0.0, 0.3, 0.0, 0.2, -1.0])
+    level, rolled = (robot.GetMyMutableContextFromRoot(diagram.CreateDefaultContext())
+                     for _ in range(2))
+    robot.set_state(level, q_level)
+    robot.set_state(rolled, q_rolled)
+    robot.adapter.base_joint.set_angles(
+        robot.GetMutableSubsystemContext(robot.plant, rolled), [0.1, 0.0, q_rolled[2]])
+    state, ee, tipping = (robot.GetOutputPort(n) for n in ("state", "ee_position", "tipping"))
+    for _ in range(2):  # interleaved, so that a shared pose evaluation would mix them
+        np.testing.assert_allclose(state.Eval(level)[:MODEL.nq], q_level, atol=1e-12)
+        np.testing.assert_allclose(state.Eval(rolled)[2:MODEL.nq], q_rolled[2:], atol=1e-12)
+        np.testing.assert_allclose(tipping.Eval(rolled)[:2], [0.1, 0.0], atol=1e-12)
+        np.testing.assert_allclose(ee.Eval(level), MODEL.ee_position(q_level), atol=1e-12)
+        np.testing.assert_allclose(tipping.Eval(level), [0.0, 0.0, 0.0], atol=1e-12)
+
+
 def test_disturbance_is_a_generalized_force_on_the_joints():
     """The disturbance port adds forces in the package's z coordinates: the static
     gravity force on q2 (from the reduced model) given as a disturbance instead of a
