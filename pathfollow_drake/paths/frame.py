@@ -161,6 +161,13 @@ class Path:
                                float(dk1[0]), float(dk2[0]))
         return BishopFrame(r, T, N1, N2, k1, k2, dk1, dk2)
 
+    def frame_vector(self, s: float) -> np.ndarray:
+        """The frame at one ``s`` as one vector: r (3), T (3), N1 (3), N2 (3), k1, k2,
+        dk1/ds, dk2/ds (the layout of :class:`~pathfollow_drake.BishopPathSource`'s
+        ``frame`` port)."""
+        f = self.frame(float(s))
+        return np.concatenate([f.r, f.T, f.N1, f.N2, [f.k1, f.k2, f.dk1, f.dk2]])
+
     def _Tpp(self, s) -> np.ndarray:
         """d2T/ds2 at s in [0, length] (shape (n, 3))."""
         return np.zeros((len(s), 3))

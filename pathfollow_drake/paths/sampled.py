@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicSpline
 
-from .frame import Path, _default_normal, _rows, _scalar
+from .. import kernels
+from .frame import BishopFrame, Path, _default_normal, _rows, _scalar
 
 __all__ = ["ParametricCurve", "SplinePath"]
 
@@ -49,6 +50,15 @@ def _quintic_hermite(x, y, dy, ddy) -> BPoly:
     c[4] = y[1:] - h * dy[1:] / 5
     c[5] = y[1:]
     return BPoly(c, x)
+
+
+def _as_frame(v) -> BishopFrame:
+    """A BishopFrame from a frame vector (views of it, curvatures as floats)."""
+    k1, k2, dk1, dk2 = v[12:].tolist()
+    return _new_tuple(BishopFrame, (v[0:3], v[3:6], v[6:9], v[9:12], k1, k2, dk1, dk2))
+
+
+_new_tuple = tuple.__new__  # a NamedTuple without its Python-level __new__
 
 
 class ParametricCurve(Path):
@@ -245,6 +255,34 @@ class ParametricCurve(Path):
         U1 /= np.linalg.norm(U1, axis=1)[:, None]
         return r, T, U1, np.cross(T, U1), Tp
 
+    def frame(self, s) -> BishopFrame:
+        if isinstance(s, float) and 0.0 <= s <= self.length:  # the controller's case
+            return _as_frame(self.frame_vector(s))
+        return super().frame(s)
+
+    def _frame_at(self, s: float) -> BishopFrame:
+        return _as_frame(self.frame_vector(s))
+
+    def frame_vector(self, s: float) -> np.ndarray:
+        """The frame at one ``s`` in ``[0, length]`` as one vector (layout of the
+        ``frame`` port): the user's curve at ``u(s)`` and at the midpoint of the table
+        step, the rest in the compiled kernel (one RK4 step of Eq. 11b-c)."""
+        s = float(s)
+        if not 0.0 <= s <= self.length:
+            return super().frame_vector(s)
+        i = self._node(s)
+        s0 = self._s_nodes[i]
+        u = self._u_of_s(np.array([s, s0 + 0.5 * (s - s0)]))
+        r, d1, d2 = self._derivs(u)
+        d3 = self._third(u[:1])
+        return kernels.transported_frame(s - s0, self._T_nodes[i], self._Tp_nodes[i],
+                                         self._N_nodes[i], d1[1], d2[1], r[0], d1[0], d2[0],
+                                         d3[0], self._cos_beta, self._sin_beta)
+
+    def _node(self, s: float) -> int:
+        return min(max(int(np.searchsorted(self._s_nodes, s, side="right")) - 1, 0),
+                   len(self._s_nodes) - 2)
+
     def _max_curvature(self):
         return self._kmax
 
@@ -305,6 +343,27 @@ class SplinePath(ParametricCurve):
         super().__init__(sp, (0.0, self.knots[-1]), dr=sp.derivative(1), ddr=sp.derivative(2),
                          dddr=sp.derivative(3), frame_step=frame_step, normal_angle=normal_angle,
                          breakpoints=self.knots)
+
+    def frame_vector(self, s: float) -> np.ndarray:
+        """The frame at one ``s`` as one vector (layout of the ``frame`` port), the
+        spline and the table evaluated in one compiled kernel."""
+        s = float(s)
+        if not 0.0 <= s <= self.length:
+            return Path.frame_vector(self, s)
+        return kernels.spline_frame(s, self._nodes, self._u_table, self._spline_table,
+                                    self._beta)
+
+    def _init_frame(self, normal_angle: float):
+        super()._init_frame(normal_angle)
+        # the tables of the compiled kernel (layout in kernels.spline_frame)
+        self._nodes = np.column_stack([self._s_nodes, self._T_nodes, self._Tp_nodes,
+                                       self._N_nodes])
+        u_of_s = self._u_of_s
+        self._u_table = np.vstack([u_of_s.x, np.pad(u_of_s.c, ((0, 0), (0, 1)))])
+        c = self._spline.c  # (4, k, 3)
+        self._spline_table = np.column_stack([
+            self._spline.x, np.pad(c.transpose(1, 0, 2).reshape(-1, 12), ((0, 1), (0, 0)))])
+        self._beta = np.array([self._cos_beta, self._sin_beta])
 
     def waypoint_arc_lengths(self) -> np.ndarray:
         """Arc length of each waypoint along the path."""

@@ -1,0 +1,417 @@
+"""Compiled numeric kernels: the small dense numerics of one evaluation of the loop.
+
+Each function is a numba ``@njit(cache=True)`` kernel at module level, so it is compiled
+once and loaded from numba's on-disk cache by every later process (the cache sits in
+``__pycache__`` beside this file; set ``NUMBA_CACHE_DIR`` for a read-only install).
+The kernels take and return plain float64 arrays; the MultibodyPlant calls stay in
+:mod:`.robot`, the Drake systems wire ports to the functions of :mod:`.laws`, which call
+these.
+
+- Paths: the Bishop frame of a spline or user curve between the nodes of its table
+  (one RK4 step of Eq. 11b-c from the node to the left, Eq. 14 for ``k1, k2``).
+- Robot: ``d/dt dp/dq`` by the chain walk of the spatial Jacobian, ``J*' `` (Eq. 26),
+  ``Gbar' w``, ``Q* = Gbar^T M Gbar`` (Eq. 7), Cholesky solves of small SPD systems.
+- Laws: Eq. 27 and its exact time derivative, the smallest singular value of ``L``,
+  the sliding surface and the torque of Eq. 34.
+
+Frame vectors have the layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1,
+k2, dk1/ds, dk2/ds.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "cholesky_solve",
+    "ee_jacobian_dot",
+    "forward_dynamics_solve",
+    "heading_rate_times",
+    "j_star_dot",
+    "kinematic_plan",
+    "kinematic_rate",
+    "kinematic_terms",
+    "path_coordinates",
+    "path_jacobian_rate",
+    "reduced_inertia",
+    "reference_forces",
+    "sliding_mode_torque",
+    "sliding_surface",
+    "smallest_singular_value",
+    "spline_frame",
+    "transported_frame",
+]
+
+
+# ---------------------------------------------------------------------- linear algebra
+@njit(cache=True)
+def cholesky_solve(A, b):
+    """``x = A^-1 b`` for a small SPD ``A`` by Cholesky; ``(x, ok)``, ``ok`` False if
+    ``A`` is not positive definite."""
+    n = A.shape[0]
+    Lc = np.zeros((n, n))
+    x = np.empty(n)
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= Lc[j, k] * Lc[j, k]
+        if not d > 0.0:
+            return x, False
+        Lc[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            v = A[i, j]
+            for k in range(j):
+                v -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = v / Lc[j, j]
+    for i in range(n):  # L u = b
+        v = b[i]
+        for k in range(i):
+            v -= Lc[i, k] * x[k]
+        x[i] = v / Lc[i, i]
+    for i in range(n - 1, -1, -1):  # L^T x = u
+        v = x[i]
+        for k in range(i + 1, n):
+            v -= Lc[k, i] * x[k]
+        x[i] = v / Lc[i, i]
+    return x, True
+
+
+@njit(cache=True)
+def smallest_singular_value(A):
+    """Smallest singular value of ``L`` from the 3 x 3 ``A = L L^T``: the smallest
+    eigenvalue of ``A`` by the trigonometric solution of its characteristic cubic, LAPACK's
+    symmetric eigensolver when ``A`` is close to singular (where the closed form loses
+    relative accuracy)."""
+    a, b, c, d, e, f = A[0, 0], A[0, 1], A[0, 2], A[1, 1], A[1, 2], A[2, 2]
+    mean = (a + d + f) / 3.0
+    off = b * b + c * c + e * e
+    spread = math.sqrt(((a - mean) ** 2 + (d - mean) ** 2 + (f - mean) ** 2 + 2.0 * off) / 6.0)
+    if spread <= 1e-12 * abs(mean):
+        smallest = mean  # A is a multiple of the identity
+    else:
+        a, d, f = (a - mean) / spread, (d - mean) / spread, (f - mean) / spread
+        b, c, e = b / spread, c / spread, e / spread
+        half_det = 0.5 * (a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c))
+        angle = math.acos(min(1.0, max(-1.0, half_det))) / 3.0
+        smallest = mean + 2.0 * spread * math.cos(angle + 2.0 * math.pi / 3.0)
+    if smallest < 1e-6 * (3.0 * mean):
+        smallest = np.linalg.eigvalsh(np.ascontiguousarray(A))[0]
+    return math.sqrt(max(smallest, 0.0))
+
+
+# ---------------------------------------------------------------------- paths
+@njit(cache=True)
+def _interval(x, t):
+    """Index i with x[i] <= t < x[i+1], clipped to the first and last interval."""
+    i = np.searchsorted(x, t, side="right") - 1
+    return min(max(i, 0), len(x) - 2)
+
+
+@njit(cache=True)
+def _quintic(x, c, t):
+    """A piecewise quintic in Bernstein form (scipy ``BPoly``, coefficients (6, m))."""
+    i = _interval(x, t)
+    h = x[i + 1] - x[i]
+    a = (t - x[i]) / h
+    b = 1.0 - a
+    return (c[0, i] * b**5 + 5.0 * c[1, i] * a * b**4 + 10.0 * c[2, i] * a**2 * b**3
+            + 10.0 * c[3, i] * a**3 * b**2 + 5.0 * c[4, i] * a**4 * b + c[5, i] * a**5)
+
+
+@njit(cache=True)
+def _cubic(table, u):
+    """A piecewise cubic of 3-vectors and its first three derivatives at u, as 3-tuples;
+    ``table`` (k + 1, 13): column 0 the knots, columns 1-12 the coefficients of each
+    piece, highest power first."""
+    i = _interval(table[:, 0], u)
+    t = u - table[i, 0]
+    c = table[i]
+    r = (((c[1] * t + c[4]) * t + c[7]) * t + c[10],
+         ((c[2] * t + c[5]) * t + c[8]) * t + c[11],
+         ((c[3] * t + c[6]) * t + c[9]) * t + c[12])
+    d1 = ((3.0 * c[1] * t + 2.0 * c[4]) * t + c[7],
+          (3.0 * c[2] * t + 2.0 * c[5]) * t + c[8],
+          (3.0 * c[3] * t + 2.0 * c[6]) * t + c[9])
+    d2 = (6.0 * c[1] * t + 2.0 * c[4], 6.0 * c[2] * t + 2.0 * c[5], 6.0 * c[3] * t + 2.0 * c[6])
+    d3 = (6.0 * c[1], 6.0 * c[2], 6.0 * c[3])
+    return r, d1, d2, d3
+
+
+# 3-vectors as tuples inside the path kernels: no array temporaries
+@njit(cache=True)
+def _dot(a, b):
+    """Dot product of two 3-vectors (tuples or arrays)."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True)
+def _axpy(alpha, x, y):
+    """alpha x + y for 3-vectors, as a tuple."""
+    return (alpha * x[0] + y[0], alpha * x[1] + y[1], alpha * x[2] + y[2])
+
+
+@njit(cache=True)
+def _scale(alpha, x):
+    return (alpha * x[0], alpha * x[1], alpha * x[2])
+
+
+@njit(cache=True)
+def _tangent(d1, d2):
+    """Unit tangent T and dT/ds from the curve's first two derivatives in u."""
+    w2 = _dot(d1, d1)
+    T = _scale(1.0 / math.sqrt(w2), d1)
+    return T, _scale(1.0 / w2, _axpy(-_dot(d2, T), T, d2))
+
+
+@njit(cache=True)
+def _tangent_rate2(d1, d2, d3):
+    """d2T/ds2 from the curve's first three derivatives in u."""
+    w = math.sqrt(_dot(d1, d1))
+    T = _scale(1.0 / w, d1)
+    bT = _dot(d2, T)
+    normal = _axpy(-bT, T, d2)  # b - <b, T> T
+    T_u = _scale(1.0 / w, normal)
+    a = _dot(d3, T) + _dot(d2, T_u)
+    T_uu = _axpy(-bT / w**2, normal, _scale(1.0 / w, _axpy(-bT, T_u, _axpy(-a, T, d3))))
+    # d/ds (T_u / w) = (d/du (T_u / w)) / w
+    return _scale(1.0 / w**3, _axpy(-bT, T_u, _scale(w, T_uu)))
+
+
+@njit(cache=True)
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True)
+def _cross3(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(cache=True)
+def transported_frame(h, T0, Tp0, N0, dm1, dm2, r, d1, d2, d3, cos_beta, sin_beta):
+    """The frame vector at ``s = s0 + h``: one classical RK4 step of ``N' = -T (T'^T N)``
+    (Eq. 11b-c) from the node ``(T0, dT0/ds, N0)`` at ``s0``, through the midpoint (curve
+    derivatives ``dm1, dm2``) to ``s`` (``r`` and its first three derivatives), projected
+    on the normal plane, normalized, turned by ``beta`` about T; then
+    ``k_i = <dT/ds, N_i>`` (Eq. 14) and ``dk_i/ds = <d2T/ds2, N_i>``."""
+    Tm, Tpm = _tangent(dm1, dm2)
+    T, Tp = _tangent(d1, d2)
+    k1 = _scale(-_dot(Tp0, N0), T0)
+    k2 = _scale(-_dot(Tpm, _axpy(0.5 * h, k1, N0)), Tm)
+    k3 = _scale(-_dot(Tpm, _axpy(0.5 * h, k2, N0)), Tm)
+    k4 = _scale(-_dot(Tp, _axpy(h, k3, N0)), T)
+    v = _axpy(h / 6.0, _axpy(1.0, _axpy(2.0, k2, k1), _axpy(2.0, k3, k4)), N0)
+    v = _axpy(-_dot(T, v), T, v)
+    U1 = _scale(1.0 / math.sqrt(_dot(v, v)), v)
+    U2 = _cross3(T, U1)
+    N1 = _axpy(cos_beta, U1, _scale(sin_beta, U2))
+    N2 = _axpy(-sin_beta, U1, _scale(cos_beta, U2))
+    Tpp = _tangent_rate2(d1, d2, d3)
+    out = np.empty(16)
+    for k in range(3):
+        out[k] = r[k]
+        out[3 + k] = T[k]
+        out[6 + k] = N1[k]
+        out[9 + k] = N2[k]
+    out[12] = _dot(Tp, N1)
+    out[13] = _dot(Tp, N2)
+    out[14] = _dot(Tpp, N1)
+    out[15] = _dot(Tpp, N2)
+    return out
+
+
+@njit(cache=True)
+def spline_frame(s, nodes, u_table, spline_table, beta):
+    """Frame vector of a cubic spline at arc length ``s``.
+
+    ``nodes`` (n, 10): the table of arc lengths, T, dT/ds and transported N1;
+    ``u_table`` (7, m + 1): row 0 the breakpoints in s of the quintic Hermite ``u(s)``,
+    rows 1-6 its Bernstein coefficients; ``spline_table`` (k + 1, 13): column 0 the knots
+    in u, columns 1-12 the cubic's coefficients (4 x 3, scipy ``PPoly`` order);
+    ``beta``: ``(cos, sin)`` of the initial-normal rotation.  Then
+    :func:`transported_frame` from the table node to the left of ``s``.
+    """
+    s_nodes = nodes[:, 0]
+    i = _interval(s_nodes, s)
+    s0 = s_nodes[i]
+    u = _quintic(u_table[0], u_table[1:, :-1], s)
+    um = _quintic(u_table[0], u_table[1:, :-1], s0 + 0.5 * (s - s0))
+    _, dm1, dm2, _ = _cubic(spline_table, um)
+    r, d1, d2, d3 = _cubic(spline_table, u)
+    return transported_frame(s - s0, nodes[i, 1:4], nodes[i, 4:7], nodes[i, 7:10], dm1, dm2,
+                             r, d1, d2, d3, beta[0], beta[1])
+
+
+@njit(cache=True)
+def path_coordinates(frame, p):
+    """``(d1, d2, d3, margin)``: ``d = S^T (p - r)`` (Eq. 15), ``margin = 1 - k1 d2 - k2 d3``
+    (Eq. 20)."""
+    out = np.empty(4)
+    e = p - frame[0:3]
+    out[0] = _dot(frame[3:6], e)
+    out[1] = _dot(frame[6:9], e)
+    out[2] = _dot(frame[9:12], e)
+    out[3] = 1.0 - frame[12] * out[1] - frame[13] * out[2]
+    return out
+
+
+# ---------------------------------------------------------------------- robot
+@njit(cache=True)
+def heading_rate_times(Gbar, qdot, w):
+    """``Gbar'(q, q') w``: only the x, y rows of both wheel columns of Gbar depend on the
+    heading, ``d/dt (R/2)(cos phi, sin phi) = phi' (-Gbar[1, 0], Gbar[0, 0])``."""
+    out = np.zeros(Gbar.shape[0])
+    both = w[0] + w[1]
+    out[0] = -qdot[2] * Gbar[1, 0] * both
+    out[1] = qdot[2] * Gbar[0, 0] * both
+    return out
+
+
+@njit(cache=True)
+def ee_jacobian_dot(Jw, Jv, qdot):
+    """``d/dt (dp/dq)`` along ``qdot``, walking the chain base -> tip: column j is
+    ``w_j x Jv_j + Jw_j x sum_{k >= j} Jv_k qdot_k`` with ``w_j = sum_{k < j} Jw_k qdot_k``
+    the angular velocity of joint j's parent."""
+    n = Jv.shape[1]
+    out = np.empty((3, n))
+    outward = np.zeros((3, n))
+    acc = np.zeros(3)
+    for j in range(n - 1, -1, -1):
+        acc = acc + Jv[:, j] * qdot[j]
+        outward[:, j] = acc
+    parent = np.zeros(3)
+    for j in range(n):
+        out[:, j] = _cross(parent, Jv[:, j]) + _cross(Jw[:, j], outward[:, j])
+        parent = parent + Jw[:, j] * qdot[j]
+    return out
+
+
+@njit(cache=True)
+def j_star_dot(Jw, Jv, Gbar, qdot):
+    """``J*' = (d/dt dp/dq) Gbar + dp/dq Gbar'`` (Eq. 26) along ``qdot``."""
+    out = ee_jacobian_dot(Jw, Jv, qdot) @ Gbar
+    col = -qdot[2] * Gbar[1, 0] * Jv[:, 0] + qdot[2] * Gbar[0, 0] * Jv[:, 1]
+    out[:, 0] += col
+    out[:, 1] += col
+    return out
+
+
+@njit(cache=True)
+def reduced_inertia(Gbar, M, dropped):
+    """``Q* = Gbar^T M Gbar`` (Eq. 7) with the entries ``dropped`` (k x 2) zeroed."""
+    Q = Gbar.T @ (M @ Gbar)
+    for k in range(dropped.shape[0]):
+        i, j = dropped[k, 0], dropped[k, 1]
+        Q[i, j] = 0.0
+        Q[j, i] = 0.0
+    return Q
+
+
+@njit(cache=True)
+def forward_dynamics_solve(Gbar, Q, tau, bracket):
+    """``z' = Q*^-1 (tau - Gbar^T bracket)`` (Eq. 7); ``(z', ok)``."""
+    return cholesky_solve(Q, tau - Gbar.T @ bracket)
+
+
+@njit(cache=True)
+def reference_forces(Gbar, Q, w_dot, id_plus, id_minus, D, damping_v):
+    """``Q* w' + Gbar^T (C w by polarization) + D* + Gbar^T diag(d) q'`` (Eq. 34's model
+    part): ``C* w = Gbar^T (ID(v + u, 2a) - ID(v - u, -2a)) / 4``."""
+    return Q @ w_dot + Gbar.T @ (0.25 * (id_plus - id_minus) + damping_v) + D
+
+
+# ---------------------------------------------------------------------- laws
+@njit(cache=True)
+def kinematic_terms(Js, frame, xi, margin, desired, Kk):
+    """Eq. 27: ``(z_ref, e_xi, L, F, A = L L^T, y = A^-1 w, ok)`` with ``F`` of Eq. 24-25,
+    ``L = F J*`` (Eq. 26), ``w = xi_d' - Kk (xi - xi_d)``."""
+    F = np.empty((3, 3))
+    F[0] = frame[3:6] / margin
+    F[1] = frame[6:9]
+    F[2] = frame[9:12]
+    L = F @ Js
+    e_xi = xi - desired[0:3]
+    A = L @ L.T
+    y, ok = cholesky_solve(A, desired[3:6] - Kk @ e_xi)
+    return L.T @ y, e_xi, L, F, A, y, ok
+
+
+@njit(cache=True)
+def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
+    """``L' = F' J* + F J*'`` (Eq. 26) and ``xi'`` (Eqs. 20, 22) along ``q' = Gbar z``;
+    ``s'`` stabilised by ``gamma``."""
+    k1, k2 = frame[12], frame[13]
+    rates = F @ (Js @ z)  # (T / margin, N1, N2) . p'
+    s_dot = rates[0] + gamma * d1 / margin  # Eq. 20, stabilised
+    d2_dot = rates[1] - k1 * s_dot * d1  # Eq. 22b
+    d3_dot = rates[2] - k2 * s_dot * d1  # Eq. 22c
+    xi_dot = np.array([s_dot, d2_dot, d3_dot])
+    margin_dot = -(frame[14] * s_dot * xi[1] + k1 * d2_dot + frame[15] * s_dot * xi[2]
+                   + k2 * d3_dot)
+    # F' in the basis of F's rows: T' = s' (k1 N1 + k2 N2) (Eq. 13), N_i' = -k_i s' T (Eq. 12)
+    c = s_dot / margin
+    B = np.zeros((3, 3))
+    B[0, 0] = -margin_dot / margin
+    B[0, 1] = k1 * c
+    B[0, 2] = k2 * c
+    B[1, 0] = -k1 * s_dot * margin
+    B[2, 0] = -k2 * s_dot * margin
+    return (B @ F) @ Js + F @ j_star_dot(Jw, Jv, Gbar, Gbar @ z), xi_dot
+
+
+@njit(cache=True)
+def kinematic_rate(L, A, y, z_ref, L_dot, xi_dot, desired, Kk):
+    """``z_ref' = L'^T y + L^T y'``, ``y' = A^-1 (w' - L' z_ref - L L'^T y)``,
+    ``w' = xi_d'' - Kk (xi' - xi_d')`` (time derivative of Eq. 27); ``(z_ref', ok)``."""
+    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
+    LdTy = L_dot.T @ y
+    y_dot, ok = cholesky_solve(A, w_dot - L_dot @ z_ref - L @ LdTy)
+    return LdTy + L.T @ y_dot, ok
+
+
+@njit(cache=True)
+def kinematic_plan(Jw, Jv, Gbar, frame, xi, d1, margin, desired, Kk, z, use_z, gamma):
+    """Eq. 27 and its exact rate in one pass, as one vector
+    ``(z_ref, z_ref', e_xi, sigma_min(L), ok)`` (``2 n_z + 5``); ``z`` is the robot's
+    velocity, or ``z_ref`` itself when ``use_z`` is False (velocity-controlled robot)."""
+    nz = Gbar.shape[1]
+    Js = Jv @ Gbar  # J* (Eq. 26)
+    z_ref, e_xi, L, F, A, y, ok = kinematic_terms(Js, frame, xi, margin, desired, Kk)
+    out = np.zeros(2 * nz + 5)
+    if not ok:
+        return out
+    L_dot, xi_dot = path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js,
+                                       z if use_z else z_ref, gamma)
+    z_ref_dot, ok = kinematic_rate(L, A, y, z_ref, L_dot, xi_dot, desired, Kk)
+    out[0:nz] = z_ref
+    out[nz:2 * nz] = z_ref_dot
+    out[2 * nz:2 * nz + 3] = e_xi
+    out[2 * nz + 3] = smallest_singular_value(A)
+    out[2 * nz + 4] = 1.0 if ok else 0.0
+    return out
+
+
+@njit(cache=True)
+def sliding_surface(z, z_ref, z_ref_dot, e, Lam):
+    """Rows ``(e_z, sigma, z_dyn, z_dyn')``: ``e_z = z - z_ref`` (Eq. 31),
+    ``sigma = e_z + Lambda e`` (Eq. 35), ``z_dyn = z_ref - Lambda e`` (Eq. 37),
+    ``z_dyn' = z_ref' - Lambda e_z``; ``Lam`` the diagonal of Lambda."""
+    out = np.empty((4, z.shape[0]))
+    out[0] = z - z_ref
+    out[1] = out[0] + Lam * e
+    out[2] = z_ref - Lam * e
+    out[3] = z_ref_dot - Lam * out[0]
+    return out
+
+
+@njit(cache=True)
+def sliding_mode_torque(forces, sigma, Kd, K, boundary_layer):
+    """Eq. 34 with ``B* = I``: ``forces - Kd sigma - K sgn(sigma)``, ``sgn`` replaced by
+    ``sat(sigma / phi)`` for a boundary layer ``phi > 0``; ``K`` the diagonal."""
+    if boundary_layer > 0:
+        switch = np.minimum(np.maximum(sigma / boundary_layer, -1.0), 1.0)
+    else:
+        switch = np.sign(sigma)
+    return forces - Kd @ sigma - K * switch
