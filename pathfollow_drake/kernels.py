@@ -38,6 +38,7 @@ __all__ = [
     "reference_forces",
     "sliding_mode_torque",
     "sliding_surface",
+    "s_rate",
     "smallest_singular_value",
     "spline_frame",
     "transported_frame",
@@ -255,6 +256,12 @@ def path_coordinates(frame, p):
     out[2] = _dot(frame[9:12], e)
     out[3] = 1.0 - frame[12] * out[1] - frame[13] * out[2]
     return out
+
+
+@njit(cache=True)
+def s_rate(frame, p_dot, d1, margin, gamma):
+    """``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``: Eq. 20, stabilised by gamma."""
+    return (_dot(frame[3:6], p_dot) + gamma * d1) / margin
 
 
 # ---------------------------------------------------------------------- robot

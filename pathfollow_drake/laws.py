@@ -7,13 +7,12 @@ Notation as in the paper: ``d = S^T (p - r)`` (Eq. 15), ``xi = (s, d2, d3)`` (Eq
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 
+from . import kernels
 from .paths import BishopFrame
-from .robot import solve_spd
 
 __all__ = [
     "KinematicTerms",
@@ -55,8 +54,8 @@ def as_gain_matrix(value, n: int, name: str, diagonal: bool = False,
 
 def path_coordinates(frame: BishopFrame, p) -> tuple[np.ndarray, float]:
     """``d = S^T (p - r)`` (Eq. 15) and the margin ``1 - k1 d2 - k2 d3`` (Eq. 20)."""
-    d = np.array([frame.T, frame.N1, frame.N2]) @ (np.asarray(p) - frame.r)
-    return d, 1.0 - float(frame.k1) * float(d[1]) - float(frame.k2) * float(d[2])
+    out = kernels.path_coordinates(_frame_vector(frame), _vec(p))
+    return out[:3], float(out[3])
 
 
 def s_rate(frame: BishopFrame, margin: float, p_dot, d1: float = 0.0,
@@ -73,7 +72,8 @@ def s_rate(frame: BishopFrame, margin: float, p_dot, d1: float = 0.0,
     in dynamical systems", Comput. Methods Appl. Mech. Eng. 1, 1972); on ``d1 = 0`` the
     rate is exactly Eq. 20, and ``s`` stays a continuous state.
     """
-    return (float(frame.T @ p_dot) + gamma * d1) / margin
+    return float(kernels.s_rate(_frame_vector(frame), _vec(p_dot), float(d1), float(margin),
+                                float(gamma)))
 
 
 def projection_matrix(frame: BishopFrame, margin: float) -> np.ndarray:
@@ -87,23 +87,9 @@ def smallest_singular_value(A) -> float:
 
     The smallest eigenvalue of ``A`` in closed form (trigonometric solution of the
     characteristic cubic); LAPACK's ``eigvalsh`` when ``A`` is close to singular, where the
-    closed form loses relative accuracy.
+    closed form loses relative accuracy (:func:`~pathfollow_drake.kernels.smallest_singular_value`).
     """
-    (a, b, c), (_, d, e), (_, _, f) = np.asarray(A, dtype=float).tolist()
-    mean = (a + d + f) / 3.0
-    off = b * b + c * c + e * e
-    spread = math.sqrt(((a - mean) ** 2 + (d - mean) ** 2 + (f - mean) ** 2 + 2.0 * off) / 6.0)
-    if spread <= 1e-12 * abs(mean):
-        smallest = mean  # A is a multiple of the identity
-    else:
-        a, d, f = (a - mean) / spread, (d - mean) / spread, (f - mean) / spread
-        b, c, e = b / spread, c / spread, e / spread
-        half_det = 0.5 * (a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c))
-        angle = math.acos(min(1.0, max(-1.0, half_det))) / 3.0
-        smallest = mean + 2.0 * spread * math.cos(angle + 2.0 * math.pi / 3.0)
-    if smallest < 1e-6 * (3.0 * mean):
-        smallest = float(np.linalg.eigvalsh(A)[0])
-    return math.sqrt(max(smallest, 0.0))
+    return float(kernels.smallest_singular_value(np.ascontiguousarray(A, dtype=float)))
 
 
 class KinematicTerms(NamedTuple):
@@ -118,11 +104,16 @@ class KinematicTerms(NamedTuple):
     y: np.ndarray  # (L L^T)^-1 w
 
 
-def _solve_LLt(A, b) -> np.ndarray:
-    try:
-        return solve_spd(A, b)
-    except ValueError:
-        raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)") from None
+_LOST_RANK = "L = F J* lost rank: L L^T is singular (Eq. 27)"
+
+
+def _frame_vector(frame: BishopFrame) -> np.ndarray:
+    return np.concatenate([frame.r, frame.T, frame.N1, frame.N2,
+                           [frame.k1, frame.k2, frame.dk1, frame.dk2]])
+
+
+def _vec(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=float)
 
 
 def kinematic_control(model, q, frame: BishopFrame, xi, margin, desired, Kk) -> KinematicTerms:
@@ -131,16 +122,15 @@ def kinematic_control(model, q, frame: BishopFrame, xi, margin, desired, Kk) -> 
     .. math:: z_{ref} = L^T (L L^T)^{-1} (\\dot\\xi_d - K_k (\\xi - \\xi_d))
 
     ``desired`` stacks ``(xi_d, xi_d', xi_d'')`` (9 numbers).  ``L L^T`` is solved by
-    Cholesky (3 x 3), no pseudo-inverse is formed.
+    Cholesky (3 x 3), no pseudo-inverse is formed
+    (:func:`~pathfollow_drake.kernels.kinematic_terms`).
     """
-    desired = np.asarray(desired, dtype=float)
     Js = model.J_star(q)  # J* (Eq. 26)
-    F = projection_matrix(frame, margin)
-    L = F @ Js  # Eq. 26
-    e_xi = np.asarray(xi) - desired[0:3]
-    A = L @ L.T
-    y = _solve_LLt(A, desired[3:6] - Kk @ e_xi)
-    return KinematicTerms(L.T @ y, e_xi, L, F, Js, A, y)  # Eq. 27
+    z_ref, e_xi, L, F, A, y, ok = kernels.kinematic_terms(
+        Js, _frame_vector(frame), _vec(xi), float(margin), _vec(desired), _vec(Kk))
+    if not ok:
+        raise ValueError(_LOST_RANK)
+    return KinematicTerms(z_ref, e_xi, L, F, Js, A, y)  # Eq. 27
 
 
 def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desired, Kk,
@@ -153,45 +143,23 @@ def kinematic_control_rate(model, q, z, frame: BishopFrame, xi, d1, margin, desi
     Eq. 20 (stabilised by ``gamma`` as in :func:`s_rate`, the path source's gain) and
     ``d'`` from Eq. 22.  Returns ``(z_ref_dot, xi_dot)``.
     """
-    desired = np.asarray(desired, dtype=float)
-    L, y = terms.L, terms.y
     L_dot, xi_dot = path_jacobian_rate(model, q, z, frame, xi, d1, margin, terms.F,
                                        terms.J_star, gamma)
-    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
-    L_dot_T_y = L_dot.T @ y
-    y_dot = _solve_LLt(terms.A, w_dot - L_dot @ terms.z_ref - L @ L_dot_T_y)
-    return L_dot_T_y + L.T @ y_dot, xi_dot
+    z_ref_dot, ok = kernels.kinematic_rate(terms.L, terms.A, terms.y, terms.z_ref, L_dot,
+                                           xi_dot, _vec(desired), _vec(Kk))
+    if not ok:
+        raise ValueError(_LOST_RANK)
+    return z_ref_dot, xi_dot
 
 
 def path_jacobian_rate(model, q, z, frame: BishopFrame, xi, d1, margin, F,
                        Js, gamma: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``L' = F' J* + F J*'`` (Eq. 26) and ``xi'`` along ``q' = Gbar z`` (Eqs. 20, 22;
-    ``s'`` stabilised by ``gamma`` as in :func:`s_rate`)."""
-    k1, k2 = float(frame.k1), float(frame.k2)
-    # (T, N1, N2) . p' in one product: the rows of F are T / margin, N1, N2
-    s_dot, n1_dot, n2_dot = (F @ (Js @ z)).tolist()  # s' from Eq. 20
-    if gamma:
-        s_dot += gamma * d1 / margin  # the source's stabilising term (s_rate)
-    d2, d3 = float(xi[1]), float(xi[2])
-    d2_dot = n1_dot - k1 * s_dot * d1  # Eq. 22b (d1 = 0 up to integration error)
-    d3_dot = n2_dot - k2 * s_dot * d1  # Eq. 22c
-    xi_dot = np.array([s_dot, d2_dot, d3_dot])
-    margin_dot = -(float(frame.dk1) * s_dot * d2 + k1 * d2_dot
-                   + float(frame.dk2) * s_dot * d3 + k2 * d3_dot)
-    # F' row by row in the basis (T/margin, N1, N2): T' = s' (k1 N1 + k2 N2) (Eq. 13),
-    # N1' = -k1 s' T, N2' = -k2 s' T (Eq. 12)
-    c = s_dot / margin
-    F_dot = np.array([[-margin_dot / margin, k1 * c, k2 * c],
-                      [-k1 * s_dot * margin, 0.0, 0.0],
-                      [-k2 * s_dot * margin, 0.0, 0.0]]) @ F
-    return F_dot @ Js + F @ model.J_star_dot(q, model.Gbar(q) @ z), xi_dot
-
-
-def switching(sigma, boundary_layer: float) -> np.ndarray:
-    """``sgn(sigma)`` (paper) or, with a boundary layer ``phi > 0``, ``sat(sigma / phi)``."""
-    if boundary_layer > 0:
-        return np.minimum(np.maximum(sigma / boundary_layer, -1.0), 1.0)
-    return np.sign(sigma)
+    ``s'`` stabilised by ``gamma`` as in :func:`s_rate`;
+    :func:`~pathfollow_drake.kernels.path_jacobian_rate`)."""
+    _, Jw, Jv, Gb = model.kinematics(q)
+    return kernels.path_jacobian_rate(Jw, Jv, Gb, _frame_vector(frame), _vec(xi), float(d1),
+                                      float(margin), _vec(F), _vec(Js), _vec(z), float(gamma))
 
 
 def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
@@ -214,12 +182,11 @@ def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
         K = np.diag(K)
     if np.ndim(Lam) == 2:
         Lam = np.diag(Lam)
-    e_z = z - z_ref  # Eq. 31
-    sigma = e_z + Lam * e  # Eq. 35
-    z_dyn = z_ref - Lam * e  # Eq. 37
-    z_dyn_dot = z_ref_dot - Lam * e_z
-    rhs = (nominal.reference_forces(q, z, z_dyn, z_dyn_dot)
-           - Kd @ sigma - K * switching(sigma, boundary_layer))
+    # rows e_z (Eq. 31), sigma (Eq. 35), z_dyn (Eq. 37), z_dyn'
+    e_z, sigma, z_dyn, z_dyn_dot = kernels.sliding_surface(
+        _vec(z), _vec(z_ref), _vec(z_ref_dot), _vec(e), _vec(Lam))
     # Eq. 34; B* = I for a differential drive with motors between platform and wheels
     # (G^T B_m = I, see MobileManipulatorModel.B_star), so B*^-1 is not formed
-    return rhs, sigma, e_z
+    tau = kernels.sliding_mode_torque(nominal.reference_forces(q, z, z_dyn, z_dyn_dot),
+                                      sigma, _vec(Kd), _vec(K), float(boundary_layer))
+    return tau, sigma, e_z

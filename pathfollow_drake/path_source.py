@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
-from .laws import path_coordinates, s_rate
+from . import kernels
 from .paths import BishopFrame, Path
 
 __all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "frame_from_vector",
@@ -81,20 +81,14 @@ class BishopPathSource(LeafSystem):
         self.DeclareContinuousState(BasicVector([0.0 if s0 is None else float(s0)]))
         self._p = self.DeclareVectorInputPort("ee_position", 3)
         self._pdot = self.DeclareVectorInputPort("ee_velocity", 3)
-        frame_cache = self.DeclareCacheEntry(
+        deps = {self.xc_ticket(), self._p.ticket()}
+        # one entry: the frame at s as one vector and (d1, d2, d3, margin) at p
+        self._frame_cache = self.DeclareCacheEntry(
             "bishop_frame",
             ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_frame),
-            {self.xc_ticket()},
+            deps,
         )
-        self._frame_cache = frame_cache
-        relative = self.DeclareCacheEntry(
-            "path_coordinates",
-            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_relative),
-            {self.xc_ticket(), self._p.ticket()},
-        )
-        self._relative = relative
-        self.DeclareVectorOutputPort("frame", FRAME_SIZE, self._out_frame, {self.xc_ticket()})
-        deps = {self.xc_ticket(), self._p.ticket()}
+        self.DeclareVectorOutputPort("frame", FRAME_SIZE, self._out_frame, deps)
         self.DeclareVectorOutputPort("xi", 3, self._out_xi, deps)
         self.DeclareVectorOutputPort("d1", 1, self._out_d1, deps)
         self.DeclareVectorOutputPort("singularity_margin", 1, self._out_margin, deps)
@@ -110,33 +104,29 @@ class BishopPathSource(LeafSystem):
         return context.get_continuous_state_vector()[0]
 
     def _calc_frame(self, context, value):
-        frame = self.path.frame(self._s(context))
-        value.set_value((frame, frame_to_vector(frame)))
-
-    def _calc_relative(self, context, value):
-        frame = self._frame_cache.Eval(context)[0]
-        value.set_value(path_coordinates(frame, self._p.Eval(context)))
+        frame = self.path.frame_vector(self._s(context))
+        # d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20)
+        value.set_value((frame, kernels.path_coordinates(frame, self._p.Eval(context))))
 
     def eval_frame(self, context) -> BishopFrame:
         """The Bishop frame at the current s."""
-        return self._frame_cache.Eval(context)[0]
+        return frame_from_vector(self._frame_cache.Eval(context)[0])
 
     def _out_frame(self, context, output):
-        output.SetFromVector(self._frame_cache.Eval(context)[1])
+        output.SetFromVector(self._frame_cache.Eval(context)[0])
 
     def _out_xi(self, context, output):
-        d, _ = self._relative.Eval(context)
+        d = self._frame_cache.Eval(context)[1]
         output.SetFromVector([self._s(context), d[1], d[2]])
 
     def _out_d1(self, context, output):
-        output.SetAtIndex(0, self._relative.Eval(context)[0][0])
+        output.SetAtIndex(0, self._frame_cache.Eval(context)[1][0])
 
     def _out_margin(self, context, output):
-        output.SetAtIndex(0, self._relative.Eval(context)[1])
+        output.SetAtIndex(0, self._frame_cache.Eval(context)[1][3])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        frame = self._frame_cache.Eval(context)[0]
-        d, margin = self._relative.Eval(context)
-        s_dot = s_rate(frame, margin, self._pdot.Eval(context), d1=float(d[0]),
-                       gamma=self.projection_gain)  # Eq. 20, stabilised
+        frame, d = self._frame_cache.Eval(context)
+        s_dot = kernels.s_rate(frame, self._pdot.Eval(context), d[0], d[3],
+                               self.projection_gain)  # Eq. 20, stabilised
         derivatives.get_mutable_vector().SetAtIndex(0, s_dot)

@@ -8,8 +8,8 @@ from pydrake.polynomial import Polynomial
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
-from .laws import (as_gain_matrix, kinematic_control, kinematic_control_rate,
-                   smallest_singular_value)
+from . import kernels
+from .laws import as_gain_matrix, smallest_singular_value
 from .limits import JointLimits, limited_control, limited_control_rate
 from .path_source import DEFAULT_PROJECTION_GAIN, FRAME_SIZE, frame_from_vector
 from .robot import MobileManipulatorModel
@@ -149,16 +149,24 @@ class KinematicPlanner(LeafSystem):
         )
         nz = model.nz
         plan = {self._plan.ticket()}
-        self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
-            self._plan.Eval(c)[0].z_ref), plan)
-        self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
-            self._plan.Eval(c)[1]), plan)
-        self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
-            self._plan.Eval(c)[0].e_xi), plan)
         if self.limits is None:
+            # the plan is one vector (z_ref, z_ref', e_xi, sigma_min(L), ok): the ports
+            # copy slices of it
+            self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[:nz]), plan)
+            self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[nz:2 * nz]), plan)
+            self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[2 * nz:2 * nz + 3]), plan)
             self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
-                0, smallest_singular_value(self._plan.Eval(c)[0].A)), plan)
+                0, self._plan.Eval(c)[2 * nz + 3]), plan)
         else:
+            self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[0].z_ref), plan)
+            self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[1]), plan)
+            self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[0].e_xi), plan)
             self.DeclareVectorOutputPort("sigma_min_L", 1, self._calc_sigma_min_L, plan)
             self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
                 0, c.get_continuous_state_vector()[1]), {self.xc_ticket()})
@@ -182,18 +190,16 @@ class KinematicPlanner(LeafSystem):
     def _calc_plan(self, context, value):
         model = self.model
         x = self._state.Eval(context)
-        q = x[: model.nq]
-        frame = frame_from_vector(self._frame.Eval(context))
-        xi = self._xi.Eval(context)
-        margin = self._margin.Eval(context)[0]
-        desired = self._desired.Eval(context)
-        Kk = self._Kk(context)
-        terms = kinematic_control(model, q, frame, xi, margin, desired, Kk)  # Eq. 27
-        z = terms.z_ref if self.kinematic else x[model.nq:]
-        z_ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
-                                              margin, desired, Kk, terms,
-                                              gamma=self.projection_gain)
-        value.set_value((terms, z_ref_dot))
+        _, Jw, Jv, Gb = model.kinematics(x[: model.nq])  # shared with the plant
+        # Eq. 27 and its exact rate (kernels.kinematic_plan)
+        out = kernels.kinematic_plan(
+            Jw, Jv, Gb, self._frame.Eval(context), self._xi.Eval(context),
+            self._d1.Eval(context)[0], self._margin.Eval(context)[0],
+            self._desired.Eval(context), self._Kk(context), x[model.nq:], not self.kinematic,
+            self.projection_gain)
+        if out[-1] == 0.0:
+            raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)")
+        value.set_value(out)
 
     def _calc_limited_plan(self, context, value):
         model = self.model

@@ -25,6 +25,7 @@ class StraightLine(Path):
         self.length = _scalar(length, "length", positive=True, allow_inf=True)
         self._init_frame(normal_angle)
         self._frame0 = super().frame(0.0)
+        self._vector0 = super().frame_vector(0.0)
 
     def _raw(self, s):
         n = len(s)
@@ -49,6 +50,14 @@ class StraightLine(Path):
             f0 = self._frame0
             return BishopFrame(self.r0 + s * f0.T, f0.T, f0.N1, f0.N2, 0.0, 0.0, 0.0, 0.0)
         return super().frame(s)
+
+    def frame_vector(self, s: float) -> np.ndarray:
+        s = float(s)
+        if not np.isfinite(s):
+            raise ValueError("s must be finite")
+        out = self._vector0.copy()
+        out[0:3] += s * self._frame0.T
+        return out
 
     def project(self, p, s_hint=None, window=0.25) -> float:
         p = _vector(p, "p")

@@ -30,7 +30,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.linalg.lapack import dposv as _dposv
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
@@ -39,6 +38,7 @@ from pydrake.multibody.tree import (
     SpatialInertia,
 )
 
+from .. import kernels
 from .loading import RobotConfig, default_model_file, load_robot
 
 __all__ = [
@@ -69,23 +69,12 @@ class BodyOverride:
     com: list[float] | None = None
 
 
-# Levi-Civita symbol as a 3 x 9 matrix: cross(a, b) = _EPSILON @ (a_j b_k) for 3-vectors
-_EPSILON = np.zeros((3, 9))
-for _i, _j, _k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-    _EPSILON[_i, 3 * _j + _k] = 1.0
-    _EPSILON[_i, 3 * _k + _j] = -1.0
-
-
-def _cross_columns(a, b) -> np.ndarray:
-    """Column-wise cross products of two 3 x n arrays, in three array operations."""
-    return _EPSILON @ (a[:, None, :] * b[None, :, :]).reshape(9, -1)
-
-
 def solve_spd(A, b) -> np.ndarray:
-    """Solve A x = b for a small symmetric positive-definite A (LAPACK dposv: a Cholesky
-    solve without numpy's per-call overhead); ValueError if A is not positive definite."""
-    _, x, info = _dposv(A, b)
-    if info != 0:
+    """Solve A x = b for a small symmetric positive-definite A (Cholesky, compiled kernel);
+    ValueError if A is not positive definite."""
+    x, ok = kernels.cholesky_solve(np.ascontiguousarray(A, dtype=float),
+                                   np.ascontiguousarray(b, dtype=float))
+    if not ok:
         raise ValueError("matrix is not positive definite (singular configuration)")
     return x
 
@@ -159,6 +148,7 @@ class MobileManipulatorModel:
         self.drop_coriolis = bool(drop_coriolis)
         self.drop_damping = bool(drop_damping)
         self._dropped = self._parse_dropped(drop_inertia_entries)
+        self._dropped_array = np.array(self._dropped, dtype=np.int64).reshape(-1, 2)
         self._q_cache = None
         self._v_cache = None
         self._memo = {}
@@ -404,18 +394,32 @@ class MobileManipulatorModel:
         """G(q_m) (5 x 2) of Eq. 3."""
         return self.Gbar(q)[:5, :2].copy()
 
+    def kinematics(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(p, Jw, Jv, Gbar)`` at ``q``, computed once per ``q`` and shared by the models
+        derived with :meth:`with_options` (plant and controller): the end-effector
+        position, its angular and translational velocity Jacobians (3 x n_q) and
+        ``Gbar`` (read-only arrays)."""
+        kin = self._kin
+        kin._set_q(q)
+        bundle = kin._memo.get("kinematics")
+        if bundle is None:
+            bundle = kin._memoized(q, "kinematics", lambda: kin._compute_kinematics(q))
+        return bundle
+
+    def _compute_kinematics(self, q):
+        Gb = self._Gbar_template.copy()  # constant entries set once
+        phi = float(q[2])
+        Gb[0, 0] = Gb[0, 1] = 0.5 * self.wheel_radius * math.cos(phi)
+        Gb[1, 0] = Gb[1, 1] = 0.5 * self.wheel_radius * math.sin(phi)
+        world = self.plant.world_frame()
+        Js = self._from_plant_v(self.plant.CalcJacobianSpatialVelocity(
+            self._context, JacobianWrtVariable.kV, self.ee_frame, np.zeros(3), world, world))
+        p = self.ee_frame.CalcPoseInWorld(self._context).translation()
+        return (p, np.ascontiguousarray(Js[:3]), np.ascontiguousarray(Js[3:]), Gb)
+
     def Gbar(self, q) -> np.ndarray:
         """blkdiag(G, I) so that q' = Gbar z."""
-        kin = self._kin
-
-        def compute():
-            out = kin._Gbar_template.copy()  # constant entries set once
-            phi = float(q[2])
-            out[0, 0] = out[0, 1] = 0.5 * kin.wheel_radius * math.cos(phi)
-            out[1, 0] = out[1, 1] = 0.5 * kin.wheel_radius * math.sin(phi)
-            return out
-
-        return kin._memoized(q, "Gbar", compute)
+        return self.kinematics(q)[3]
 
     def _heading_rate(self, q, qdot) -> np.ndarray:
         """The one non-zero column of Gbar': d/dt (R/2)(cos phi, sin phi), the x and y rows
@@ -431,29 +435,15 @@ class MobileManipulatorModel:
 
     def _Gbar_dot_times(self, q, qdot, w) -> np.ndarray:
         """Gbar'(q, qdot) w without forming Gbar'."""
-        out = np.zeros(self.nq)
-        out[:2] = self._heading_rate(q, qdot) * float(w[0] + w[1])
-        return out
+        return kernels.heading_rate_times(self.Gbar(q), qdot, w)
 
     def ee_position(self, q) -> np.ndarray:
         """p(q): position of the end-effector point E in the world."""
-
-        kin = self._kin
-        return kin._memoized(
-            q, "p", lambda: kin.ee_frame.CalcPoseInWorld(kin._context).translation())
+        return self.kinematics(q)[0]
 
     def _spatial_jacobian(self, q):
         """(Jw, Jv): angular and translational velocity Jacobians of E (3 x n_q each)."""
-
-        kin = self._kin
-
-        def compute():
-            world = kin.plant.world_frame()
-            Js = kin._from_plant_v(kin.plant.CalcJacobianSpatialVelocity(
-                kin._context, JacobianWrtVariable.kV, kin.ee_frame, np.zeros(3), world, world))
-            return Js[:3].copy(), Js[3:].copy()
-
-        return kin._memoized(q, "Js", compute)
+        return self.kinematics(q)[1:3]
 
     def ee_jacobian(self, q) -> np.ndarray:
         """dp/dq (3 x n_q); q' = v for every joint of the model."""
@@ -468,30 +458,18 @@ class MobileManipulatorModel:
         velocity of joint j's parent, ``sum_{k < j} Jw_k qdot_k`` (the Jacobi identity
         merges the rates of ``a_j`` and of ``p - o_j``).  Wheel columns are zero.
         """
-        Jw, Jv = self._spatial_jacobian(q)
-        qdot = np.asarray(qdot, dtype=float)
-        w_cols = Jw * qdot
-        v_cols = Jv * qdot
-        parent_w = np.cumsum(w_cols, axis=1)
-        parent_w -= w_cols  # exclusive prefix sums
-        outward_v = np.cumsum(v_cols[:, ::-1], axis=1)[:, ::-1]  # inclusive suffix sums
-        n = self.nq
-        both = _cross_columns(np.concatenate((parent_w, Jw), axis=1),
-                              np.concatenate((Jv, outward_v), axis=1))
-        return both[:, :n] + both[:, n:]
+        _, Jw, Jv, _ = self.kinematics(q)
+        return kernels.ee_jacobian_dot(Jw, Jv, np.asarray(qdot, dtype=float))
 
     def J_star_dot(self, q, qdot) -> np.ndarray:
         """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
-        out = self.ee_jacobian_dot(q, qdot) @ self.Gbar(q)
-        # dp/dq Gbar': both wheel columns get dp/d(x, y) times Gbar's one non-zero column
-        column = self.ee_jacobian(q)[:, :2] @ self._heading_rate(q, qdot)
-        out[:, 0] += column
-        out[:, 1] += column
-        return out
+        _, Jw, Jv, Gb = self.kinematics(q)
+        return kernels.j_star_dot(Jw, Jv, Gb, np.asarray(qdot, dtype=float))
 
     def J_star(self, q) -> np.ndarray:
         """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""
-        return self._kin._memoized(q, "J_star", lambda: self.ee_jacobian(q) @ self.Gbar(q))
+        _, _, Jv, Gb = self.kinematics(q)
+        return Jv @ Gb
 
     def ee_pose(self, q) -> RigidTransform:
         """Pose X_WE of the end-effector frame."""
@@ -555,20 +533,11 @@ class MobileManipulatorModel:
         return 0.5 * float(v @ self.mass_matrix(q) @ v)
 
     # ------------------------------------------------------------------ reduced dynamics (Eq. 7)
-    def _drop(self, Q):
-        for i, j in self._dropped:
-            Q[i, j] = 0.0
-            Q[j, i] = 0.0
-        return Q
-
     def Q_star(self, q) -> np.ndarray:
         """Q*(q) = Gbar^T M Gbar (Eq. 7), with the dropped entries zeroed."""
 
-        def compute():
-            Gb = self.Gbar(q)
-            return self._drop(Gb.T @ self.mass_matrix(q) @ Gb)
-
-        return self._memoized(q, "Q_star", compute)
+        return self._memoized(q, "Q_star", lambda: kernels.reduced_inertia(
+            self.Gbar(q), self.mass_matrix(q), self._dropped_array))
 
     def C_star(self, q, qdot) -> np.ndarray:
         """C*(q, q') = Gbar^T (M Gbar' + C Gbar) (Eq. 7); zero if Coriolis is dropped."""
@@ -620,14 +589,21 @@ class MobileManipulatorModel:
         :meth:`C_star_times`.
         """
         q = self._set_q(q)
-        out = self.Q_star(q) @ self._check_z(w_dot, "w_dot")
-        if not self.drop_gravity:
-            out += self.D_star(q)
-        if not self.drop_coriolis:
-            out += self.C_star_times(q, self.Gbar(q) @ self._check_z(z), w)
-        if self._damping is not None and not self.drop_damping:
-            out += self.damping_forces(q, z)
-        return out
+        z = self._check_z(z)
+        w = self._check_z(w, "w")
+        Gb = self.Gbar(q)
+        v = Gb @ z
+        if self.drop_coriolis:
+            id_plus = id_minus = np.zeros(self.nq)
+        else:  # C(q, v) Gbar w + M Gbar' w, polarized (see _polarized)
+            u = Gb @ w
+            a = 2.0 * kernels.heading_rate_times(Gb, v, w)
+            id_plus = self._inverse_dynamics(v + u, a)
+            id_minus = self._inverse_dynamics(v - u, -a)
+        damped = self._damping is not None and not self.drop_damping
+        return kernels.reference_forces(
+            Gb, self.Q_star(q), self._check_z(w_dot, "w_dot"), id_plus, id_minus,
+            self.D_star(q), self._damping * v if damped else np.zeros(self.nq))
 
     def forward_dynamics(self, q, z, tau) -> np.ndarray:
         """z' from Eq. 7 with generalized forces tau (in the z coordinates).
@@ -645,7 +621,10 @@ class MobileManipulatorModel:
         if self._damping is not None:
             bracket = bracket + self._damping * v
         Q = self.Q_star(q) if self.is_exact else Gb.T @ self.mass_matrix(q) @ Gb
-        return solve_spd(Q, tau - Gb.T @ bracket)
+        zdot, ok = kernels.forward_dynamics_solve(Gb, Q, tau, bracket)
+        if not ok:
+            raise ValueError("matrix is not positive definite (singular configuration)")
+        return zdot
 
     def body_mass(self, name: str) -> float:
         """Mass of a named body in this model (overrides included)."""
