@@ -26,7 +26,7 @@ from numba import njit
 __all__ = [
     "cholesky_solve",
     "ee_jacobian_dot",
-    "forward_dynamics_solve",
+    "drive_rates",
     "heading_rate_times",
     "j_star_dot",
     "kinematic_plan",
@@ -34,6 +34,7 @@ __all__ = [
     "kinematic_terms",
     "path_coordinates",
     "path_jacobian_rate",
+    "polarization",
     "reduced_inertia",
     "reference_forces",
     "sliding_mode_torque",
@@ -41,8 +42,78 @@ __all__ = [
     "s_rate",
     "smallest_singular_value",
     "spline_frame",
+    "state_derivatives",
     "transported_frame",
 ]
+
+
+# Products of small matrices by plain loops: BLAS calls cost more than the arithmetic
+@njit(cache=True)
+def _mm(A, B):
+    """A B."""
+    n, k = A.shape
+    m = B.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for l in range(k):
+            a = A[i, l]
+            for j in range(m):
+                out[i, j] += a * B[l, j]
+    return out
+
+
+@njit(cache=True)
+def _mv(A, x):
+    """A x."""
+    n, k = A.shape
+    out = np.zeros(n)
+    for i in range(n):
+        v = 0.0
+        for l in range(k):
+            v += A[i, l] * x[l]
+        out[i] = v
+    return out
+
+
+@njit(cache=True)
+def _mtv(A, x):
+    """A^T x."""
+    n, k = A.shape
+    out = np.zeros(k)
+    for l in range(n):
+        a = x[l]
+        for j in range(k):
+            out[j] += A[l, j] * a
+    return out
+
+
+@njit(cache=True)
+def _mtm(A, B):
+    """A^T B."""
+    n, k = A.shape
+    m = B.shape[1]
+    out = np.zeros((k, m))
+    for l in range(n):
+        for i in range(k):
+            a = A[l, i]
+            for j in range(m):
+                out[i, j] += a * B[l, j]
+    return out
+
+
+@njit(cache=True)
+def _mmt(A, B):
+    """A B^T."""
+    n, k = A.shape
+    m = B.shape[0]
+    out = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            v = 0.0
+            for l in range(k):
+                v += A[i, l] * B[j, l]
+            out[i, j] = v
+    return out
 
 
 # ---------------------------------------------------------------------- linear algebra
@@ -298,7 +369,7 @@ def ee_jacobian_dot(Jw, Jv, qdot):
 @njit(cache=True)
 def j_star_dot(Jw, Jv, Gbar, qdot):
     """``J*' = (d/dt dp/dq) Gbar + dp/dq Gbar'`` (Eq. 26) along ``qdot``."""
-    out = ee_jacobian_dot(Jw, Jv, qdot) @ Gbar
+    out = _mm(ee_jacobian_dot(Jw, Jv, qdot), Gbar)
     col = -qdot[2] * Gbar[1, 0] * Jv[:, 0] + qdot[2] * Gbar[0, 0] * Jv[:, 1]
     out[:, 0] += col
     out[:, 1] += col
@@ -308,7 +379,7 @@ def j_star_dot(Jw, Jv, Gbar, qdot):
 @njit(cache=True)
 def reduced_inertia(Gbar, M, dropped):
     """``Q* = Gbar^T M Gbar`` (Eq. 7) with the entries ``dropped`` (k x 2) zeroed."""
-    Q = Gbar.T @ (M @ Gbar)
+    Q = _mtm(Gbar, _mm(M, Gbar))
     for k in range(dropped.shape[0]):
         i, j = dropped[k, 0], dropped[k, 1]
         Q[i, j] = 0.0
@@ -317,16 +388,47 @@ def reduced_inertia(Gbar, M, dropped):
 
 
 @njit(cache=True)
-def forward_dynamics_solve(Gbar, Q, tau, bracket):
-    """``z' = Q*^-1 (tau - Gbar^T bracket)`` (Eq. 7); ``(z', ok)``."""
-    return cholesky_solve(Q, tau - Gbar.T @ bracket)
+def drive_rates(Gbar, z):
+    """Rows ``v = Gbar z`` (Eq. 3) and ``Gbar'(q, v) z``."""
+    out = np.empty((2, Gbar.shape[0]))
+    out[0] = _mv(Gbar, z)
+    out[1] = heading_rate_times(Gbar, out[0], z)
+    return out
 
 
 @njit(cache=True)
-def reference_forces(Gbar, Q, w_dot, id_plus, id_minus, D, damping_v):
-    """``Q* w' + Gbar^T (C w by polarization) + D* + Gbar^T diag(d) q'`` (Eq. 34's model
+def state_derivatives(Gbar, Q, tau, inverse_dynamics, tau_g, damping, v):
+    """``(q', z')``: ``q' = v = Gbar z`` (Eq. 3) and
+    ``z' = Q*^-1 (tau - Gbar^T (M Gbar' z + C v - tau_g + diag(d) v))`` (Eq. 7), the
+    bracket from ``inverse_dynamics = M Gbar' z + C v``; ``(x', ok)``."""
+    nq = v.shape[0]
+    zdot, ok = cholesky_solve(Q, tau - _mtv(Gbar, inverse_dynamics - tau_g + damping * v))
+    out = np.empty(nq + zdot.shape[0])
+    out[:nq] = v
+    out[nq:] = zdot
+    return out, ok
+
+
+@njit(cache=True)
+def polarization(Gbar, z, w):
+    """Rows ``v + u``, ``2 Gbar'(q, v) w``, ``v - u``, ``v`` with ``v = Gbar z``,
+    ``u = Gbar w``: the arguments of the two inverse-dynamics calls that give
+    ``M Gbar' w + C(q, v) u`` by polarization."""
+    v = _mv(Gbar, z)
+    u = _mv(Gbar, w)
+    out = np.empty((4, v.shape[0]))
+    out[0] = v + u
+    out[1] = 2.0 * heading_rate_times(Gbar, v, w)
+    out[2] = v - u
+    out[3] = v
+    return out
+
+
+@njit(cache=True)
+def reference_forces(Gbar, Q, w_dot, id_plus, id_minus, D, damping, v):
+    """``Q* w' + Gbar^T (C w by polarization) + D* + Gbar^T diag(d) v`` (Eq. 34's model
     part): ``C* w = Gbar^T (ID(v + u, 2a) - ID(v - u, -2a)) / 4``."""
-    return Q @ w_dot + Gbar.T @ (0.25 * (id_plus - id_minus) + damping_v) + D
+    return _mv(Q, w_dot) + _mtv(Gbar, 0.25 * (id_plus - id_minus) + damping * v) + D
 
 
 # ---------------------------------------------------------------------- laws
@@ -338,11 +440,11 @@ def kinematic_terms(Js, frame, xi, margin, desired, Kk):
     F[0] = frame[3:6] / margin
     F[1] = frame[6:9]
     F[2] = frame[9:12]
-    L = F @ Js
+    L = _mm(F, Js)
     e_xi = xi - desired[0:3]
-    A = L @ L.T
-    y, ok = cholesky_solve(A, desired[3:6] - Kk @ e_xi)
-    return L.T @ y, e_xi, L, F, A, y, ok
+    A = _mmt(L, L)
+    y, ok = cholesky_solve(A, desired[3:6] - _mv(Kk, e_xi))
+    return _mtv(L, y), e_xi, L, F, A, y, ok
 
 
 @njit(cache=True)
@@ -350,7 +452,7 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
     """``L' = F' J* + F J*'`` (Eq. 26) and ``xi'`` (Eqs. 20, 22) along ``q' = Gbar z``;
     ``s'`` stabilised by ``gamma``."""
     k1, k2 = frame[12], frame[13]
-    rates = F @ (Js @ z)  # (T / margin, N1, N2) . p'
+    rates = _mv(F, _mv(Js, z))  # (T / margin, N1, N2) . p'
     s_dot = rates[0] + gamma * d1 / margin  # Eq. 20, stabilised
     d2_dot = rates[1] - k1 * s_dot * d1  # Eq. 22b
     d3_dot = rates[2] - k2 * s_dot * d1  # Eq. 22c
@@ -365,17 +467,17 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
     B[0, 2] = k2 * c
     B[1, 0] = -k1 * s_dot * margin
     B[2, 0] = -k2 * s_dot * margin
-    return (B @ F) @ Js + F @ j_star_dot(Jw, Jv, Gbar, Gbar @ z), xi_dot
+    return _mm(_mm(B, F), Js) + _mm(F, j_star_dot(Jw, Jv, Gbar, _mv(Gbar, z))), xi_dot
 
 
 @njit(cache=True)
 def kinematic_rate(L, A, y, z_ref, L_dot, xi_dot, desired, Kk):
     """``z_ref' = L'^T y + L^T y'``, ``y' = A^-1 (w' - L' z_ref - L L'^T y)``,
     ``w' = xi_d'' - Kk (xi' - xi_d')`` (time derivative of Eq. 27); ``(z_ref', ok)``."""
-    w_dot = desired[6:9] - Kk @ (xi_dot - desired[3:6])
-    LdTy = L_dot.T @ y
-    y_dot, ok = cholesky_solve(A, w_dot - L_dot @ z_ref - L @ LdTy)
-    return LdTy + L.T @ y_dot, ok
+    w_dot = desired[6:9] - _mv(Kk, xi_dot - desired[3:6])
+    LdTy = _mtv(L_dot, y)
+    y_dot, ok = cholesky_solve(A, w_dot - _mv(L_dot, z_ref) - _mv(L, LdTy))
+    return LdTy + _mtv(L, y_dot), ok
 
 
 @njit(cache=True)
@@ -384,7 +486,7 @@ def kinematic_plan(Jw, Jv, Gbar, frame, xi, d1, margin, desired, Kk, z, use_z, g
     ``(z_ref, z_ref', e_xi, sigma_min(L), ok)`` (``2 n_z + 5``); ``z`` is the robot's
     velocity, or ``z_ref`` itself when ``use_z`` is False (velocity-controlled robot)."""
     nz = Gbar.shape[1]
-    Js = Jv @ Gbar  # J* (Eq. 26)
+    Js = _mm(Jv, Gbar)  # J* (Eq. 26)
     z_ref, e_xi, L, F, A, y, ok = kinematic_terms(Js, frame, xi, margin, desired, Kk)
     out = np.zeros(2 * nz + 5)
     if not ok:
@@ -421,4 +523,4 @@ def sliding_mode_torque(forces, sigma, Kd, K, boundary_layer):
         switch = np.minimum(np.maximum(sigma / boundary_layer, -1.0), 1.0)
     else:
         switch = np.sign(sigma)
-    return forces - Kd @ sigma - K * switch
+    return forces - _mv(Kd, sigma) - K * switch

@@ -129,9 +129,8 @@ class MobileManipulatorPlant(_RobotOutputs):
             tau = saturate(tau, self._effort)  # the actuator, before the disturbance
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
-        zdot = model.forward_dynamics(q, z, tau)  # Eq. 7
         derivatives.get_mutable_vector().SetFromVector(
-            np.concatenate([model.Gbar(q) @ z, zdot]))  # Eq. 3
+            model.state_derivatives(q, z, tau))  # Eqs. 3 and 7
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""

@@ -53,7 +53,7 @@ class StraightLine(Path):
 
     def frame_vector(self, s: float) -> np.ndarray:
         s = float(s)
-        if not np.isfinite(s):
+        if not math.isfinite(s):
             raise ValueError("s must be finite")
         out = self._vector0.copy()
         out[0:3] += s * self._frame0.T

@@ -187,6 +187,7 @@ class MobileManipulatorModel:
         self.z_names = ["omegaR", "omegaL", *[f"{n}_dot" for n in cfg.arm_joints]]
         # viscous joint damping d over the velocities: -Gbar^T diag(d) q' in Eq. 7
         self._damping = loaded.damping if np.any(loaded.damping != 0) else None
+        self._no_damping = np.zeros(self.nq)
 
     # ------------------------------------------------------------------ read from the file
     @property
@@ -377,6 +378,8 @@ class MobileManipulatorModel:
         return x if self._v_same else x[..., self._v_idx]
 
     def _check_z(self, z, name="z"):
+        if type(z) is np.ndarray and z.dtype is _FLOAT64 and z.shape == (self.nz,):
+            return z
         z = np.asarray(z, dtype=float)
         if z.shape != (self.nz,):
             raise ValueError(f"{name} must have {self.nz} entries, got shape {z.shape}")
@@ -535,9 +538,23 @@ class MobileManipulatorModel:
     # ------------------------------------------------------------------ reduced dynamics (Eq. 7)
     def Q_star(self, q) -> np.ndarray:
         """Q*(q) = Gbar^T M Gbar (Eq. 7), with the dropped entries zeroed."""
+        return self._dynamics(q)[0]
 
-        return self._memoized(q, "Q_star", lambda: kernels.reduced_inertia(
-            self.Gbar(q), self.mass_matrix(q), self._dropped_array))
+    def _dynamics(self, q):
+        """``(Q*, tau_g, D*)`` at q, once per q: Eq. 7's configuration terms as this model
+        has them (dropped entries zeroed, ``D* = 0`` without gravity)."""
+        self._set_q(q)
+        terms = self._memo.get("dynamics")
+        if terms is None:
+            terms = self._memoized(q, "dynamics", lambda: self._compute_dynamics(q))
+        return terms
+
+    def _compute_dynamics(self, q):
+        Gb = self.Gbar(q)
+        Q = kernels.reduced_inertia(Gb, self.mass_matrix(q), self._dropped_array)
+        tau_g = self.gravity_forces(q)
+        D = np.zeros(self.nz) if self.drop_gravity else -Gb.T @ tau_g
+        return Q, tau_g, D
 
     def C_star(self, q, qdot) -> np.ndarray:
         """C*(q, q') = Gbar^T (M Gbar' + C Gbar) (Eq. 7); zero if Coriolis is dropped."""
@@ -561,9 +578,7 @@ class MobileManipulatorModel:
 
     def D_star(self, q) -> np.ndarray:
         """D*(q) = Gbar^T dV/dq = -Gbar^T tau_g (Eq. 7); zero if gravity is dropped."""
-        if self.drop_gravity:
-            return np.zeros(self.nz)
-        return self._memoized(q, "D_star", lambda: -self.Gbar(q).T @ self.gravity_forces(q))
+        return self._dynamics(q)[2]
 
     def B_star(self, q=None) -> np.ndarray:
         """B* = I: the wheel motors act between platform and wheel, so G^T B_m = I."""
@@ -589,21 +604,19 @@ class MobileManipulatorModel:
         :meth:`C_star_times`.
         """
         q = self._set_q(q)
-        z = self._check_z(z)
-        w = self._check_z(w, "w")
-        Gb = self.Gbar(q)
-        v = Gb @ z
+        Gb = self.kinematics(q)[3]
+        Q, _, D = self._dynamics(q)
+        # rows v + u, 2 Gbar' w, v - u, v with v = Gbar z, u = Gbar w
+        args = kernels.polarization(Gb, self._check_z(z), self._check_z(w, "w"))
         if self.drop_coriolis:
-            id_plus = id_minus = np.zeros(self.nq)
+            id_plus = id_minus = self._no_damping
         else:  # C(q, v) Gbar w + M Gbar' w, polarized (see _polarized)
-            u = Gb @ w
-            a = 2.0 * kernels.heading_rate_times(Gb, v, w)
-            id_plus = self._inverse_dynamics(v + u, a)
-            id_minus = self._inverse_dynamics(v - u, -a)
-        damped = self._damping is not None and not self.drop_damping
-        return kernels.reference_forces(
-            Gb, self.Q_star(q), self._check_z(w_dot, "w_dot"), id_plus, id_minus,
-            self.D_star(q), self._damping * v if damped else np.zeros(self.nq))
+            id_plus = self._inverse_dynamics(args[0], args[1])
+            id_minus = self._inverse_dynamics(args[2], -args[1])
+        damping = (self._damping if self._damping is not None and not self.drop_damping
+                   else self._no_damping)
+        return kernels.reference_forces(Gb, Q, self._check_z(w_dot, "w_dot"), id_plus,
+                                        id_minus, D, damping, args[3])
 
     def forward_dynamics(self, q, z, tau) -> np.ndarray:
         """z' from Eq. 7 with generalized forces tau (in the z coordinates).
@@ -612,19 +625,26 @@ class MobileManipulatorModel:
         with one inverse-dynamics call for the bracket (``d``: the file's joint damping).
         Uses the full, undropped terms; intended for the plant (true model).
         """
+        return self.state_derivatives(q, z, tau)[self.nq:]
+
+    def state_derivatives(self, q, z, tau) -> np.ndarray:
+        """``(q', z')`` in one vector: ``q' = Gbar z`` (Eq. 3) and ``z'`` as
+        :meth:`forward_dynamics` computes it (true model)."""
         q = self._set_q(q)
         z = self._check_z(z)
         tau = self._check_z(tau, "tau")
-        Gb = self.Gbar(q)
-        v = Gb @ z
-        bracket = self._inverse_dynamics(v, self._Gbar_dot_times(q, v, z)) - self.gravity_forces(q)
-        if self._damping is not None:
-            bracket = bracket + self._damping * v
-        Q = self.Q_star(q) if self.is_exact else Gb.T @ self.mass_matrix(q) @ Gb
-        zdot, ok = kernels.forward_dynamics_solve(Gb, Q, tau, bracket)
+        Gb = self.kinematics(q)[3]
+        if self.is_exact:
+            Q, tau_g, _ = self._dynamics(q)
+        else:
+            Q, tau_g = Gb.T @ self.mass_matrix(q) @ Gb, self.gravity_forces(q)
+        rates = kernels.drive_rates(Gb, z)  # rows v = Gbar z and Gbar' z
+        damping = self._damping if self._damping is not None else self._no_damping
+        xdot, ok = kernels.state_derivatives(
+            Gb, Q, tau, self._inverse_dynamics(rates[0], rates[1]), tau_g, damping, rates[0])
         if not ok:
             raise ValueError("matrix is not positive definite (singular configuration)")
-        return zdot
+        return xdot
 
     def body_mass(self, name: str) -> float:
         """Mass of a named body in this model (overrides included)."""
