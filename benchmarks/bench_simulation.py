@@ -11,6 +11,11 @@ written as JSON.
     .venv/bin/python benchmarks/bench_simulation.py [--duration 20] [--json FILE]
         [--no-reference] [--only NAME] [--sweep]
 
+A third configuration, `spline`, is the continuous law on a 5-waypoint spline that
+weaves about the paper's line (the same 20 s, the same start), so that the cost of a
+sampled path shows as the ratio of its wall time to the line's, measured in the same run.
+Each configuration also reports its wall time over its floor (below).
+
 Each configuration runs `--repeat` times (default 3) and keeps the fastest.  Two floors
 are measured in the same run (bench_framework_overhead.py): four trivial Python systems
 wired the same way, and the multibody calls alone that the loop makes.  Their sum bounds
@@ -147,13 +152,26 @@ def compare(result, trace, reference, duration):
     result["max_e_xi_difference_last_10s"] = float(np.max(np.abs(e[window] - ref_on_t)))
 
 
+def spline_scenario(base):
+    """The continuous law on a spline through 5 waypoints 1 m apart along the paper's
+    line (Eq. 54), 10 cm to either side of it: a sampled path of the run's length."""
+    r0 = np.asarray(base.path.r0, dtype=float)
+    along = np.asarray(base.path.direction, dtype=float)
+    along /= np.linalg.norm(along)
+    side = np.cross([0.0, 0.0, 1.0], along)
+    side /= np.linalg.norm(side)
+    waypoints = [r0 + t * along + 0.1 * np.sin(t) * side for t in range(5)]
+    return dataclasses.replace(base, name="paper-spline", path=dataclasses.replace(
+        base.path, type="SplinePath", waypoints=[w.tolist() for w in waypoints]))
+
+
 def configurations(base):
     """Both with the scenario's own integrator settings (RK2 at 1 ms).  The sampled law
     then takes one step per sample: the held torque is smooth within it (error control
     would only add steps at every sample event)."""
     sampled = dataclasses.replace(
         base, controller=dataclasses.replace(base.controller, sample_rate=1000.0))
-    return {"continuous": base, "sampled_1kHz": sampled}
+    return {"continuous": base, "sampled_1kHz": sampled, "spline": spline_scenario(base)}
 
 
 def sweep_throughput(base, runs=4, duration=5.0):
@@ -179,7 +197,7 @@ def main():
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--json", default="benchmarks/bench_simulation.json")
     parser.add_argument("--no-reference", action="store_true", help="skip the tight runs")
-    parser.add_argument("--only", choices=["continuous", "sampled_1kHz"],
+    parser.add_argument("--only", choices=["continuous", "sampled_1kHz", "spline"],
                         help="run one configuration (the JSON keeps the others' last results)")
     parser.add_argument("--sweep", action="store_true",
                         help="also run the continuous law under the integrators of SWEEP")
@@ -208,6 +226,7 @@ def main():
     # the floor under the scenario's own integrator (both configurations use it)
     floors = {"continuous": floor(None, base.simulation.integrator)[1],
               "sampled_1kHz": floor(1e-3, base.simulation.integrator)[1]}
+    floors["spline"] = floors["continuous"]
     results["framework_floor_s"] = floors
     # the multibody calls alone: per evaluation (continuous), per sample (two plant
     # evaluations and one controller sample); scaled to the configuration's evaluations below
@@ -226,13 +245,18 @@ def main():
             model_s = evals * plant_s + law_evals * controller_s
             results[name]["model_floor_s"] = model_s
             results[name]["floor_s"] = floors[name] + model_s
+            results[name]["wall_over_floor"] = results[name]["wall_time_s"] * 20.0 / (
+                args.duration * results[name]["floor_s"])
         if args.no_reference:
             continue
-        key = scenario.controller.sample_rate
+        key = (scenario.path.type, scenario.controller.sample_rate)
         if key not in tight:
             tight_scenario = with_integrator(scenario, "runge_kutta5", TIGHT_STEP)
             tight[key] = run(tight_scenario, args.duration, timed=False)[1]
         compare(results[name], trace, tight[key], args.duration)
+    if "spline" in runs and "continuous" in runs:
+        results["spline_over_line"] = (results["spline"]["wall_time_s"]
+                                       / results["continuous"]["wall_time_s"])
     if not args.only:
         results["sweep_throughput"] = sweep_throughput(base)
     print(f"{'configuration':<22} {'integrator':<18} {'wall s':>7} {'x real':>7} "
@@ -254,7 +278,10 @@ def main():
         if name in results and "floor_s" in results[name]:
             r = results[name]
             print(f"  {name:<14} framework {r['framework_floor_s']:.2f} s + model "
-                  f"{r['model_floor_s']:.2f} s = {r['floor_s']:.2f} s")
+                  f"{r['model_floor_s']:.2f} s = {r['floor_s']:.2f} s; wall time "
+                  f"{r['wall_over_floor']:.2f}x the floor")
+    if "spline_over_line" in results:
+        print(f"  spline / line wall time: {results['spline_over_line']:.2f}")
     if "sweep_throughput" in results:
         st = results["sweep_throughput"]
         print(f"\nsweep of {st['runs']} runs of {st['duration_s']:g} s: one after the other "
