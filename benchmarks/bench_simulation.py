@@ -223,25 +223,35 @@ def main():
     if args.sweep:
         runs.update({f"continuous_{name}": with_integrator(base, *spec)
                      for name, spec in SWEEP.items()})
-    # the floor under the scenario's own integrator (both configurations use it)
-    floors = {"continuous": floor(None, base.simulation.integrator)[1],
-              "sampled_1kHz": floor(1e-3, base.simulation.integrator)[1]}
+    # Rounds: in each, the floors and then every configuration once; each keeps its
+    # fastest round.  The host's speed drifts, and interleaving keeps the ratios of one
+    # run fair.  The floor runs under the scenario's own integrator (all use it); the
+    # multibody calls alone per evaluation (continuous), per sample (two plant
+    # evaluations and one controller sample), scaled to the evaluations below.
+    floor_rounds, model_rounds, all_repeats = [], [], {name: [] for name in runs}
+    for _ in range(max(args.repeat, 1)):
+        floor_rounds.append((floor(None, base.simulation.integrator)[1],
+                             floor(1e-3, base.simulation.integrator)[1]))
+        model_rounds.append(model_floor())
+        for name, scenario in runs.items():
+            all_repeats[name].append(run(scenario, args.duration))
+    floors = {"continuous": min(f[0] for f in floor_rounds),
+              "sampled_1kHz": min(f[1] for f in floor_rounds)}
     floors["spline"] = floors["continuous"]
     results["framework_floor_s"] = floors
-    # the multibody calls alone: per evaluation (continuous), per sample (two plant
-    # evaluations and one controller sample); scaled to the configuration's evaluations below
-    plant_s, controller_s = model_floor()
+    plant_s = min(m[0] for m in model_rounds)
+    controller_s = min(m[1] for m in model_rounds)
     results["model_floor_us"] = {"plant_per_evaluation": 1e6 * plant_s,
                                  "controller_per_evaluation": 1e6 * controller_s}
     tight = {}
     for name, scenario in runs.items():
-        repeats = [run(scenario, args.duration) for _ in range(max(args.repeat, 1))]
+        repeats = all_repeats[name]
         results[name], trace = min(repeats, key=lambda item: item[0]["wall_time_s"])
         results[name]["wall_time_all_runs_s"] = [r["wall_time_s"] for r, _ in repeats]
         if name in floors:
             results[name]["framework_floor_s"] = floors[name]
             evals = results[name]["derivative_evaluations"] * 20.0 / args.duration
-            law_evals = evals if name == "continuous" else evals / 2  # one law per sample
+            law_evals = evals / 2 if name == "sampled_1kHz" else evals  # one law per sample
             model_s = evals * plant_s + law_evals * controller_s
             results[name]["model_floor_s"] = model_s
             results[name]["floor_s"] = floors[name] + model_s

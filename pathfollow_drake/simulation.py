@@ -483,6 +483,11 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
             except ValueError as err:
                 raise failed(k, err) from None
         return results
+    # compile numba's kernels here, once, if the cache is cold: the workers load them
+    try:
+        simulate(loaded[0], 2e-3, log_rate=log_rate, path=path)
+    except ValueError as err:
+        raise failed(0, err) from None
     with ProcessPoolExecutor(processes, mp_context=multiprocessing.get_context("spawn")) as pool:
         futures = [pool.submit(simulate, scenario, duration, log_rate=log_rate, path=path)
                    for scenario in loaded]
