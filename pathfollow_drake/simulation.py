@@ -503,6 +503,13 @@ def available_cores() -> int:
 
 
 @contextlib.contextmanager
+def warm_up(scenario, log_rate: float = 200.0, path: Path | None = None) -> None:
+    """A 2 ms run of ``scenario`` in this process: it compiles numba's kernels if their
+    cache is cold, so that worker processes on this machine load them from the cache
+    instead of each compiling them (about 15 s)."""
+    simulate(scenario, 2e-3, log_rate=log_rate, path=path)
+
+
 def dask_client(client=None, workers: int | None = None, dashboard: bool = False):
     """A Dask ``distributed.Client``: the one given, or a temporary ``LocalCluster``.
 
@@ -598,6 +605,10 @@ def simulate_many(scenarios, duration: float | None = None, processes: int | Non
             except ValueError as err:
                 raise failed(k, err) from None
         return results
+    try:  # compile numba's kernels here, once, if their cache is cold
+        warm_up(loaded[0], log_rate=log_rate, path=path)
+    except ValueError as err:
+        raise failed(0, err) from None
     with dask_client(client, workers=processes) as dask:
         futures = [dask.submit(simulate, scenario, duration, log_rate=log_rate, path=path,
                                pure=False) for scenario in loaded]

@@ -526,8 +526,12 @@ def _execute(study, todo, write, client, processes, retries, echo):
         return
     from distributed import as_completed
 
-    from .simulation import available_cores, dask_client
+    from .simulation import available_cores, dask_client, warm_up
 
+    try:  # compile numba's kernels here, once, if their cache is cold
+        warm_up(todo[0].scenario, log_rate=study.log_rate)
+    except Exception:  # noqa: BLE001 - that item's own run records why
+        pass
     workers = min(processes or available_cores(), len(todo))
     with dask_client(client, workers=workers, dashboard=client is None) as dask:
         if echo is not None:
