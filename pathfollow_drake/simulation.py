@@ -502,7 +502,6 @@ def available_cores() -> int:
     return os.cpu_count() or 1
 
 
-@contextlib.contextmanager
 def warm_up(scenario, log_rate: float = 200.0, path: Path | None = None) -> None:
     """A 2 ms run of ``scenario`` in this process: it compiles numba's kernels if their
     cache is cold, so that worker processes on this machine load them from the cache
@@ -510,6 +509,7 @@ def warm_up(scenario, log_rate: float = 200.0, path: Path | None = None) -> None
     simulate(scenario, 2e-3, log_rate=log_rate, path=path)
 
 
+@contextlib.contextmanager
 def dask_client(client=None, workers: int | None = None, dashboard: bool = False):
     """A Dask ``distributed.Client``: the one given, or a temporary ``LocalCluster``.
 
