@@ -261,6 +261,36 @@ def _one_line(err: Exception) -> str:
     return " ".join(str(err).split())
 
 
+def load_typed(schema, named_file, text: str, kind: str):
+    """An object of dataclass ``schema``: the entry ``text`` of the YAML file
+    ``named_file`` (the package's named ones), or the YAML file ``text``.
+
+    Returns ``(object, path)`` with ``path`` the file read (None for a named entry).
+    Raises ``ValueError`` with one line, naming the ``kind`` ("scenario", "study"), for
+    an unknown name, a missing or malformed file, or an unknown field.
+    """
+    names = list(yaml_load(filename=str(named_file)).keys())
+    path = None
+    try:
+        if text in names:
+            value = yaml_load_typed(schema=schema, filename=str(named_file), child_name=text)
+        else:
+            path = FilePath(text)
+            if path.suffix.lower() not in (".yaml", ".yml"):
+                raise ValueError(f"unknown {kind} '{text}' (named: {', '.join(names)};"
+                                 " or give a .yaml file)")
+            if not path.is_file():
+                raise ValueError(f"{kind} file not found: {text}")
+            value = yaml_load_typed(schema=schema, filename=str(path))
+    except ValueError:
+        raise
+    except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
+        raise ValueError(f"cannot read {kind} {text}: {_one_line(err)}") from None
+    if not isinstance(value, schema):
+        raise ValueError(f"{kind} {text} is not a mapping of {kind} fields")
+    return value, path
+
+
 def load_scenario(name_or_path) -> Scenario:
     """A named scenario (``paper``, ``paper-ideal``, ...) or a YAML file of a Scenario.
 
@@ -269,23 +299,9 @@ def load_scenario(name_or_path) -> Scenario:
     """
     if isinstance(name_or_path, Scenario):
         return name_or_path
-    text = str(name_or_path)
-    try:
-        if text in list_scenarios():
-            return yaml_load_typed(schema=Scenario, filename=str(_NAMED), child_name=text)
-        path = FilePath(text)
-        if path.suffix.lower() not in (".yaml", ".yml"):
-            raise ValueError(f"unknown scenario '{text}' (named: {', '.join(list_scenarios())};"
-                             " or give a .yaml file)")
-        if not path.is_file():
-            raise ValueError(f"scenario file not found: {text}")
-        scenario = yaml_load_typed(schema=Scenario, filename=str(path))
-    except ValueError:
-        raise
-    except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
-        raise ValueError(f"cannot read scenario {text}: {_one_line(err)}") from None
-    if not isinstance(scenario, Scenario):
-        raise ValueError(f"scenario {text} is not a mapping of scenario fields")
+    scenario, path = load_typed(Scenario, _NAMED, str(name_or_path), "scenario")
+    if path is None:
+        return scenario
     if scenario.model_file and not FilePath(scenario.model_file).is_absolute():
         # a model file named in a scenario file is found relative to that file
         scenario.model_file = str((path.parent / scenario.model_file).resolve())

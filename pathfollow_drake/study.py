@@ -28,10 +28,10 @@ from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
 import numpy as np
-from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.common.yaml import yaml_load
 
 from .robot import BodyOverride, MobileManipulatorModel
-from .scenarios import Scenario, load_scenario
+from .scenarios import Scenario, load_scenario, load_typed
 
 __all__ = [
     "ConvergenceConfig",
@@ -170,27 +170,11 @@ def load_study(name_or_path, count: int | None = None, duration: float | None = 
     if isinstance(name_or_path, Study):
         study = dataclasses.replace(name_or_path)
     else:
-        text = str(name_or_path)
-        try:
-            if text in list_studies():
-                study = yaml_load_typed(schema=Study, filename=str(_NAMED), child_name=text)
-            else:
-                path = FilePath(text)
-                if path.suffix.lower() not in (".yaml", ".yml"):
-                    raise ValueError(f"unknown study '{text}' (named: "
-                                     f"{', '.join(list_studies())}; or give a .yaml file)")
-                if not path.is_file():
-                    raise ValueError(f"study file not found: {text}")
-                study = yaml_load_typed(schema=Study, filename=str(path))
-                if isinstance(study, Study) and study.scenario.lower().endswith(
-                        (".yaml", ".yml")) and not FilePath(study.scenario).is_absolute():
-                    study.scenario = str((path.parent / study.scenario).resolve())
-        except ValueError:
-            raise
-        except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
-            raise ValueError(f"cannot read study {text}: {_one_line(err)}") from None
-        if not isinstance(study, Study):
-            raise ValueError(f"study {text} is not a mapping of study fields")
+        study, path = load_typed(Study, _NAMED, str(name_or_path), "study")
+        if path is not None and study.scenario.lower().endswith((".yaml", ".yml")) \
+                and not FilePath(study.scenario).is_absolute():
+            # a scenario file named in a study file is found relative to that file
+            study.scenario = str((path.parent / study.scenario).resolve())
     if count is not None:
         study.count = count
     if duration is not None:
