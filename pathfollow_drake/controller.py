@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from .laws import as_gain_matrix, sliding_mode_control
+from .laws import as_gain_matrix, sliding_mode_law
 from .limits import effort_vector
 from .robot import MobileManipulatorModel
 
@@ -92,6 +92,11 @@ class SlidingModeController(LeafSystem):
             name: self.DeclareNumericParameter(BasicVector(self._gain_vector(name, value)))
             for name, value in (("Kd", self.Kd), ("K", self.K), ("Lambda", self.Lambda),
                                 ("boundary_layer", self.boundary_layer))}
+        # the gains as the law takes them, recomputed only when a parameter changes
+        self._gains = self.DeclareCacheEntry(
+            "gains", ValueProducer(allocate=AbstractValue.Make(object()).Clone,
+                                   calc=self._calc_gains),
+            {self.all_parameters_ticket()})
         self._effort = effort_vector(effort_limits, nz)
         self._state = self.DeclareVectorInputPort("state", nominal.nq + nominal.nz)
         self._z_ref = self.DeclareVectorInputPort("z_ref", nz)
@@ -170,17 +175,22 @@ class SlidingModeController(LeafSystem):
             return float(vector[0])
         return np.diag(vector)
 
+    def _calc_gains(self, context, value):
+        index, nz = self.parameter_index, self.nominal.nz
+        value.set_value((
+            context.get_numeric_parameter(index["Kd"]).value().reshape(nz, nz).copy(),
+            context.get_numeric_parameter(index["K"]).value().copy(),
+            context.get_numeric_parameter(index["Lambda"]).value().copy(),
+            float(context.get_numeric_parameter(index["boundary_layer"]).GetAtIndex(0))))
+
     def _evaluate(self, context, e):
         nominal = self.nominal
         x = self._state.Eval(context)
-        index = self.parameter_index
-        out = sliding_mode_control(
-            nominal, x[: nominal.nq], x[nominal.nq:], self._z_ref.Eval(context),
-            self._z_ref_dot.Eval(context), e,
-            context.get_numeric_parameter(index["Kd"]).value().reshape(nominal.nz, -1),
-            context.get_numeric_parameter(index["K"]).value(),
-            context.get_numeric_parameter(index["Lambda"]).value(),
-            context.get_numeric_parameter(index["boundary_layer"]).GetAtIndex(0))
+        nq = nominal.nq
+        Kd, K, Lam, phi = self._gains.Eval(context)
+        out = sliding_mode_law(
+            nominal, x[:nq], x[nq:], self._z_ref.Eval(context), self._z_ref_dot.Eval(context),
+            e, Kd, K, Lam, phi)
         if self._effort is None:
             return out
         tau, sigma, e_z = out

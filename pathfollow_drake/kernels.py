@@ -34,9 +34,14 @@ __all__ = [
     "kinematic_terms",
     "path_coordinates",
     "path_jacobian_rate",
+    "path_state",
+    "path_state_rate",
     "polarization",
     "reduced_inertia",
+    "reduced_terms",
     "reference_forces",
+    "sliding_mode_rows",
+    "sliding_mode_tau",
     "sliding_mode_torque",
     "sliding_surface",
     "s_rate",
@@ -330,6 +335,28 @@ def path_coordinates(frame, p):
 
 
 @njit(cache=True)
+def path_state(frame, p, s):
+    """The path source's one vector at ``s``: the frame (16), then ``d1``, ``s``, ``d2``,
+    ``d3`` (so that ``xi = (s, d2, d3)``, Eq. 23, is one slice) and the margin
+    (:func:`path_coordinates`), 21 numbers."""
+    d = path_coordinates(frame, p)
+    out = np.empty(21)
+    out[:16] = frame
+    out[16] = d[0]
+    out[17] = s
+    out[18] = d[1]
+    out[19] = d[2]
+    out[20] = d[3]
+    return out
+
+
+@njit(cache=True)
+def path_state_rate(state, p_dot, gamma):
+    """``s'`` from the vector of :func:`path_state` (Eq. 20, stabilised by gamma)."""
+    return (_dot(state[3:6], p_dot) + gamma * state[16]) / state[20]
+
+
+@njit(cache=True)
 def s_rate(frame, p_dot, d1, margin, gamma):
     """``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``: Eq. 20, stabilised by gamma."""
     return (_dot(frame[3:6], p_dot) + gamma * d1) / margin
@@ -385,6 +412,12 @@ def reduced_inertia(Gbar, M, dropped):
         Q[i, j] = 0.0
         Q[j, i] = 0.0
     return Q
+
+
+@njit(cache=True)
+def reduced_terms(Gbar, M, dropped, tau_g):
+    """``(Q*, D*)``: :func:`reduced_inertia` and ``D* = -Gbar^T tau_g`` (Eq. 7)."""
+    return reduced_inertia(Gbar, M, dropped), -_mtv(Gbar, tau_g)
 
 
 @njit(cache=True)
@@ -524,3 +557,31 @@ def sliding_mode_torque(forces, sigma, Kd, K, boundary_layer):
     else:
         switch = np.sign(sigma)
     return forces - _mv(Kd, sigma) - K * switch
+
+
+@njit(cache=True)
+def sliding_mode_rows(Gbar, z, z_ref, z_ref_dot, e, Lam):
+    """One pass before the inverse dynamics of Eq. 34: the rows of
+    :func:`sliding_surface` ``(e_z, sigma, z_dyn, z_dyn')`` (4 x n_z) and, for
+    ``w = z_dyn``, the polarization arguments ``(v + u, 2 Gbar' w, v - u, -2 Gbar' w, v)``
+    (5 x n_q) with ``v = Gbar z``, ``u = Gbar w`` (:func:`polarization`)."""
+    zrows = sliding_surface(z, z_ref, z_ref_dot, e, Lam)
+    pol = polarization(Gbar, z, zrows[2])
+    qrows = np.empty((5, pol.shape[1]))
+    qrows[0] = pol[0]
+    qrows[1] = pol[1]
+    qrows[2] = pol[2]
+    qrows[3] = -pol[1]
+    qrows[4] = pol[3]
+    return zrows, qrows
+
+
+@njit(cache=True)
+def sliding_mode_tau(Gbar, Q, zrows, qrows, id_plus, id_minus, D, damping, Kd, K,
+                     boundary_layer):
+    """One pass after the inverse dynamics: Eq. 34 with ``B* = I``,
+    ``tau = Q* z_dyn' + C* z_dyn + D* + Gbar^T diag(d) v - Kd sigma - K sgn(sigma)``
+    (:func:`reference_forces`, :func:`sliding_mode_torque`) from the rows of
+    :func:`sliding_mode_rows` and the two inverse-dynamics results."""
+    forces = reference_forces(Gbar, Q, zrows[3], id_plus, id_minus, D, damping, qrows[4])
+    return sliding_mode_torque(forces, zrows[1], Kd, K, boundary_layer)

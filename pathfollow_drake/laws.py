@@ -24,6 +24,7 @@ __all__ = [
     "projection_matrix",
     "s_rate",
     "sliding_mode_control",
+    "sliding_mode_law",
     "smallest_singular_value",
 ]
 
@@ -182,11 +183,21 @@ def sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam,
         K = np.diag(K)
     if np.ndim(Lam) == 2:
         Lam = np.diag(Lam)
-    # rows e_z (Eq. 31), sigma (Eq. 35), z_dyn (Eq. 37), z_dyn'
-    e_z, sigma, z_dyn, z_dyn_dot = kernels.sliding_surface(
-        _vec(z), _vec(z_ref), _vec(z_ref_dot), _vec(e), _vec(Lam))
+    return sliding_mode_law(nominal, _vec(q), _vec(z), _vec(z_ref), _vec(z_ref_dot), _vec(e),
+                            _vec(Kd), _vec(K), _vec(Lam), float(boundary_layer))
+
+
+def sliding_mode_law(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam, boundary_layer):
+    """:func:`sliding_mode_control` for arguments already in the kernels' form: float64
+    contiguous arrays, ``K`` and ``Lam`` as their diagonals, ``boundary_layer`` a float
+    (the controller's per-evaluation call)."""
+    Gb, Q, D, damping = nominal.reference_terms(q)
+    # rows e_z (Eq. 31), sigma (Eq. 35), z_dyn (Eq. 37), z_dyn'; and the arguments of the
+    # two inverse-dynamics calls that give C* z_dyn by polarization
+    zrows, qrows = kernels.sliding_mode_rows(Gb, z, z_ref, z_ref_dot, e, Lam)
+    id_plus, id_minus = nominal.polarized_inverse_dynamics(q, qrows)
     # Eq. 34; B* = I for a differential drive with motors between platform and wheels
     # (G^T B_m = I, see MobileManipulatorModel.B_star), so B*^-1 is not formed
-    tau = kernels.sliding_mode_torque(nominal.reference_forces(q, z, z_dyn, z_dyn_dot),
-                                      sigma, _vec(Kd), _vec(K), float(boundary_layer))
-    return tau, sigma, e_z
+    tau = kernels.sliding_mode_tau(Gb, Q, zrows, qrows, id_plus, id_minus, D, damping, Kd, K,
+                                   boundary_layer)
+    return tau, zrows[1], zrows[0]

@@ -82,16 +82,22 @@ class BishopPathSource(LeafSystem):
         self._p = self.DeclareVectorInputPort("ee_position", 3)
         self._pdot = self.DeclareVectorInputPort("ee_velocity", 3)
         deps = {self.xc_ticket(), self._p.ticket()}
-        # one entry: the frame at s as one vector and (d1, d2, d3, margin) at p
+        # one entry, one vector (kernels.path_state): the frame at s, then d1, s, d2, d3
+        # and the margin at p; the ports copy slices of it
         self._frame_cache = self.DeclareCacheEntry(
             "bishop_frame",
             ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_frame),
             deps,
         )
-        self.DeclareVectorOutputPort("frame", FRAME_SIZE, self._out_frame, deps)
-        self.DeclareVectorOutputPort("xi", 3, self._out_xi, deps)
-        self.DeclareVectorOutputPort("d1", 1, self._out_d1, deps)
-        self.DeclareVectorOutputPort("singularity_margin", 1, self._out_margin, deps)
+        cache = self._frame_cache
+        self.DeclareVectorOutputPort("frame", FRAME_SIZE, lambda c, o: o.SetFromVector(
+            cache.Eval(c)[:FRAME_SIZE]), deps)
+        self.DeclareVectorOutputPort("xi", 3, lambda c, o: o.SetFromVector(
+            cache.Eval(c)[17:20]), deps)
+        self.DeclareVectorOutputPort("d1", 1, lambda c, o: o.SetAtIndex(
+            0, cache.Eval(c)[16]), deps)
+        self.DeclareVectorOutputPort("singularity_margin", 1, lambda c, o: o.SetAtIndex(
+            0, cache.Eval(c)[20]), deps)
         if s0 is None:
             self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize_s)
 
@@ -100,33 +106,16 @@ class BishopPathSource(LeafSystem):
         state.get_mutable_continuous_state().SetFromVector([s0])
         return EventStatus.Succeeded()
 
-    def _s(self, context) -> float:
-        return context.get_continuous_state_vector()[0]
-
     def _calc_frame(self, context, value):
-        frame = self.path.frame_vector(self._s(context))
-        # d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20)
-        value.set_value((frame, kernels.path_coordinates(frame, self._p.Eval(context))))
+        s = context.get_continuous_state_vector()[0]
+        # the frame at s; d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20)
+        value.set_value(kernels.path_state(self.path.frame_vector(s), self._p.Eval(context), s))
 
     def eval_frame(self, context) -> BishopFrame:
         """The Bishop frame at the current s."""
-        return frame_from_vector(self._frame_cache.Eval(context)[0])
-
-    def _out_frame(self, context, output):
-        output.SetFromVector(self._frame_cache.Eval(context)[0])
-
-    def _out_xi(self, context, output):
-        d = self._frame_cache.Eval(context)[1]
-        output.SetFromVector([self._s(context), d[1], d[2]])
-
-    def _out_d1(self, context, output):
-        output.SetAtIndex(0, self._frame_cache.Eval(context)[1][0])
-
-    def _out_margin(self, context, output):
-        output.SetAtIndex(0, self._frame_cache.Eval(context)[1][3])
+        return frame_from_vector(self._frame_cache.Eval(context)[:FRAME_SIZE])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        frame, d = self._frame_cache.Eval(context)
-        s_dot = kernels.s_rate(frame, self._pdot.Eval(context), d[0], d[3],
-                               self.projection_gain)  # Eq. 20, stabilised
+        s_dot = kernels.path_state_rate(self._frame_cache.Eval(context), self._pdot.Eval(context),
+                                        self.projection_gain)  # Eq. 20, stabilised
         derivatives.get_mutable_vector().SetAtIndex(0, s_dot)

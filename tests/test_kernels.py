@@ -159,6 +159,29 @@ def test_sliding_surface_and_torque_are_eqs_31_to_37():
     np.testing.assert_allclose(tau, forces - Kd @ sigma - K * np.clip(sigma / phi, -1, 1),
                                rtol=1e-14)
 
+    # the fused pass before the inverse dynamics: the same rows, and the polarization
+    # arguments v +- u, +-2 Gbar' w (w = z_dyn) of a differential drive at heading phi
+    R, L, heading = 0.1, 0.25, 0.7
+    Gbar = np.zeros((8, 5))
+    Gbar[:5, :2] = [[R / 2 * np.cos(heading)] * 2, [R / 2 * np.sin(heading)] * 2,
+                    [R / (2 * L), -R / (2 * L)], [1, 0], [0, 1]]
+    Gbar[5:, 2:] = np.eye(3)
+    zrows, qrows = kernels.sliding_mode_rows(Gbar, z, z_ref, z_ref_dot, e, Lam)
+    np.testing.assert_allclose(zrows, [e_z, sigma, z_dyn, z_dyn_dot], rtol=0, atol=1e-15)
+    v, u = Gbar @ z, Gbar @ z_dyn
+    phi_dot = v[2]  # d/dt (R/2)(cos, sin) = phi' (R/2)(-sin, cos), on both wheel columns
+    a = np.zeros(8)
+    a[:2] = phi_dot * R / 2 * np.array([-np.sin(heading), np.cos(heading)]) * (
+        z_dyn[0] + z_dyn[1])
+    np.testing.assert_allclose(qrows, [v + u, 2 * a, v - u, -2 * a, v], rtol=0, atol=1e-14)
+    # and after it: Eq. 34 from the two inverse-dynamics results
+    Q = np.diag([3.0, 3.0, 2.0, 1.0, 0.5])
+    id_plus, id_minus, D, damping = (rng.standard_normal(8) for _ in range(4))
+    tau = kernels.sliding_mode_tau(Gbar, Q, zrows, qrows, id_plus, id_minus, D[:5], damping,
+                                   Kd, K, 0.0)
+    forces = Q @ z_dyn_dot + Gbar.T @ ((id_plus - id_minus) / 4 + damping * v) + D[:5]
+    np.testing.assert_allclose(tau, forces - Kd @ sigma - K * np.sign(sigma), rtol=1e-13)
+
 
 @pytest.mark.parametrize("make", [
     lambda: SplinePath([[0, 0, 0.5], [1, 0.5, 0.6], [2, 0, 0.7], [3, 1, 0.5], [4, 0, 0.5]]),
@@ -207,6 +230,6 @@ def test_a_second_process_loads_the_compiled_kernels_from_the_cache():
                            capture_output=True, text=True, check=True) for _ in range(2)]
     stats = json.loads(runs[1].stdout.strip().splitlines()[-1])
     used = {name: hits for name, (hits, _) in stats.items() if hits}
-    assert {"kinematic_plan", "state_derivatives", "sliding_mode_torque",
-            "spline_frame"} <= set(used)
+    assert {"kinematic_plan", "state_derivatives", "sliding_mode_rows", "sliding_mode_tau",
+            "path_state", "spline_frame"} <= set(used)
     assert {name: misses for name, (_, misses) in stats.items() if misses} == {}

@@ -148,14 +148,19 @@ class MobileManipulatorModel:
         self._context = self.plant.CreateDefaultContext()
         self._read_structure()
         self._apply_overrides(list(overrides))
-        self.drop_gravity = bool(drop_gravity)
-        self.drop_coriolis = bool(drop_coriolis)
-        self.drop_damping = bool(drop_damping)
+        self._drop_gravity = bool(drop_gravity)
+        self._drop_coriolis = bool(drop_coriolis)
+        self._drop_damping = bool(drop_damping)
         self._dropped = self._parse_dropped(drop_inertia_entries)
         self._dropped_array = np.array(self._dropped, dtype=np.int64).reshape(-1, 2)
+        self._exact = self.is_exact
+        # the damping over q' in the true dynamics and in this model's Eq. 34 part
+        self._true_damping = self._damping if self._damping is not None else self._no_damping
+        self._law_damping = self._no_damping if self.drop_damping else self._true_damping
         self._q_cache = None
-        self._v_cache = None
+        self._q_shape = (self.nq,)
         self._memo = {}
+        self._kinematics = self._J_star = self._terms = None
         # where p, J and Gbar are computed and memoized: this model, or the model it was
         # derived from (with_options keeps the kinematics, so a plant and its controller
         # evaluating the same q share one computation)
@@ -182,6 +187,8 @@ class MobileManipulatorModel:
         self._q_same = bool(np.all(self._q_idx == np.arange(self.nq)))
         self._v_same = bool(np.all(self._v_idx == np.arange(self.nq)))
         self._no_forces = MultibodyForces(self.plant)
+        self._world = self.plant.world_frame()
+        self._origin = np.zeros(3)
         template = np.zeros((self.nq, self.nz))
         template[:5, :2] = _constraint_matrix(0.0, self.wheel_radius, self.half_track)
         template[5:, 2:] = np.eye(self.n_arm)
@@ -192,6 +199,9 @@ class MobileManipulatorModel:
         # viscous joint damping d over the velocities: -Gbar^T diag(d) q' in Eq. 7
         self._damping = loaded.damping if np.any(loaded.damping != 0) else None
         self._no_damping = np.zeros(self.nq)
+        self._no_damping.setflags(write=False)
+        self._no_gravity = np.zeros(self.nz)  # D* of a model without gravity
+        self._no_gravity.setflags(write=False)
 
     # ------------------------------------------------------------------ read from the file
     @property
@@ -331,6 +341,22 @@ class MobileManipulatorModel:
         return dropped
 
     @property
+    def drop_gravity(self) -> bool:
+        """True for a nominal model without gravity (``D* = 0``); fixed at construction."""
+        return self._drop_gravity
+
+    @property
+    def drop_coriolis(self) -> bool:
+        """True for a nominal model without ``C*``; fixed at construction."""
+        return self._drop_coriolis
+
+    @property
+    def drop_damping(self) -> bool:
+        """True for a nominal model without the file's joint damping; fixed at
+        construction."""
+        return self._drop_damping
+
+    @property
     def is_exact(self) -> bool:
         """True when no term of the dynamics is dropped (parameters may be overridden)."""
         return not (self.drop_gravity or self.drop_coriolis or self._dropped
@@ -345,16 +371,21 @@ class MobileManipulatorModel:
 
     # ------------------------------------------------------------------ context
     def _set_q(self, q):
-        if type(q) is np.ndarray and q.dtype is _FLOAT64 and q.tobytes() == self._q_cache:
-            return q  # the usual case: the same q as the previous call
-        q = np.asarray(q, dtype=float)
-        if q.shape != (self.nq,):
-            raise ValueError(f"q must have {self.nq} entries, got shape {q.shape}")
+        """q (package order) into the model's context if it changed, as a float64 array.
+
+        Everything that depends on q alone is computed at most once per q: the kinematics
+        bundle, the reduced inertia and gravity terms and the memoized full-tree terms
+        are dropped here when q changes."""
+        if type(q) is not np.ndarray or q.dtype is not _FLOAT64 or q.shape != self._q_shape:
+            q = np.asarray(q, dtype=float)
+            if q.shape != self._q_shape:
+                raise ValueError(f"q must have {self.nq} entries, got shape {q.shape}")
         key = q.tobytes()
         if key != self._q_cache:
             self.plant.SetPositions(self._context, self._to_plant_q(q))
             self._q_cache = key
             self._memo = {}
+            self._kinematics = self._J_star = self._terms = None
         return q
 
     def _memoized(self, q, name, compute):
@@ -369,11 +400,8 @@ class MobileManipulatorModel:
         return value
 
     def _set_v(self, v):
-        """Velocities (package order) into the model's context, if they changed."""
-        key = v.tobytes()
-        if key != self._v_cache:
-            self.plant.SetVelocities(self._context, self._to_plant_v(v))
-            self._v_cache = key
+        """Velocities (package order) into the model's context."""
+        self.plant.SetVelocities(self._context, self._to_plant_v(v))
 
     def _to_plant_q(self, q):
         return q if self._q_same else self.plant_positions(q)
@@ -415,22 +443,37 @@ class MobileManipulatorModel:
         position, its angular and translational velocity Jacobians (3 x n_q) and
         ``Gbar`` (read-only arrays)."""
         kin = self._kin
-        kin._set_q(q)
-        bundle = kin._memo.get("kinematics")
+        q = kin._set_q(q)
+        bundle = kin._kinematics
         if bundle is None:
-            bundle = kin._memoized(q, "kinematics", lambda: kin._compute_kinematics(q))
+            bundle = kin._kinematics = kin._compute_kinematics(q)
         return bundle
+
+    def _gbar_at(self, q):
+        """Gbar at q, with this model's context just set to q (:meth:`_set_q`)."""
+        kin = self._kin
+        if kin is self:
+            bundle = self._kinematics
+            if bundle is None:
+                bundle = self._kinematics = self._compute_kinematics(q)
+            return bundle[3]
+        return self.kinematics(q)[3]
 
     def _compute_kinematics(self, q):
         Gb = self._Gbar_template.copy()  # constant entries set once
         phi = float(q[2])
         Gb[0, 0] = Gb[0, 1] = 0.5 * self.wheel_radius * math.cos(phi)
         Gb[1, 0] = Gb[1, 1] = 0.5 * self.wheel_radius * math.sin(phi)
-        world = self.plant.world_frame()
-        Js = self._from_plant_v(self.plant.CalcJacobianSpatialVelocity(
-            self._context, JacobianWrtVariable.kV, self.ee_frame, np.zeros(3), world, world))
-        p = self.ee_frame.CalcPoseInWorld(self._context).translation()
-        return (p, np.ascontiguousarray(Js[:3]), np.ascontiguousarray(Js[3:]), Gb)
+        world = self._world
+        Js = self.plant.CalcJacobianSpatialVelocity(
+            self._context, JacobianWrtVariable.kV, self.ee_frame, self._origin, world, world)
+        if not self._v_same:
+            Js = Js[:, self._v_idx]
+        bundle = (self.ee_frame.CalcPoseInWorld(self._context).translation(),
+                  np.ascontiguousarray(Js[:3]), np.ascontiguousarray(Js[3:]), Gb)
+        for array in bundle:
+            array.setflags(write=False)
+        return bundle
 
     def Gbar(self, q) -> np.ndarray:
         """blkdiag(G, I) so that q' = Gbar z."""
@@ -482,9 +525,14 @@ class MobileManipulatorModel:
         return kernels.j_star_dot(Jw, Jv, Gb, np.asarray(qdot, dtype=float))
 
     def J_star(self, q) -> np.ndarray:
-        """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26)."""
+        """J* = dp/dq Gbar (3 x n_z), so that p' = J* z (Eq. 26); read-only, once per q."""
+        kin = self._kin
         _, _, Jv, Gb = self.kinematics(q)
-        return Jv @ Gb
+        Js = kin._J_star
+        if Js is None:
+            Js = kin._J_star = Jv @ Gb
+            Js.setflags(write=False)
+        return Js
 
     def ee_pose(self, q) -> RigidTransform:
         """Pose X_WE of the end-effector frame."""
@@ -494,12 +542,14 @@ class MobileManipulatorModel:
     # ------------------------------------------------------------------ full-tree dynamics
     def mass_matrix(self, q) -> np.ndarray:
         """M(q) of the unconstrained tree (n_q x n_q)."""
+        return self._memoized(q, "M", self._compute_mass_matrix)
 
-        def compute():
-            M = self.plant.CalcMassMatrix(self._context)
-            return M if self._v_same else M[self._vv]
-
-        return self._memoized(q, "M", compute)
+    def _compute_mass_matrix(self):
+        M = self.plant.CalcMassMatrix(self._context)
+        if not self._v_same:
+            M = M[self._vv]
+        M.setflags(write=False)
+        return M
 
     def bias(self, q, v) -> np.ndarray:
         """C(q, v) v of the unconstrained tree (Drake's bias term)."""
@@ -509,7 +559,10 @@ class MobileManipulatorModel:
 
     def _inverse_dynamics(self, v, vdot) -> np.ndarray:
         """M vdot + C(q, v) v at the context's q, without gravity or other applied forces."""
-        self._set_v(v)
+        if self._v_same:
+            self.plant.SetVelocities(self._context, v)
+            return self.plant.CalcInverseDynamics(self._context, vdot, self._no_forces)
+        self.plant.SetVelocities(self._context, self._to_plant_v(v))
         return self._from_plant_v(self.plant.CalcInverseDynamics(
             self._context, self._to_plant_v(vdot), self._no_forces))
 
@@ -534,8 +587,12 @@ class MobileManipulatorModel:
 
     def gravity_forces(self, q) -> np.ndarray:
         """tau_g(q) = -dV/dq (Drake's CalcGravityGeneralizedForces, right-hand side)."""
-        return self._memoized(q, "tau_g", lambda: self._from_plant_v(
-            self.plant.CalcGravityGeneralizedForces(self._context)))
+        return self._memoized(q, "tau_g", self._compute_gravity)
+
+    def _compute_gravity(self):
+        tau_g = self._from_plant_v(self.plant.CalcGravityGeneralizedForces(self._context))
+        tau_g.setflags(write=False)
+        return tau_g
 
     def potential_energy(self, q) -> float:
         """V(q), gravitational potential energy (zero at z = 0)."""
@@ -554,18 +611,30 @@ class MobileManipulatorModel:
 
     def _dynamics(self, q):
         """``(Q*, tau_g, D*)`` at q, once per q: Eq. 7's configuration terms as this model
-        has them (dropped entries zeroed, ``D* = 0`` without gravity)."""
-        self._set_q(q)
-        terms = self._memo.get("dynamics")
+        has them (dropped entries zeroed; without gravity ``D* = 0`` and ``tau_g`` None,
+        not computed)."""
+        q = self._set_q(q)
+        terms = self._terms
         if terms is None:
-            terms = self._memoized(q, "dynamics", lambda: self._compute_dynamics(q))
+            terms = self._terms = self._compute_dynamics(q, self._gbar_at(q))
         return terms
 
-    def _compute_dynamics(self, q):
-        Gb = self.Gbar(q)
-        Q = kernels.reduced_inertia(Gb, self.mass_matrix(q), self._dropped_array)
-        tau_g = self.gravity_forces(q)
-        D = np.zeros(self.nz) if self.drop_gravity else -Gb.T @ tau_g
+    def _compute_dynamics(self, q, Gb):
+        """``(Q*, tau_g, D*)`` with the context at ``q`` (after :meth:`_set_q`)."""
+        memo = self._memo
+        M = memo.get("M")
+        if M is None:
+            M = memo["M"] = self._compute_mass_matrix()
+        if self._drop_gravity:
+            Q = kernels.reduced_inertia(Gb, M, self._dropped_array)
+            Q.setflags(write=False)
+            return Q, None, self._no_gravity
+        tau_g = memo.get("tau_g")
+        if tau_g is None:
+            tau_g = memo["tau_g"] = self._compute_gravity()
+        Q, D = kernels.reduced_terms(Gb, M, self._dropped_array, tau_g)
+        Q.setflags(write=False)
+        D.setflags(write=False)
         return Q, tau_g, D
 
     def C_star(self, q, qdot) -> np.ndarray:
@@ -608,6 +677,29 @@ class MobileManipulatorModel:
         Gb = self.Gbar(q)
         return Gb.T @ (self._damping * (Gb @ self._check_z(z)))
 
+    def reference_terms(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(Gbar, Q*, D*, d)`` at ``q`` as this model has them: the configuration terms of
+        Eq. 34's model part (dropped entries zeroed, ``D* = 0`` without gravity) and the
+        viscous damping ``d`` over ``q'`` that enters it (zeros without damping or with
+        ``drop_damping``); read-only, once per ``q``."""
+        q = self._set_q(q)
+        Gb = self._gbar_at(q)
+        terms = self._terms
+        if terms is None:
+            terms = self._terms = self._compute_dynamics(q, Gb)
+        return Gb, terms[0], terms[2], self._law_damping
+
+    def polarized_inverse_dynamics(self, q, rows) -> tuple[np.ndarray, np.ndarray]:
+        """``(ID(v + u, 2a), ID(v - u, -2a))`` at ``q`` from the first four rows of
+        ``rows`` (``v + u``, ``2a``, ``v - u``, ``-2a``), so that their difference over 4 is
+        ``M a + C(q, v) u`` (Christoffel form, see :meth:`coriolis_product`); zeros
+        without Coriolis (``drop_coriolis``)."""
+        if self.drop_coriolis:
+            return self._no_damping, self._no_damping
+        self._set_q(q)
+        return (self._inverse_dynamics(rows[0], rows[1]),
+                self._inverse_dynamics(rows[2], rows[3]))
+
     def reference_forces(self, q, z, w, w_dot) -> np.ndarray:
         """``Q*(q) w' + C*(q, q') w + D*(q)`` at ``q' = Gbar z``: the model part of Eq. 34,
         plus the joint damping ``Gbar^T diag(d) q'`` of the file.
@@ -615,18 +707,11 @@ class MobileManipulatorModel:
         Each term as this model has it (dropped entries and terms left out); ``C* w`` as in
         :meth:`C_star_times`.
         """
-        q = self._set_q(q)
-        Gb = self.kinematics(q)[3]
-        Q, _, D = self._dynamics(q)
+        Gb, Q, D, damping = self.reference_terms(q)
         # rows v + u, 2 Gbar' w, v - u, v with v = Gbar z, u = Gbar w
         args = kernels.polarization(Gb, self._check_z(z), self._check_z(w, "w"))
-        if self.drop_coriolis:
-            id_plus = id_minus = self._no_damping
-        else:  # C(q, v) Gbar w + M Gbar' w, polarized (see _polarized)
-            id_plus = self._inverse_dynamics(args[0], args[1])
-            id_minus = self._inverse_dynamics(args[2], -args[1])
-        damping = (self._damping if self._damping is not None and not self.drop_damping
-                   else self._no_damping)
+        id_plus, id_minus = self.polarized_inverse_dynamics(
+            q, (args[0], args[1], args[2], -args[1]))
         return kernels.reference_forces(Gb, Q, self._check_z(w_dot, "w_dot"), id_plus,
                                         id_minus, D, damping, args[3])
 
@@ -645,15 +730,18 @@ class MobileManipulatorModel:
         q = self._set_q(q)
         z = self._check_z(z)
         tau = self._check_z(tau, "tau")
-        Gb = self.kinematics(q)[3]
-        if self.is_exact:
-            Q, tau_g, _ = self._dynamics(q)
+        Gb = self._gbar_at(q)
+        if self._exact:
+            terms = self._terms
+            if terms is None:
+                terms = self._terms = self._compute_dynamics(q, Gb)
+            Q, tau_g = terms[0], terms[1]
         else:
             Q, tau_g = Gb.T @ self.mass_matrix(q) @ Gb, self.gravity_forces(q)
         rates = kernels.drive_rates(Gb, z)  # rows v = Gbar z and Gbar' z
-        damping = self._damping if self._damping is not None else self._no_damping
         xdot, ok = kernels.state_derivatives(
-            Gb, Q, tau, self._inverse_dynamics(rates[0], rates[1]), tau_g, damping, rates[0])
+            Gb, Q, tau, self._inverse_dynamics(rates[0], rates[1]), tau_g, self._true_damping,
+            rates[0])
         if not ok:
             raise ValueError("matrix is not positive definite (singular configuration)")
         return xdot
