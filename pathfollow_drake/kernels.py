@@ -27,11 +27,13 @@ __all__ = [
     "cholesky_solve",
     "ee_jacobian_dot",
     "drive_rates",
+    "ee_velocity",
     "heading_rate_times",
     "j_star_dot",
     "kinematic_plan",
     "kinematic_rate",
     "kinematic_terms",
+    "line_state",
     "path_coordinates",
     "path_jacobian_rate",
     "path_state",
@@ -47,6 +49,7 @@ __all__ = [
     "s_rate",
     "smallest_singular_value",
     "spline_frame",
+    "spline_state",
     "state_derivatives",
     "transported_frame",
 ]
@@ -351,6 +354,22 @@ def path_state(frame, p, s):
 
 
 @njit(cache=True)
+def line_state(frame0, s, p):
+    """:func:`path_state` of a straight line from its frame at ``s = 0``: the frame at
+    ``s`` is the same with ``r = r(0) + s T``."""
+    frame = frame0.copy()
+    for k in range(3):
+        frame[k] += s * frame0[3 + k]
+    return path_state(frame, p, s)
+
+
+@njit(cache=True)
+def spline_state(s, p, nodes, u_table, spline_table, beta):
+    """:func:`path_state` of a spline, its frame from :func:`spline_frame`."""
+    return path_state(spline_frame(s, nodes, u_table, spline_table, beta), p, s)
+
+
+@njit(cache=True)
 def path_state_rate(state, p_dot, gamma):
     """``s'`` from the vector of :func:`path_state` (Eq. 20, stabilised by gamma)."""
     return (_dot(state[3:6], p_dot) + gamma * state[16]) / state[20]
@@ -378,18 +397,29 @@ def heading_rate_times(Gbar, qdot, w):
 def ee_jacobian_dot(Jw, Jv, qdot):
     """``d/dt (dp/dq)`` along ``qdot``, walking the chain base -> tip: column j is
     ``w_j x Jv_j + Jw_j x sum_{k >= j} Jv_k qdot_k`` with ``w_j = sum_{k < j} Jw_k qdot_k``
-    the angular velocity of joint j's parent."""
+    the angular velocity of joint j's parent (scalar loops: no temporaries per column)."""
     n = Jv.shape[1]
     out = np.empty((3, n))
-    outward = np.zeros((3, n))
-    acc = np.zeros(3)
+    outward = np.empty((3, n))
+    a0 = a1 = a2 = 0.0
     for j in range(n - 1, -1, -1):
-        acc = acc + Jv[:, j] * qdot[j]
-        outward[:, j] = acc
-    parent = np.zeros(3)
+        a0 += Jv[0, j] * qdot[j]
+        a1 += Jv[1, j] * qdot[j]
+        a2 += Jv[2, j] * qdot[j]
+        outward[0, j] = a0
+        outward[1, j] = a1
+        outward[2, j] = a2
+    w0 = w1 = w2 = 0.0
     for j in range(n):
-        out[:, j] = _cross(parent, Jv[:, j]) + _cross(Jw[:, j], outward[:, j])
-        parent = parent + Jw[:, j] * qdot[j]
+        v0, v1, v2 = Jv[0, j], Jv[1, j], Jv[2, j]
+        u0, u1, u2 = Jw[0, j], Jw[1, j], Jw[2, j]
+        o0, o1, o2 = outward[0, j], outward[1, j], outward[2, j]
+        out[0, j] = (w1 * v2 - w2 * v1) + (u1 * o2 - u2 * o1)
+        out[1, j] = (w2 * v0 - w0 * v2) + (u2 * o0 - u0 * o2)
+        out[2, j] = (w0 * v1 - w1 * v0) + (u0 * o1 - u1 * o0)
+        w0 += u0 * qdot[j]
+        w1 += u1 * qdot[j]
+        w2 += u2 * qdot[j]
     return out
 
 
@@ -412,6 +442,12 @@ def reduced_inertia(Gbar, M, dropped):
         Q[i, j] = 0.0
         Q[j, i] = 0.0
     return Q
+
+
+@njit(cache=True)
+def ee_velocity(Jv, Gbar, z):
+    """``p' = J* z = (dp/dq) (Gbar z)`` (Eq. 5, 26)."""
+    return _mv(Jv, _mv(Gbar, z))
 
 
 @njit(cache=True)

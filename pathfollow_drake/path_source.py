@@ -109,7 +109,7 @@ class BishopPathSource(LeafSystem):
     def _calc_frame(self, context, value):
         s = context.get_continuous_state_vector()[0]
         # the frame at s; d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20)
-        value.set_value(kernels.path_state(self.path.frame_vector(s), self._p.Eval(context), s))
+        value.set_value(self.path.source_vector(s, self._p.Eval(context)))
 
     def eval_frame(self, context) -> BishopFrame:
         """The Bishop frame at the current s."""

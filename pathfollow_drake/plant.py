@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
+from . import kernels
 from .limits import effort_vector, saturate
 from .robot import MobileManipulatorModel
 
@@ -54,7 +55,8 @@ class _RobotOutputs(LeafSystem):
 
     def _calc_ee_velocity(self, context, output):
         q, z = self._q_z(context)
-        output.SetFromVector(self._model.J_star(q) @ z)
+        _, _, Jv, Gb = self._model.kinematics(q)
+        output.SetFromVector(kernels.ee_velocity(Jv, Gb, z))  # p' = J* z (Eq. 26)
 
     def _calc_positions(self, context, output):
         q = self._state_port.Eval(context)[: self._model.nq]

@@ -19,7 +19,7 @@ import sympy as sp
 
 from derivation import ROBOT, gbar, gbar_dot
 from pathfollow_drake import kernels
-from pathfollow_drake.paths import CircularArc, ParametricCurve, SplinePath
+from pathfollow_drake.paths import CircularArc, ParametricCurve, SplinePath, StraightLine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -231,5 +231,26 @@ def test_a_second_process_loads_the_compiled_kernels_from_the_cache():
     stats = json.loads(runs[1].stdout.strip().splitlines()[-1])
     used = {name: hits for name, (hits, _) in stats.items() if hits}
     assert {"kinematic_plan", "state_derivatives", "sliding_mode_rows", "sliding_mode_tau",
-            "path_state", "spline_frame"} <= set(used)
+            "line_state", "spline_frame"} <= set(used)
     assert {name: misses for name, (_, misses) in stats.items() if misses} == {}
+
+
+@pytest.mark.parametrize("make", [
+    lambda: StraightLine([0.8, 0.1, 0.45], [1.0, 0.5, 0.0]),
+    lambda: SplinePath([[0, 0, 0.5], [1, 0.5, 0.6], [2, 0, 0.7], [3, 1, 0.5]]),
+    lambda: CircularArc([0.0, 0.0, 0.3], 0.5, sweep=np.pi),
+], ids=["line", "spline", "arc"])
+def test_source_vector_is_the_frame_and_eq_15(make):
+    """The path source's one vector: the frame at s, then d1, s, d2, d3 with
+    d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20), from the frame's
+    own fields in numpy."""
+    path = make()
+    rng = np.random.default_rng(3)
+    for s in (0.0, 0.37, 0.9 * min(path.length, 3.0)):
+        p = path.frame(s).r + 0.1 * rng.standard_normal(3)
+        f = path.frame(s)
+        v = path.source_vector(s, p)
+        np.testing.assert_allclose(v[:16], path.frame_vector(s), rtol=0, atol=1e-15)
+        d = np.array([f.T, f.N1, f.N2]) @ (p - f.r)
+        np.testing.assert_allclose(v[16:21], [d[0], s, d[1], d[2], 1 - f.k1 * d[1] - f.k2 * d[2]],
+                                   rtol=0, atol=1e-14)

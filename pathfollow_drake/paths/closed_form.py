@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from .. import kernels
+
 from .frame import BishopFrame, Path, _default_normal, _plane_basis, _rotate, _scalar, _unit, \
     _vector
 
@@ -58,6 +60,12 @@ class StraightLine(Path):
         out = self._vector0.copy()
         out[0:3] += s * self._frame0.T
         return out
+
+    def source_vector(self, s: float, p) -> np.ndarray:
+        s = float(s)
+        if not math.isfinite(s):
+            raise ValueError("s must be finite")
+        return kernels.line_state(self._vector0, s, np.asarray(p, dtype=float))
 
     def project(self, p, s_hint=None, window=0.25) -> float:
         p = _vector(p, "p")

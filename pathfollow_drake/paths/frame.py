@@ -15,6 +15,8 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import kernels
+
 __all__ = ["BishopFrame", "Path"]
 
 _UNIQUE_TOL = 1e-9  # relative distance within which two closest points are "the same"
@@ -167,6 +169,14 @@ class Path:
         ``frame`` port)."""
         f = self.frame(float(s))
         return np.concatenate([f.r, f.T, f.N1, f.N2, [f.k1, f.k2, f.dk1, f.dk2]])
+
+    def source_vector(self, s: float, p) -> np.ndarray:
+        """The frame at one ``s`` and the path coordinates of the point ``p`` in one vector
+        (21 numbers, the layout of :func:`~pathfollow_drake.kernels.path_state`): the
+        frame, then ``d1``, ``s``, ``d2``, ``d3`` with ``d = S^T (p - r)`` (Eq. 15) and the
+        margin ``1 - k1 d2 - k2 d3`` (Eq. 20); what :class:`~pathfollow_drake.BishopPathSource`
+        computes once per evaluation."""
+        return kernels.path_state(self.frame_vector(s), np.asarray(p, dtype=float), float(s))
 
     def _Tpp(self, s) -> np.ndarray:
         """d2T/ds2 at s in [0, length] (shape (n, 3))."""

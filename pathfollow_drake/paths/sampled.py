@@ -353,6 +353,13 @@ class SplinePath(ParametricCurve):
         return kernels.spline_frame(s, self._nodes, self._u_table, self._spline_table,
                                     self._beta)
 
+    def source_vector(self, s: float, p) -> np.ndarray:
+        s = float(s)
+        if not 0.0 <= s <= self.length:
+            return Path.source_vector(self, s, p)
+        return kernels.spline_state(s, np.asarray(p, dtype=float), self._nodes, self._u_table,
+                                    self._spline_table, self._beta)
+
     def _init_frame(self, normal_angle: float):
         super()._init_frame(normal_angle)
         # the tables of the compiled kernel (layout in kernels.spline_frame)
