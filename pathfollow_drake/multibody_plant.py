@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from pydrake.common.value import AbstractValue
 from pydrake.geometry import AddContactMaterial, Cylinder, HalfSpace, ProximityProperties, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
@@ -29,7 +30,7 @@ from pydrake.multibody.plant import (
     CoulombFriction,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import RpyFloatingJoint
+from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoint, WeldJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import MatrixGain
 
@@ -54,24 +55,162 @@ DISCRETE_SOLVERS = ("sap", "similar", "lagged", "tamsi")
 #: loop ``w+ = (1 - a) w`` is stable for ``a < 2``, with the law sampled at that step and
 #: acting one step late ``w+ = w - a w-`` is stable for ``a < 1``.
 WHEEL_LOOP_BOUND = {"continuous": 2.0, "sampled": 1.0}
-_E_Z = np.array([0.0, 0.0, 1.0])
 
 
-def _cross(a, b) -> np.ndarray:
-    """``np.cross`` of two 3-vectors, the same products and differences without its
-    axis handling (which costs more than the arithmetic)."""
-    a0, a1, a2 = a
-    b0, b1, b2 = b
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+#: kinds of the joints on the chain from the base to the end-effector
+_WELD, _REVOLUTE, _PRISMATIC = 0, 1, 2
 
 
-class _Kinematics:
-    """A cache value of :class:`FloatingBaseAdapter`: a plant context at the input state
-    and the outputs computed from it."""
+# ------------------------------------------------------------------ compiled kinematics
+# The adapter's per-step numerics: the floating joint's pose, the end-effector by a walk
+# down the chain of welds and arm joints, the wheels' axles.  ``x`` is the contact
+# plant's state; ``rpy`` the index of the floating joint's (roll, pitch, yaw, x, y, z)
+# in it and ``w`` that of its velocities (w_WB, v_WBo), both in the world frame.
 
-    def __init__(self, context):
-        self.context = context
-        self.state = self.ee_position = self.ee_velocity = None
+@njit(cache=True)
+def _cross3(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
+@njit(cache=True)
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True)
+def _mat_vec(R, v):
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
+    return out
+
+
+@njit(cache=True)
+def _base_rotation(x, rpy):
+    """R_WB = Rz(yaw) Ry(pitch) Rx(roll), as Drake's ``RollPitchYaw``."""
+    cr, sr = math.cos(x[rpy]), math.sin(x[rpy])
+    cp, sp = math.cos(x[rpy + 1]), math.sin(x[rpy + 1])
+    cy, sy = math.cos(x[rpy + 2]), math.sin(x[rpy + 2])
+    R = np.empty((3, 3))
+    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
+    return R
+
+
+@njit(cache=True)
+def _compose(R, p, X, R_out, p_out):
+    """``[R_out | p_out] = [R | p] X`` for a transform ``X`` given as ``[R | p]``."""
+    for i in range(3):
+        for j in range(3):
+            R_out[i, j] = R[i, 0] * X[0, j] + R[i, 1] * X[1, j] + R[i, 2] * X[2, j]
+        p_out[i] = p[i] + R[i, 0] * X[0, 3] + R[i, 1] * X[1, 3] + R[i, 2] * X[2, 3]
+
+
+@njit(cache=True)
+def _axis_rotation(a, angle, X):
+    """``X[:, :3]``: the rotation by ``angle`` about the unit vector ``a`` (Rodrigues)."""
+    c, s = math.cos(angle), math.sin(angle)
+    t = 1.0 - c
+    X[0, 0], X[0, 1], X[0, 2] = c + t * a[0] * a[0], t * a[0] * a[1] - s * a[2], \
+        t * a[0] * a[2] + s * a[1]
+    X[1, 0], X[1, 1], X[1, 2] = t * a[0] * a[1] + s * a[2], c + t * a[1] * a[1], \
+        t * a[1] * a[2] - s * a[0]
+    X[2, 0], X[2, 1], X[2, 2] = t * a[0] * a[2] - s * a[1], t * a[1] * a[2] + s * a[0], \
+        c + t * a[2] * a[2]
+
+
+@njit(cache=True)
+def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
+    """``(q, z)``, ``p_WE`` and ``v_WE`` at the plant state ``x``.
+
+    The chain joint ``j`` (base side first) has ``X[j, 0]`` = X_PF (its frame on the
+    parent body, a weld's X_FM folded in) and ``X[j, 1]`` = X_MC (the child body in its
+    frame on the child), each as ``[R | p]``; ``axis[j]`` in F, ``kind[j]``, and its
+    position and velocity at ``x[iq[j]]``, ``x[iv[j]]``.  The last entry is a weld to
+    the end-effector frame.
+    """
+    R = _base_rotation(x, rpy)
+    p = x[rpy + 3:rpy + 6].copy()
+    p_WBo = p.copy()
+    # P on the floor below the axle midpoint A = X_WB (0, 0, R)
+    state = x[state_idx]
+    state[0] = p[0] + radius * R[0, 2]
+    state[1] = p[1] + radius * R[1, 2]
+    n = kind.shape[0]
+    a_W = np.empty((n, 3))  # joint axes and the origins of their frames F, in W
+    o_W = np.empty((n, 3))
+    R_F, p_F = np.empty((3, 3)), np.empty(3)
+    X_FM = np.zeros((3, 4))
+    for j in range(n):
+        _compose(R, p, X[j, 0], R_F, p_F)  # X_WF = X_WP X_PF
+        for i in range(3):
+            a_W[j, i] = R_F[i, 0] * axis[j, 0] + R_F[i, 1] * axis[j, 1] + R_F[i, 2] * axis[j, 2]
+            o_W[j, i] = p_F[i]
+        if kind[j] == _REVOLUTE:  # X_WM = X_WF X_FM(q), into (R, p)
+            _axis_rotation(axis[j], x[iq[j]], X_FM)
+            _compose(R_F, p_F, X_FM, R, p)
+        else:
+            R[:, :] = R_F
+            p[:] = p_F
+            if kind[j] == _PRISMATIC:
+                p += x[iq[j]] * a_W[j]
+        _compose(R, p, X[j, 1], R_F, p_F)  # X_WC = X_WM X_MC
+        R, R_F = R_F, R
+        p, p_F = p_F, p
+    w_WB = x[w:w + 3]
+    v = x[w + 3:w + 6] + _cross3(w_WB, p - p_WBo)
+    for j in range(n):
+        if kind[j] == _REVOLUTE:
+            rate, d = x[iv[j]], p - o_W[j]
+            v[0] += rate * (a_W[j, 1] * d[2] - a_W[j, 2] * d[1])
+            v[1] += rate * (a_W[j, 2] * d[0] - a_W[j, 0] * d[2])
+            v[2] += rate * (a_W[j, 0] * d[1] - a_W[j, 1] * d[0])
+        elif kind[j] == _PRISMATIC:
+            v += x[iv[j]] * a_W[j]
+    return state, p, v
+
+
+@njit(cache=True)
+def _wheel_slip(x, rpy, w, axles, rates, point_sums, counts, radius):
+    """Longitudinal and lateral velocity of each wheel's material point at its contact
+    point: the mean of the wheel's ``counts[k]`` contact points (summed in
+    ``point_sums[k]``), or the bottom of the tyre when it has none.  ``axles[k]`` holds
+    the axle point A and direction in the base frame, ``x[rates[k]]`` the wheel's rate.
+    The base's motion at C plus the wheel's spin about its axle:
+    ``v_C = v_WBo + w_WB x (p_C - p_WBo) + omega a x (p_C - p_WA)``."""
+    R_WB = _base_rotation(x, rpy)
+    p_WBo = x[rpy + 3:rpy + 6]
+    w_WB, v_WBo = x[w:w + 3], x[w + 3:w + 6]
+    e_z = np.array([0.0, 0.0, 1.0])
+    slip = np.empty(4)
+    for k in range(2):
+        a = _mat_vec(R_WB, axles[k, 1])
+        p_WA = p_WBo + _mat_vec(R_WB, axles[k, 0])
+        if counts[k] > 0:  # where Drake's point contact acts (a tyre edge)
+            p_C = point_sums[k] / counts[k]
+        else:  # off the floor: the point at the bottom of the tyre
+            down = a[2] * a - e_z
+            p_C = p_WA + radius * down / math.sqrt(_dot3(down, down))
+        v_C = v_WBo + _cross3(w_WB, p_C - p_WBo) + x[rates[k]] * _cross3(a, p_C - p_WA)
+        forward = _cross3(a, e_z)
+        forward = forward / math.sqrt(_dot3(forward, forward))
+        slip[2 * k] = _dot3(v_C, forward)
+        slip[2 * k + 1] = _dot3(v_C, _cross3(e_z, forward))
+    return slip
+
+
+@njit(cache=True)
+def _tipping(x, rpy, axles, radius):
+    """(roll, pitch) of the base's rotation (body-fixed x-y-z angles) and the larger
+    height of a wheel's axle point above ``radius``."""
+    R = _base_rotation(x, rpy)
+    lift = -np.inf
+    for k in range(axles.shape[0]):
+        lift = max(lift, x[rpy + 5] + _dot3(R[2], axles[k, 0]) - radius)
+    return np.array([math.atan2(R[2, 1], R[2, 2]),
+                     math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
 
 
 def _one_line(err) -> str:
@@ -173,11 +312,18 @@ class FloatingBaseAdapter(LeafSystem):
     - ``slip``: longitudinal and lateral velocity of the wheel's material point at its
       contact point (Drake's point contact: on the deepest tyre edge, not in the wheel's
       mid-plane), right, then left, m/s; ``normal_forces``: vertical contact force on each
-      wheel, N; ``tipping``: (roll, pitch) of the base and the larger height of a wheel
-      axle above its rolling height ``R``.
+      wheel, N; ``tipping``: (roll, pitch) of the base and the larger height of a wheel's
+      axle point (its body origin projected on its axle) above its rolling height ``R``.
     - ``generalized_force``: ``disturbance`` on the wheel and arm velocities of the plant.
       ``actuation_matrix`` maps the package's ``tau`` to the plant's actuator order
       (a ``MatrixGain`` in :class:`MultibodyRobot`).
+
+    Every output follows from the plant's state alone by compiled kinematics (the
+    floating joint's pose, the fixed transforms and axes of the welds and arm joints from
+    the base to the end-effector, the wheels' axles on the base), taken from the plant
+    once here; ``slip`` and ``normal_forces`` also read Drake's contact results.  A cache
+    entry of each context holds ``(q, z)``, the end-effector position and velocity for
+    ``state``, ``ee_position``, ``ee_velocity`` and ``positions``.
     """
 
     def __init__(self, plant, model: MobileManipulatorModel):
@@ -187,13 +333,16 @@ class FloatingBaseAdapter(LeafSystem):
         cfg = model.config
         self.base = plant.GetBodyByName(cfg.base_body)
         self.base_joint = plant.GetJointByName(f"{cfg.base_body}_floating")
-        yaw = self.base_joint.position_start() + 2  # (roll, pitch, yaw, x, y, z)
+        nq_plant = plant.num_positions()
+        #: the floating joint in the plant's state: (roll, pitch, yaw, x, y, z), then
+        #: (w_WB, v_WBo), both in the world frame
+        self._rpy = self.base_joint.position_start()
+        self._w = nq_plant + self.base_joint.velocity_start()
+        yaw = self._rpy + 2
         joints = [plant.GetJointByName(n) for n in [*cfg.wheel_joints, *cfg.arm_joints]]
-        self._wheels = [(j.child_body(), j.revolute_axis()) for j in joints[:2]]
         #: where (q, z) is in the plant's state (x, y of P replaced from the base pose)
         self._state_idx = np.array([yaw, yaw, yaw, *[j.position_start() for j in joints],
-                                    *[plant.num_positions() + j.velocity_start()
-                                      for j in joints]])
+                                    *[nq_plant + j.velocity_start() for j in joints]])
         self._v_joint = np.array([j.velocity_start() for j in joints])
         actuator_of = {}
         for index in plant.GetJointActuatorIndices():
@@ -206,17 +355,19 @@ class FloatingBaseAdapter(LeafSystem):
         self.actuation_matrix = np.zeros((plant.num_actuated_dofs(), len(joints)))
         for k, j in enumerate(joints):
             self.actuation_matrix[actuator_of[j.index()], k] = 1.0
-        self._ee = plant.GetFrameByName(cfg.end_effector_frame)
         self._R = model.wheel_radius
-        self._wheel_slot = {b.index(): k for k, (b, _) in enumerate(self._wheels)}
-        nx = plant.num_positions() + plant.num_velocities()
+        self._chain = self._ee_chain(plant, plant.GetFrameByName(cfg.end_effector_frame))
+        self._axles = np.array([self._axle(plant, j) for j in joints[:2]])
+        self._wheel_rate = np.array([nq_plant + j.velocity_start() for j in joints[:2]])
+        self._wheel_slot = {int(j.child_body().index()): k for k, j in enumerate(joints[:2])}
+        nx = nq_plant + plant.num_velocities()
         nq, nz = model.nq, model.nz
         self._mb_state = self.DeclareVectorInputPort("multibody_state", nx)
         self._contact = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
         self._kin = self.DeclareCacheEntry(
-            "kinematics", ValueProducer(allocate=self._allocate_kinematics,
+            "kinematics", ValueProducer(allocate=AbstractValue.Make(object()).Clone,
                                         calc=self._calc_kinematics),
             {self._mb_state.ticket()})
         state_ticket = {self._kin.ticket()}
@@ -234,98 +385,123 @@ class FloatingBaseAdapter(LeafSystem):
             {self._contact.ticket()})
         self.DeclareVectorOutputPort(
             "slip", 4, self._calc_slip,
-            prerequisites_of_calc={self._kin.ticket(), self._wheel_contacts.ticket()})
+            prerequisites_of_calc={self._mb_state.ticket(), self._wheel_contacts.ticket()})
         self.DeclareVectorOutputPort("normal_forces", 2, self._calc_normal_forces,
                                      prerequisites_of_calc={self._wheel_contacts.ticket()})
         self.DeclareVectorOutputPort("tipping", 3, self._calc_tipping,
-                                     prerequisites_of_calc=state_ticket)
+                                     prerequisites_of_calc={self._mb_state.ticket()})
         self.DeclareVectorOutputPort("generalized_force", plant.num_velocities(),
                                      self._calc_generalized_force,
                                      prerequisites_of_calc={self._disturbance.ticket()})
 
-    # ---------------------------------------------------------------- kinematics
-    def _allocate_kinematics(self):
-        # each context of the adapter gets its own plant context to evaluate poses in
-        return AbstractValue.Make(_Kinematics(self._plant.CreateDefaultContext()))
+    # ------------------------------------------------------------ fixed geometry
+    def _ee_chain(self, plant, ee_frame):
+        """The joints from the base body to the end-effector frame as the arrays of
+        :func:`_adapter_kinematics`: welds, revolute and prismatic joints."""
+        inboard = {}
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            inboard[joint.child_body().index()] = joint
+        eye = np.eye(3, 4)
+        entries = [(_WELD, ee_frame.GetFixedPoseInBodyFrame().GetAsMatrix34(), eye,
+                    np.zeros(3), 0, 0)]
+        body = ee_frame.body()
+        while body.index() != self.base.index():
+            joint = inboard.get(body.index())
+            if joint is None or joint.index() == self.base_joint.index():
+                raise ValueError(f"end-effector frame '{ee_frame.name()}' is not carried by "
+                                 f"the base body '{self.base.name()}' of the contact plant")
+            X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            X_MC = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse()
+            if isinstance(joint, WeldJoint):
+                kind, axis = _WELD, np.zeros(3)
+                X_PF = X_PF.multiply(joint.X_FM())
+            elif isinstance(joint, RevoluteJoint):
+                kind, axis = _REVOLUTE, joint.revolute_axis()
+            elif isinstance(joint, PrismaticJoint):
+                kind, axis = _PRISMATIC, joint.translation_axis()
+            else:
+                raise ValueError(f"joint '{joint.name()}' ({joint.type_name()}) moves the "
+                                 "end-effector of the contact plant: only welds, revolute "
+                                 "and prismatic joints can")
+            iq = joint.position_start() if kind != _WELD else 0
+            iv = plant.num_positions() + joint.velocity_start() if kind != _WELD else 0
+            entries.append((kind, X_PF.GetAsMatrix34(), X_MC.GetAsMatrix34(),
+                            np.asarray(axis, dtype=float), iq, iv))
+            body = joint.parent_body()
+        entries.reverse()
+        kind, X_PF, X_MC, axis, iq, iv = zip(*entries)
+        X = np.ascontiguousarray(np.stack([np.stack(X_PF), np.stack(X_MC)], axis=1))
+        return (X, np.array(axis), np.array(kind, dtype=np.int64),
+                np.array(iq, dtype=np.int64), np.array(iv, dtype=np.int64))
 
+    def _axle(self, plant, joint):
+        """``(p_BA, a_B)``: the wheel's axle point A (its body origin projected on the
+        axle) and the axle direction, in the base frame; fixed, since the wheel's joint
+        sits on a body welded to the base."""
+        parent = joint.parent_body()
+        if parent.index() not in {b.index() for b in plant.GetBodiesWeldedTo(self.base)}:
+            raise ValueError(f"the contact plant needs wheel joint '{joint.name()}' on a body"
+                             f" welded to the base '{self.base.name()}'")
+        X_BF = plant.CalcRelativeTransform(plant.CreateDefaultContext(),
+                                           self.base.body_frame(), joint.frame_on_parent())
+        axis_F = np.asarray(joint.revolute_axis(), dtype=float)
+        p_MCo = joint.frame_on_child().GetFixedPoseInBodyFrame().inverse().translation()
+        p_BA = X_BF.multiply(axis_F * (axis_F @ p_MCo))
+        return p_BA, X_BF.rotation().multiply(axis_F)
+
+    # ---------------------------------------------------------------- kinematics
     def _calc_kinematics(self, context, value):
-        """The private plant context set to the input state, with the outputs read at
-        every step: ``(q, z)``, ee position and ee velocity."""
-        kin = value.get_mutable_value()
-        x = self._mb_state.Eval(context)
-        ctx, plant = kin.context, self._plant
-        plant.SetPositionsAndVelocities(ctx, x)
-        # axle midpoint A = X_WB p_BA, p_BA = (0, 0, R): P is on the floor below it
-        X_WB = plant.EvalBodyPoseInWorld(ctx, self.base).GetAsMatrix34()
-        state = x[self._state_idx]
-        state[:2] = X_WB[:2, 2] * self._R + X_WB[:2, 3]
-        kin.state = state
-        kin.ee_position = self._ee.CalcPoseInWorld(ctx).translation()
-        kin.ee_velocity = self._ee.CalcSpatialVelocityInWorld(ctx).translational()
+        """``(q, z)``, ee position and ee velocity at the input state: the outputs read at
+        every step."""
+        value.set_value(_adapter_kinematics(self._mb_state.Eval(context), self._state_idx,
+                                            self._rpy, self._w, self._R, *self._chain))
 
     def _calc_state(self, context, output):
-        output.SetFromVector(self._kin.Eval(context).state)
+        output.SetFromVector(self._kin.Eval(context)[0])
 
     def _calc_positions(self, context, output):
-        q = self._kin.Eval(context).state[: self._model.nq]
+        q = self._kin.Eval(context)[0][: self._model.nq]
         output.SetFromVector(self._model.plant_positions(q))
 
     def _calc_ee_position(self, context, output):
-        output.SetFromVector(self._kin.Eval(context).ee_position)
+        output.SetFromVector(self._kin.Eval(context)[1])
 
     def _calc_ee_velocity(self, context, output):
-        output.SetFromVector(self._kin.Eval(context).ee_velocity)
+        output.SetFromVector(self._kin.Eval(context)[2])
 
     def _calc_wheel_contacts(self, context, value):
-        """Drake's contact points on each wheel and the vertical contact force on it
-        (right, then left), from one pass over the contact results."""
+        """The sum and number of Drake's contact points on each wheel and the vertical
+        contact force on it (right, then left), from one pass over the contact results."""
         slot = self._wheel_slot
-        points, forces = ([], []), np.zeros(2)
+        sums, counts, forces = np.zeros((2, 3)), np.zeros(2), np.zeros(2)
         results = self._contact.Eval(context)
         for i in range(results.num_point_pair_contacts()):
             info = results.point_pair_contact_info(i)
-            k_A, k_B = slot.get(info.bodyA_index()), slot.get(info.bodyB_index())
+            k_A, k_B = slot.get(int(info.bodyA_index())), slot.get(int(info.bodyB_index()))
             if k_A is None and k_B is None:
                 continue
             f_z = info.contact_force()[2]  # on body B, in the world frame
+            p_C = info.contact_point()
             for k, sign in ((k_A, -1.0), (k_B, 1.0)):
                 if k is not None:
-                    points[k].append(info.contact_point())
+                    sums[k] += p_C
+                    counts[k] += 1.0
                     forces[k] += sign * f_z
-        value.set_value((points, forces))
+        value.set_value((sums, counts, forces))
 
     def _calc_slip(self, context, output):
-        ctx = self._kin.Eval(context).context
-        points = self._wheel_contacts.Eval(context)[0]
-        slip = []
-        for (body, axis), on_wheel in zip(self._wheels, points):
-            X_WW = self._plant.EvalBodyPoseInWorld(ctx, body)
-            V_WW = self._plant.EvalBodySpatialVelocityInWorld(ctx, body)
-            a = X_WW.rotation().matrix() @ axis
-            if len(on_wheel) == 1:  # where Drake's point contact acts (a tyre edge)
-                p_WoC = on_wheel[0] - X_WW.translation()
-            elif on_wheel:
-                p_WoC = np.mean(on_wheel, axis=0) - X_WW.translation()
-            else:  # off the floor: the point at the bottom of the tyre
-                down = -(_E_Z - (_E_Z @ a) * a)
-                p_WoC = self._R * down / np.linalg.norm(down)
-            v_C = V_WW.translational() + _cross(V_WW.rotational(), p_WoC)
-            forward = _cross(a, _E_Z)
-            forward /= np.linalg.norm(forward)
-            slip += [v_C @ forward, v_C @ _cross(_E_Z, forward)]
-        output.SetFromVector(slip)
+        sums, counts, _ = self._wheel_contacts.Eval(context)
+        output.SetFromVector(_wheel_slip(self._mb_state.Eval(context), self._rpy, self._w,
+                                         self._axles, self._wheel_rate, sums, counts,
+                                         self._R))
 
     def _calc_normal_forces(self, context, output):
-        output.SetFromVector(self._wheel_contacts.Eval(context)[1])
+        output.SetFromVector(self._wheel_contacts.Eval(context)[2])
 
     def _calc_tipping(self, context, output):
-        ctx = self._kin.Eval(context).context
-        R = self._plant.EvalBodyPoseInWorld(ctx, self.base).rotation().matrix()
-        lift = max(self._plant.EvalBodyPoseInWorld(ctx, body).translation()[2] - self._R
-                   for body, _ in self._wheels)
-        # roll and pitch of the body-fixed x-y-z (roll-pitch-yaw) angles
-        output.SetFromVector([math.atan2(R[2, 1], R[2, 2]),
-                              math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
+        output.SetFromVector(_tipping(self._mb_state.Eval(context), self._rpy, self._axles,
+                                      self._R))
 
     def _calc_generalized_force(self, context, output):
         f = np.zeros(self._plant.num_velocities())

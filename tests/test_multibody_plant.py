@@ -227,6 +227,71 @@ def test_each_context_has_its_own_kinematics():
         np.testing.assert_allclose(tipping.Eval(level), [0.0, 0.0, 0.0], atol=1e-12)
 
 
+def test_adapter_outputs_match_the_plant_kinematics():
+    """The adapter's compiled kinematics against the MultibodyPlant's own: a tilted,
+    turning, moving state with every arm joint moving (revolute and prismatic), read
+    after a step (so that the wheels have contact points): state, end-effector position
+    and velocity, tipping, and slip at Drake's contact points, to 1e-12."""
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    q0 = np.array([0.5, -0.2, 0.4, 0.0, 0.0, 0.3, 0.45, -1.2])
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, MODEL, ContactConfig(), q0=q0)
+    source = builder.AddSystem(ConstantVectorSource(MODEL.D_star(q0)))
+    builder.Connect(source.get_output_port(), robot.GetInputPort("control"))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.05)
+    context = robot.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant = robot.plant
+    plant_context = robot.GetMutableSubsystemContext(plant, context)
+    base = robot.adapter.base_joint
+    base.set_angles(plant_context, [0.08, -0.05, 2.0])
+    base.set_angular_velocity(plant_context, [0.3, -0.2, 0.7])
+    base.set_translational_velocity(plant_context, [0.2, -0.1, 0.05])
+    v = plant.GetVelocities(plant_context)
+    joints = [plant.GetJointByName(n) for n in [*MODEL.config.wheel_joints,
+                                                *MODEL.config.arm_joints]]
+    for joint, rate in zip(joints, [1.0, -2.0, 0.5, 0.3, -0.4]):
+        v[joint.velocity_start()] = rate
+    plant.SetVelocities(plant_context, v)
+    out = {n: robot.GetOutputPort(n).Eval(context)
+           for n in ("state", "ee_position", "ee_velocity", "tipping", "slip")}
+
+    X_WB = plant.EvalBodyPoseInWorld(plant_context, robot.adapter.base)
+    R_WB = X_WB.rotation().matrix()
+    x = plant.GetPositionsAndVelocities(plant_context)
+    nq = plant.num_positions()
+    state = [*(X_WB.translation() + MODEL.wheel_radius * R_WB[:, 2])[:2],
+             x[base.position_start() + 2], *[x[j.position_start()] for j in joints],
+             *[x[nq + j.velocity_start()] for j in joints]]
+    np.testing.assert_allclose(out["state"], state, atol=1e-12)
+    ee = plant.GetFrameByName(MODEL.config.end_effector_frame)
+    np.testing.assert_allclose(out["ee_position"],
+                               ee.CalcPoseInWorld(plant_context).translation(), atol=1e-12)
+    np.testing.assert_allclose(out["ee_velocity"],
+                               ee.CalcSpatialVelocityInWorld(plant_context).translational(),
+                               atol=1e-12)
+    wheels = [j.child_body() for j in joints[:2]]
+    lift = max(plant.EvalBodyPoseInWorld(plant_context, w).translation()[2] for w in wheels)
+    np.testing.assert_allclose(out["tipping"], [0.08, -0.05, lift - MODEL.wheel_radius],
+                               atol=1e-12)
+    results = plant.get_contact_results_output_port().Eval(plant_context)
+    infos = [results.point_pair_contact_info(i)
+             for i in range(results.num_point_pair_contacts())]
+    slip, e_z = [], np.array([0.0, 0.0, 1.0])
+    for joint, wheel in zip(joints, wheels):
+        points = [i.contact_point() for i in infos
+                  if wheel.index() in (i.bodyA_index(), i.bodyB_index())]
+        assert len(points) == 1
+        X_WW = plant.EvalBodyPoseInWorld(plant_context, wheel)
+        V_WW = plant.EvalBodySpatialVelocityInWorld(plant_context, wheel)
+        v_C = V_WW.Shift(points[0] - X_WW.translation()).translational()
+        forward = np.cross(X_WW.rotation().matrix() @ joint.revolute_axis(), e_z)
+        forward /= np.linalg.norm(forward)
+        slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
+    np.testing.assert_allclose(out["slip"], slip, atol=1e-12)
+
+
 def test_disturbance_is_a_generalized_force_on_the_joints():
     """The disturbance port adds forces in the package's z coordinates: the static
     gravity force on q2 (from the reduced model) given as a disturbance instead of a
