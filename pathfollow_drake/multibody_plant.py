@@ -32,7 +32,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoint, WeldJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
-from pydrake.systems.primitives import MatrixGain
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from .laws import as_gain_matrix
 from .robot import MobileManipulatorModel
@@ -123,7 +123,7 @@ def _axis_rotation(a, angle, X):
 
 @njit(cache=True)
 def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
-    """``(q, z)``, ``p_WE`` and ``v_WE`` at the plant state ``x``.
+    """``(q, z, p_WE, v_WE)`` at the plant state ``x``, as one vector.
 
     The chain joint ``j`` (base side first) has ``X[j, 0]`` = X_PF (its frame on the
     parent body, a weld's X_FM folded in) and ``X[j, 1]`` = X_MC (the child body in its
@@ -135,9 +135,11 @@ def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
     p = x[rpy + 3:rpy + 6].copy()
     p_WBo = p.copy()
     # P on the floor below the axle midpoint A = X_WB (0, 0, R)
-    state = x[state_idx]
-    state[0] = p[0] + radius * R[0, 2]
-    state[1] = p[1] + radius * R[1, 2]
+    m = state_idx.shape[0]
+    out = np.empty(m + 6)
+    out[:m] = x[state_idx]
+    out[0] = p[0] + radius * R[0, 2]
+    out[1] = p[1] + radius * R[1, 2]
     n = kind.shape[0]
     a_W = np.empty((n, 3))  # joint axes and the origins of their frames F, in W
     o_W = np.empty((n, 3))
@@ -169,7 +171,9 @@ def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
             v[2] += rate * (a_W[j, 0] * d[1] - a_W[j, 1] * d[0])
         elif kind[j] == _PRISMATIC:
             v += x[iv[j]] * a_W[j]
-    return state, p, v
+    out[m:m + 3] = p
+    out[m + 3:] = v
+    return out
 
 
 @njit(cache=True)
@@ -293,6 +297,7 @@ class FloatingBaseAdapter(LeafSystem):
         - contact_results
         - disturbance (optional)
         output_ports:
+        - kinematics
         - state
         - ee_position
         - ee_velocity
@@ -302,6 +307,9 @@ class FloatingBaseAdapter(LeafSystem):
         - tipping
         - generalized_force
 
+    - ``kinematics``: ``(q, z, ee_position, ee_velocity)`` in one vector, the outputs read
+      at every step from one evaluation (:class:`MultibodyRobot` splits it with a
+      ``Demultiplexer``).
     - ``state``: ``q = (x, y, phi, thetaR, thetaL, q_arm)`` with ``(x, y)`` the point on
       the floor under the wheel-axle midpoint, ``phi`` the heading of the base's +x axis
       (the yaw of the base's roll-pitch-yaw floating joint: never wrapped), wheel angles
@@ -321,9 +329,7 @@ class FloatingBaseAdapter(LeafSystem):
     Every output follows from the plant's state alone by compiled kinematics (the
     floating joint's pose, the fixed transforms and axes of the welds and arm joints from
     the base to the end-effector, the wheels' axles on the base), taken from the plant
-    once here; ``slip`` and ``normal_forces`` also read Drake's contact results.  A cache
-    entry of each context holds ``(q, z)``, the end-effector position and velocity for
-    ``state``, ``ee_position``, ``ee_velocity`` and ``positions``.
+    once here; ``slip`` and ``normal_forces`` also read Drake's contact results.
     """
 
     def __init__(self, plant, model: MobileManipulatorModel):
@@ -366,11 +372,12 @@ class FloatingBaseAdapter(LeafSystem):
         self._contact = self.DeclareAbstractInputPort(
             "contact_results", AbstractValue.Make(ContactResults()))
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
-        self._kin = self.DeclareCacheEntry(
-            "kinematics", ValueProducer(allocate=AbstractValue.Make(object()).Clone,
-                                        calc=self._calc_kinematics),
-            {self._mb_state.ticket()})
-        state_ticket = {self._kin.ticket()}
+        self._n_state = nq + nz
+        self._kin = self.DeclareVectorOutputPort(
+            "kinematics", nq + nz + 6, self._calc_kinematics,
+            prerequisites_of_calc={self._mb_state.ticket()})
+        # the adapter's own state ports read the (cached) kinematics port
+        state_ticket = {self._mb_state.ticket()}
         self._state_out = self.DeclareVectorOutputPort(
             "state", nq + nz, self._calc_state, prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("ee_position", 3, self._calc_ee_position,
@@ -451,24 +458,25 @@ class FloatingBaseAdapter(LeafSystem):
         return p_BA, X_BF.rotation().multiply(axis_F)
 
     # ---------------------------------------------------------------- kinematics
-    def _calc_kinematics(self, context, value):
+    def _calc_kinematics(self, context, output):
         """``(q, z)``, ee position and ee velocity at the input state: the outputs read at
         every step."""
-        value.set_value(_adapter_kinematics(self._mb_state.Eval(context), self._state_idx,
-                                            self._rpy, self._w, self._R, *self._chain))
+        output.SetFromVector(_adapter_kinematics(
+            self._mb_state.Eval(context), self._state_idx, self._rpy, self._w, self._R,
+            *self._chain))
 
     def _calc_state(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[0])
+        output.SetFromVector(self._kin.Eval(context)[: self._n_state])
 
     def _calc_positions(self, context, output):
-        q = self._kin.Eval(context)[0][: self._model.nq]
+        q = self._kin.Eval(context)[: self._model.nq]
         output.SetFromVector(self._model.plant_positions(q))
 
     def _calc_ee_position(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[1])
+        output.SetFromVector(self._kin.Eval(context)[self._n_state:self._n_state + 3])
 
     def _calc_ee_velocity(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[2])
+        output.SetFromVector(self._kin.Eval(context)[self._n_state + 3:])
 
     def _calc_wheel_contacts(self, context, value):
         """The sum and number of Drake's contact points on each wheel and the vertical
@@ -564,9 +572,11 @@ class MultibodyRobot(Diagram):
         - multibody_state
 
     Made by :func:`add_multibody_robot`; ports as in :class:`FloatingBaseAdapter`
-    (``contact_results`` and ``query_object`` of the plant and its SceneGraph, for
-    ``ContactVisualizer`` and ``MeshcatVisualizer``; ``multibody_state`` the plant's own
-    state).  Attributes: ``plant``, ``scene_graph``, ``adapter``, ``model``, ``contact``.
+    (``state``, ``ee_position`` and ``ee_velocity`` split by a ``Demultiplexer`` from
+    the adapter's ``kinematics``; ``contact_results`` and ``query_object`` of the plant
+    and its SceneGraph, for ``ContactVisualizer`` and ``MeshcatVisualizer``;
+    ``multibody_state`` the plant's own state).  Attributes: ``plant``, ``scene_graph``,
+    ``adapter``, ``model``, ``contact``.
     """
 
     def __init__(self, model: MobileManipulatorModel, contact, q0=None):
@@ -624,8 +634,13 @@ class MultibodyRobot(Diagram):
                         plant.get_applied_generalized_force_input_port())
         builder.ExportInput(actuation.get_input_port(), "control")
         builder.ExportInput(adapter.GetInputPort("disturbance"), "disturbance")
-        for name in ("state", "ee_position", "ee_velocity", "positions", "slip",
-                     "normal_forces", "tipping"):
+        # the outputs read at every step, split from one evaluation of the adapter
+        split = builder.AddNamedSystem(
+            "kinematics", Demultiplexer([model.nq + model.nz, 3, 3]))
+        builder.Connect(adapter.GetOutputPort("kinematics"), split.get_input_port())
+        for k, name in enumerate(("state", "ee_position", "ee_velocity")):
+            builder.ExportOutput(split.get_output_port(k), name)
+        for name in ("positions", "slip", "normal_forces", "tipping"):
             builder.ExportOutput(adapter.GetOutputPort(name), name)
         builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
         builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
