@@ -373,7 +373,7 @@ class FloatingBaseAdapter(LeafSystem):
             "contact_results", AbstractValue.Make(ContactResults()))
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
         self._n_state = nq + nz
-        self._kin = self.DeclareVectorOutputPort(
+        self._kinematics = self.DeclareVectorOutputPort(
             "kinematics", nq + nz + 6, self._calc_kinematics,
             prerequisites_of_calc={self._mb_state.ticket()})
         # the adapter's own state ports read the (cached) kinematics port
@@ -466,17 +466,17 @@ class FloatingBaseAdapter(LeafSystem):
             *self._chain))
 
     def _calc_state(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[: self._n_state])
+        output.SetFromVector(self._kinematics.Eval(context)[: self._n_state])
 
     def _calc_positions(self, context, output):
-        q = self._kin.Eval(context)[: self._model.nq]
+        q = self._kinematics.Eval(context)[: self._model.nq]
         output.SetFromVector(self._model.plant_positions(q))
 
     def _calc_ee_position(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[self._n_state:self._n_state + 3])
+        output.SetFromVector(self._kinematics.Eval(context)[self._n_state:self._n_state + 3])
 
     def _calc_ee_velocity(self, context, output):
-        output.SetFromVector(self._kin.Eval(context)[self._n_state + 3:])
+        output.SetFromVector(self._kinematics.Eval(context)[self._n_state + 3:])
 
     def _calc_wheel_contacts(self, context, value):
         """The sum and number of Drake's contact points on each wheel and the vertical
