@@ -231,7 +231,8 @@ def test_adapter_outputs_match_the_plant_kinematics():
     """The adapter's compiled kinematics against the MultibodyPlant's own: a tilted,
     turning, moving state with every arm joint moving (revolute and prismatic), read
     after a step (so that the wheels have contact points): state, end-effector position
-    and velocity, tipping, and slip at Drake's contact points, to 1e-12."""
+    and velocity, tipping, and slip at Drake's contact points, to 1e-12; and slip at the
+    bottom of each tyre before the first step, when there are no contact results."""
     from pydrake.systems.primitives import ConstantVectorSource
 
     q0 = np.array([0.5, -0.2, 0.4, 0.0, 0.0, 0.3, 0.45, -1.2])
@@ -290,6 +291,25 @@ def test_adapter_outputs_match_the_plant_kinematics():
         forward /= np.linalg.norm(forward)
         slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
     np.testing.assert_allclose(out["slip"], slip, atol=1e-12)
+
+    # before the first step there are no contact results: slip at the bottom of each tyre
+    fresh = robot.GetMyMutableContextFromRoot(simulator.get_system().CreateDefaultContext())
+    robot.set_state(fresh, q0, [1.0, -0.5, 0.2, 0.1, 0.3])
+    plant_context = robot.GetMutableSubsystemContext(plant, fresh)
+    base.set_angles(plant_context, [0.05, -0.03, 0.4])
+    assert plant.get_contact_results_output_port().Eval(
+        plant_context).num_point_pair_contacts() == 0
+    slip = []
+    for joint, wheel in zip(joints, wheels):
+        X_WW = plant.EvalBodyPoseInWorld(plant_context, wheel)
+        V_WW = plant.EvalBodySpatialVelocityInWorld(plant_context, wheel)
+        a = X_WW.rotation().matrix() @ joint.revolute_axis()
+        down = (e_z @ a) * a - e_z
+        v_C = V_WW.Shift(MODEL.wheel_radius * down / np.linalg.norm(down)).translational()
+        forward = np.cross(a, e_z)
+        forward /= np.linalg.norm(forward)
+        slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
+    np.testing.assert_allclose(robot.GetOutputPort("slip").Eval(fresh), slip, atol=1e-12)
 
 
 def test_disturbance_is_a_generalized_force_on_the_joints():
