@@ -208,15 +208,15 @@ class SlidingModeController(LeafSystem):
     def _sample_e(self, context, state):
         e = context.get_discrete_state(self._e).value()
         e_z = self._law.Eval(context)[2]  # Eq. 36b; the evaluation the plant's step reads
-        state.get_mutable_discrete_state(self._e).SetFromVector(e + self.sample_period * e_z)
+        state.get_mutable_discrete_state().set_value(self._e, e + self.sample_period * e_z)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.sample_period is None:
-            derivatives.get_mutable_vector().SetFromVector(self._law.Eval(context)[2])  # Eq. 36b
+            derivatives.SetFromVector(self._law.Eval(context)[2])  # Eq. 36b
 
     def _sample(self, context, discrete_state):
         e = context.get_discrete_state(self._e).value()
         tau, sigma, e_z = self._evaluate(context, e)
-        discrete_state.get_mutable_vector(self._e).SetFromVector(e + self.sample_period * e_z)
-        discrete_state.get_mutable_vector(self._held_tau).SetFromVector(tau)
-        discrete_state.get_mutable_vector(self._held_sigma).SetFromVector(sigma)
+        discrete_state.set_value(self._e, e + self.sample_period * e_z)
+        discrete_state.set_value(self._held_tau, tau)
+        discrete_state.set_value(self._held_sigma, sigma)

@@ -300,7 +300,7 @@ class KinematicPlanner(LeafSystem):
         if self.limits is not None:
             kappa = context.get_continuous_state_vector()[1]
             rate, _ = self._warp(context)
-            derivatives.get_mutable_vector().SetFromVector(
+            derivatives.SetFromVector(
                 [kappa * rate, self._plan.Eval(context)[0].kappa_dot])  # tau' = kappa r
         elif self.owns_profile:
             derivatives.get_mutable_vector().SetAtIndex(0, self._warp(context)[0])  # tau' = r

@@ -125,8 +125,7 @@ class MobileManipulatorPlant(_RobotOutputs):
             tau = saturate(tau, self._effort)  # the actuator, before the disturbance
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
-        derivatives.get_mutable_vector().SetFromVector(
-            model.state_derivatives(q, z, tau))  # Eqs. 3 and 7
+        derivatives.SetFromVector(model.state_derivatives(q, z, tau))  # Eqs. 3 and 7
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""
@@ -172,7 +171,7 @@ class KinematicPlant(_RobotOutputs):
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         q, z = self._q_z(context)
-        derivatives.get_mutable_vector().SetFromVector(self._model.Gbar(q) @ z)  # Eq. 3
+        derivatives.SetFromVector(self._model.Gbar(q) @ z)  # Eq. 3
 
     def set_state(self, context, q, z=None):
         """Set ``q`` in this system's context (``z`` is an input here and is ignored)."""
