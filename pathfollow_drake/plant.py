@@ -125,7 +125,7 @@ class MobileManipulatorPlant(_RobotOutputs):
             tau = saturate(tau, self._effort)  # the actuator, before the disturbance
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
-        derivatives.SetFromVector(model.state_derivatives(q, z, tau))  # Eqs. 3 and 7
+        derivatives.SetFromVector(model._state_derivatives(q, z, tau))  # Eqs. 3 and 7
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""

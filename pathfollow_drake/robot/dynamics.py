@@ -694,9 +694,13 @@ class MobileManipulatorModel:
         ``rows`` (``v + u``, ``2a``, ``v - u``, ``-2a``), so that their difference over 4 is
         ``M a + C(q, v) u`` (Christoffel form, see :meth:`coriolis_product`); zeros
         without Coriolis (``drop_coriolis``)."""
-        if self.drop_coriolis:
-            return self._no_damping, self._no_damping
         self._set_q(q)
+        return self._polarized_rows(rows)
+
+    def _polarized_rows(self, rows):
+        """:meth:`polarized_inverse_dynamics` at the context's q."""
+        if self._drop_coriolis:
+            return self._no_damping, self._no_damping
         return (self._inverse_dynamics(rows[0], rows[1]),
                 self._inverse_dynamics(rows[2], rows[3]))
 
@@ -727,9 +731,13 @@ class MobileManipulatorModel:
     def state_derivatives(self, q, z, tau) -> np.ndarray:
         """``(q', z')`` in one vector: ``q' = Gbar z`` (Eq. 3) and ``z'`` as
         :meth:`forward_dynamics` computes it (true model)."""
+        return self._state_derivatives(self._set_q(q), self._check_z(z),
+                                       self._check_z(tau, "tau"))
+
+    def _state_derivatives(self, q, z, tau) -> np.ndarray:
+        """:meth:`state_derivatives` for float64 arrays of the right sizes (a plant's
+        ports)."""
         q = self._set_q(q)
-        z = self._check_z(z)
-        tau = self._check_z(tau, "tau")
         Gb = self._gbar_at(q)
         if self._exact:
             terms = self._terms
