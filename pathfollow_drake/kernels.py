@@ -8,11 +8,14 @@ The kernels take and return plain float64 arrays; the MultibodyPlant calls stay 
 these.
 
 - Paths: the Bishop frame of a spline or user curve between the nodes of its table
-  (one RK4 step of Eq. 11b-c from the node to the left, Eq. 14 for ``k1, k2``).
+  (one RK4 step of Eq. 11b-c from the node to the left, Eq. 14 for ``k1, k2``); the
+  path source's one vector per evaluation, the frame and the coordinates of Eq. 15.
 - Robot: ``d/dt dp/dq`` by the chain walk of the spatial Jacobian, ``J*' `` (Eq. 26),
-  ``Gbar' w``, ``Q* = Gbar^T M Gbar`` (Eq. 7), Cholesky solves of small SPD systems.
+  ``p' = J* z``, ``Gbar' w``, ``Q* = Gbar^T M Gbar`` and ``D*`` (Eq. 7), Cholesky solves
+  of small SPD systems.
 - Laws: Eq. 27 and its exact time derivative, the smallest singular value of ``L``,
-  the sliding surface and the torque of Eq. 34.
+  the sliding surface and the torque of Eq. 34 (one pass before the inverse-dynamics
+  calls of the law, one after).
 
 Frame vectors have the layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1,
 k2, dk1/ds, dk2/ds.
