@@ -34,6 +34,7 @@ from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoi
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
+from .kernels import _cross, _dot
 from .laws import as_gain_matrix
 from .robot import MobileManipulatorModel
 
@@ -66,17 +67,6 @@ _WELD, _REVOLUTE, _PRISMATIC = 0, 1, 2
 # down the chain of welds and arm joints, the wheels' axles.  ``x`` is the contact
 # plant's state; ``rpy`` the index of the floating joint's (roll, pitch, yaw, x, y, z)
 # in it and ``w`` that of its velocities (w_WB, v_WBo), both in the world frame.
-
-@njit(cache=True)
-def _cross3(a, b):
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
-
-
-@njit(cache=True)
-def _dot3(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
 
 @njit(cache=True)
 def _mat_vec(R, v):
@@ -162,7 +152,7 @@ def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
         R, R_F = R_F, R
         p, p_F = p_F, p
     w_WB = x[w:w + 3]
-    v = x[w + 3:w + 6] + _cross3(w_WB, p - p_WBo)
+    v = x[w + 3:w + 6] + _cross(w_WB, p - p_WBo)
     for j in range(n):
         if kind[j] == _REVOLUTE:
             rate, d = x[iv[j]], p - o_W[j]
@@ -196,12 +186,12 @@ def _wheel_slip(x, rpy, w, axles, rates, point_sums, counts, radius):
             p_C = point_sums[k] / counts[k]
         else:  # off the floor: the point at the bottom of the tyre
             down = a[2] * a - e_z
-            p_C = p_WA + radius * down / math.sqrt(_dot3(down, down))
-        v_C = v_WBo + _cross3(w_WB, p_C - p_WBo) + x[rates[k]] * _cross3(a, p_C - p_WA)
-        forward = _cross3(a, e_z)
-        forward = forward / math.sqrt(_dot3(forward, forward))
-        slip[2 * k] = _dot3(v_C, forward)
-        slip[2 * k + 1] = _dot3(v_C, _cross3(e_z, forward))
+            p_C = p_WA + radius * down / math.sqrt(_dot(down, down))
+        v_C = v_WBo + _cross(w_WB, p_C - p_WBo) + x[rates[k]] * _cross(a, p_C - p_WA)
+        forward = _cross(a, e_z)
+        forward = forward / math.sqrt(_dot(forward, forward))
+        slip[2 * k] = _dot(v_C, forward)
+        slip[2 * k + 1] = _dot(v_C, _cross(e_z, forward))
     return slip
 
 
@@ -212,7 +202,7 @@ def _tipping(x, rpy, axles, radius):
     R = _base_rotation(x, rpy)
     lift = -np.inf
     for k in range(axles.shape[0]):
-        lift = max(lift, x[rpy + 5] + _dot3(R[2], axles[k, 0]) - radius)
+        lift = max(lift, x[rpy + 5] + _dot(R[2], axles[k, 0]) - radius)
     return np.array([math.atan2(R[2, 1], R[2, 2]),
                      math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
 
