@@ -374,8 +374,9 @@ def spline_state(s, p, nodes, u_table, spline_table, beta):
 
 @njit(cache=True)
 def path_state_rate(state, p_dot, gamma):
-    """``s'`` from the vector of :func:`path_state` (Eq. 20, stabilised by gamma)."""
-    return (_dot(state[3:6], p_dot) + gamma * state[16]) / state[20]
+    """``s'`` from the vector of :func:`path_state` (:func:`s_rate`: Eq. 20, stabilised
+    by gamma; the vector starts with the frame)."""
+    return s_rate(state, p_dot, state[16], state[20], gamma)
 
 
 @njit(cache=True)

@@ -195,7 +195,7 @@ def sliding_mode_law(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam, boundary_la
     # rows e_z (Eq. 31), sigma (Eq. 35), z_dyn (Eq. 37), z_dyn'; and the arguments of the
     # two inverse-dynamics calls that give C* z_dyn by polarization
     zrows, qrows = kernels.sliding_mode_rows(Gb, z, z_ref, z_ref_dot, e, Lam)
-    id_plus, id_minus = nominal._polarized_rows(qrows)  # at q, set by reference_terms
+    id_plus, id_minus = nominal.polarized_inverse_dynamics(q, qrows)
     # Eq. 34; B* = I for a differential drive with motors between platform and wheels
     # (G^T B_m = I, see MobileManipulatorModel.B_star), so B*^-1 is not formed
     tau = kernels.sliding_mode_tau(Gb, Q, zrows, qrows, id_plus, id_minus, D, damping, Kd, K,

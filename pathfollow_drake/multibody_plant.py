@@ -34,7 +34,7 @@ from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoi
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
-from .kernels import _cross, _dot
+from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
 from .robot import MobileManipulatorModel
 
@@ -67,14 +67,6 @@ _WELD, _REVOLUTE, _PRISMATIC = 0, 1, 2
 # down the chain of welds and arm joints, the wheels' axles.  ``x`` is the contact
 # plant's state; ``rpy`` the index of the floating joint's (roll, pitch, yaw, x, y, z)
 # in it and ``w`` that of its velocities (w_WB, v_WBo), both in the world frame.
-
-@njit(cache=True)
-def _mat_vec(R, v):
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = R[i, 0] * v[0] + R[i, 1] * v[1] + R[i, 2] * v[2]
-    return out
-
 
 @njit(cache=True)
 def _base_rotation(x, rpy):
@@ -180,8 +172,8 @@ def _wheel_slip(x, rpy, w, axles, rates, point_sums, counts, radius):
     e_z = np.array([0.0, 0.0, 1.0])
     slip = np.empty(4)
     for k in range(2):
-        a = _mat_vec(R_WB, axles[k, 1])
-        p_WA = p_WBo + _mat_vec(R_WB, axles[k, 0])
+        a = _mv(R_WB, axles[k, 1])
+        p_WA = p_WBo + _mv(R_WB, axles[k, 0])
         if counts[k] > 0:  # where Drake's point contact acts (a tyre edge)
             p_C = point_sums[k] / counts[k]
         else:  # off the floor: the point at the bottom of the tyre

@@ -389,14 +389,16 @@ class MobileManipulatorModel:
         return q
 
     def _memoized(self, q, name, compute):
-        """Configuration-dependent terms, computed once per q (read-only arrays)."""
+        """Configuration-dependent terms, computed once per q."""
         self._set_q(q)
+        return self._memo_value(name, compute)
+
+    def _memo_value(self, name, compute):
+        """The memoized term ``name`` at the context's q; ``compute()`` (which returns a
+        read-only array) when this q has none yet."""
         value = self._memo.get(name)
         if value is None:
-            value = compute()
-            for array in value if isinstance(value, tuple) else (value,):
-                array.setflags(write=False)
-            self._memo[name] = value
+            value = self._memo[name] = compute()
         return value
 
     def _set_v(self, v):
@@ -621,17 +623,12 @@ class MobileManipulatorModel:
 
     def _compute_dynamics(self, q, Gb):
         """``(Q*, tau_g, D*)`` with the context at ``q`` (after :meth:`_set_q`)."""
-        memo = self._memo
-        M = memo.get("M")
-        if M is None:
-            M = memo["M"] = self._compute_mass_matrix()
+        M = self._memo_value("M", self._compute_mass_matrix)
         if self._drop_gravity:
             Q = kernels.reduced_inertia(Gb, M, self._dropped_array)
             Q.setflags(write=False)
             return Q, None, self._no_gravity
-        tau_g = memo.get("tau_g")
-        if tau_g is None:
-            tau_g = memo["tau_g"] = self._compute_gravity()
+        tau_g = self._memo_value("tau_g", self._compute_gravity)
         Q, D = kernels.reduced_terms(Gb, M, self._dropped_array, tau_g)
         Q.setflags(write=False)
         D.setflags(write=False)
@@ -694,13 +691,9 @@ class MobileManipulatorModel:
         ``rows`` (``v + u``, ``2a``, ``v - u``, ``-2a``), so that their difference over 4 is
         ``M a + C(q, v) u`` (Christoffel form, see :meth:`coriolis_product`); zeros
         without Coriolis (``drop_coriolis``)."""
-        self._set_q(q)
-        return self._polarized_rows(rows)
-
-    def _polarized_rows(self, rows):
-        """:meth:`polarized_inverse_dynamics` at the context's q."""
         if self._drop_coriolis:
             return self._no_damping, self._no_damping
+        self._set_q(q)
         return (self._inverse_dynamics(rows[0], rows[1]),
                 self._inverse_dynamics(rows[2], rows[3]))
 
@@ -731,12 +724,11 @@ class MobileManipulatorModel:
     def state_derivatives(self, q, z, tau) -> np.ndarray:
         """``(q', z')`` in one vector: ``q' = Gbar z`` (Eq. 3) and ``z'`` as
         :meth:`forward_dynamics` computes it (true model)."""
-        return self._state_derivatives(self._set_q(q), self._check_z(z),
-                                       self._check_z(tau, "tau"))
+        return self._state_derivatives(q, self._check_z(z), self._check_z(tau, "tau"))
 
     def _state_derivatives(self, q, z, tau) -> np.ndarray:
-        """:meth:`state_derivatives` for float64 arrays of the right sizes (a plant's
-        ports)."""
+        """:meth:`state_derivatives` for ``z`` and ``tau`` already float64 arrays of
+        ``n_z`` entries (a plant's ports); ``q`` is checked as always."""
         q = self._set_q(q)
         Gb = self._gbar_at(q)
         if self._exact:
