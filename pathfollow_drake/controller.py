@@ -64,8 +64,10 @@ class SlidingModeController(LeafSystem):
         With a ``sample_period``: True (default) holds ``control`` between samples;
         False evaluates the law from the current inputs and the sampled ``e`` whenever
         ``control`` is read.  For a discrete plant stepping at the sample period
-        (the contact plant) that is one evaluation per step, shared with the update of
-        ``e``, and the plant's step uses the law at its own state, not one step late.
+        whose step is a discrete update (the contact plant: a MultibodyPlant with
+        ``use_sampled_output_ports=False``) that is one evaluation per step, shared
+        with the update of ``e``, and the plant's step uses the law at its own state,
+        not one step late.
 
     Notes
     -----
@@ -124,9 +126,9 @@ class SlidingModeController(LeafSystem):
                               calc=self._calc_law_sampled_e),
                 {self.all_input_ports_ticket(), self.xd_ticket()},
             )
-            # an unrestricted update, as a discrete MultibodyPlant's step is: both run from
-            # the same context, and share one evaluation of the law
-            self.DeclarePeriodicUnrestrictedUpdateEvent(self.sample_period, 0.0, self._sample_e)
+            # a discrete update, as the contact plant's step is: both are computed from the
+            # same context, and share one evaluation of the law
+            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample_e)
             self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
                 self._law.Eval(c)[0]), {self._law.ticket()})
             self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
@@ -205,10 +207,10 @@ class SlidingModeController(LeafSystem):
     def _calc_law_sampled_e(self, context, value):
         value.set_value(self._evaluate(context, context.get_discrete_state(self._e).value()))
 
-    def _sample_e(self, context, state):
+    def _sample_e(self, context, discrete_state):
         e = context.get_discrete_state(self._e).value()
         e_z = self._law.Eval(context)[2]  # Eq. 36b; the evaluation the plant's step reads
-        state.get_mutable_discrete_state().set_value(self._e, e + self.sample_period * e_z)
+        discrete_state.set_value(self._e, e + self.sample_period * e_z)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.sample_period is None:

@@ -567,9 +567,13 @@ class MultibodyRobot(Diagram):
         _check_structure(model)
         self.model, self.contact = model, contact
         builder = DiagramBuilder()
+        # outputs from the current state, not sampled: the step is then a plain discrete
+        # update, computed from the same context as a sampled controller's (one law
+        # evaluation per step), and it stores no sampled outputs (reaction forces, ...);
+        # contact results at a state are the contact solve of the step from that state
         config = MultibodyPlantConfig(
             time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
-            contact_model=contact.contact_model)
+            contact_model=contact.contact_model, use_sampled_output_ports=False)
         plant, scene_graph = AddMultibodyPlant(config, builder)
         parser = Parser(plant)
         parser.SetStrictParsing()

@@ -229,10 +229,11 @@ def test_each_context_has_its_own_kinematics():
 
 def test_adapter_outputs_match_the_plant_kinematics():
     """The adapter's compiled kinematics against the MultibodyPlant's own: a tilted,
-    turning, moving state with every arm joint moving (revolute and prismatic), read
-    after a step (so that the wheels have contact points): state, end-effector position
-    and velocity, tipping, and slip at Drake's contact points, to 1e-12; and slip at the
-    bottom of each tyre before the first step, when there are no contact results."""
+    turning, moving state with every arm joint moving (revolute and prismatic), after
+    the robot settled on its wheels: state, end-effector position and velocity and
+    tipping, to 1e-12; level again (both wheels touch the floor), slip at Drake's contact
+    points; and lifted off the floor (no contact results), slip at the bottom of each
+    tyre."""
     from pydrake.systems.primitives import ConstantVectorSource
 
     q0 = np.array([0.5, -0.2, 0.4, 0.0, 0.0, 0.3, 0.45, -1.2])
@@ -276,6 +277,10 @@ def test_adapter_outputs_match_the_plant_kinematics():
     lift = max(plant.EvalBodyPoseInWorld(plant_context, w).translation()[2] for w in wheels)
     np.testing.assert_allclose(out["tipping"], [0.08, -0.05, lift - MODEL.wheel_radius],
                                atol=1e-12)
+
+    # level, as settled: the contact results (of the step from this state) touch each wheel
+    base.set_angles(plant_context, [0.0, 0.0, 2.0])
+    out["slip"] = robot.GetOutputPort("slip").Eval(context)
     results = plant.get_contact_results_output_port().Eval(plant_context)
     infos = [results.point_pair_contact_info(i)
              for i in range(results.num_point_pair_contacts())]
@@ -292,11 +297,12 @@ def test_adapter_outputs_match_the_plant_kinematics():
         slip += [v_C @ forward, v_C @ np.cross(e_z, forward)]
     np.testing.assert_allclose(out["slip"], slip, atol=1e-12)
 
-    # before the first step there are no contact results: slip at the bottom of each tyre
+    # 5 cm above the floor there are no contact results: slip at the bottom of each tyre
     fresh = robot.GetMyMutableContextFromRoot(simulator.get_system().CreateDefaultContext())
     robot.set_state(fresh, q0, [1.0, -0.5, 0.2, 0.1, 0.3])
     plant_context = robot.GetMutableSubsystemContext(plant, fresh)
     base.set_angles(plant_context, [0.05, -0.03, 0.4])
+    base.SetTranslation(plant_context, [q0[0], q0[1], 0.05])
     assert plant.get_contact_results_output_port().Eval(
         plant_context).num_point_pair_contacts() == 0
     slip = []
