@@ -43,7 +43,7 @@ class BishopPathSource(LeafSystem):
         - d1
         - singularity_margin
 
-    Continuous state ``s``, integrated with Eq. 20 stabilised (:func:`~.laws.s_rate`),
+    State ``s``, integrated with Eq. 20 stabilised (:func:`~.laws.s_rate`),
 
     .. math:: \\dot s = (T^T \\dot p + \\gamma d_1) / (1 - k_1 d_2 - k_2 d_3),
 
@@ -52,6 +52,12 @@ class BishopPathSource(LeafSystem):
     (Eq. 16), so the integration error of ``s`` decays instead of growing with time.
     ``s(0)``: the given ``s0``, or, when ``s0`` is None, ``path.project(p(0))`` computed
     when the simulator initializes.
+
+    ``s`` is a continuous state; with a ``sample_period`` ``h`` it is a discrete state
+    instead, stepped every ``h`` by explicit Euler, ``s += h s'``, from the inputs at
+    the step (for a loop of discrete systems stepping together, e.g. the contact plant
+    with a law sampled at its step: the step reuses the frame the law was planned with,
+    and the loop has no continuous state left to integrate).
 
     - ``frame``: the Bishop frame at ``s`` (layout in :data:`FRAME_SIZE`);
     - ``xi``: ``(s, d2, d3)`` (Eq. 23) with ``d = S^T (p - r)`` (Eq. 15);
@@ -65,7 +71,8 @@ class BishopPathSource(LeafSystem):
     """
 
     def __init__(self, path: Path, s0: float | None = None,
-                 projection_gain: float = DEFAULT_PROJECTION_GAIN):
+                 projection_gain: float = DEFAULT_PROJECTION_GAIN,
+                 sample_period: float | None = None):
         LeafSystem.__init__(self)
         if not isinstance(path, Path):
             raise ValueError("BishopPathSource needs a pathfollow_drake.paths.Path")
@@ -78,10 +85,20 @@ class BishopPathSource(LeafSystem):
         self.path = path
         self.projection_gain = gain
         self._s0 = s0
-        self.DeclareContinuousState(BasicVector([0.0 if s0 is None else float(s0)]))
+        self.sample_period = None if sample_period is None else float(sample_period)
+        initial = BasicVector([0.0 if s0 is None else float(s0)])
+        if self.sample_period is None:
+            self.DeclareContinuousState(initial)
+            state_ticket = self.xc_ticket()
+        else:
+            if not (np.isfinite(self.sample_period) and self.sample_period > 0):
+                raise ValueError(f"sample_period must be positive, got {sample_period}")
+            self.DeclareDiscreteState(initial)
+            state_ticket = self.xd_ticket()
+            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._step_s)
         self._p = self.DeclareVectorInputPort("ee_position", 3)
         self._pdot = self.DeclareVectorInputPort("ee_velocity", 3)
-        deps = {self.xc_ticket(), self._p.ticket()}
+        deps = {state_ticket, self._p.ticket()}
         # one entry, one vector (kernels.path_state): the frame at s, then d1, s, d2, d3
         # and the margin at p; the ports copy slices of it
         self._frame_cache = self.DeclareCacheEntry(
@@ -103,19 +120,32 @@ class BishopPathSource(LeafSystem):
 
     def _initialize_s(self, context, state):
         s0 = self.path.project(self._p.Eval(context))
-        state.get_mutable_continuous_state().SetFromVector([s0])
+        if self.sample_period is None:
+            state.get_mutable_continuous_state().SetFromVector([s0])
+        else:
+            state.get_mutable_discrete_state().set_value(0, [s0])
         return EventStatus.Succeeded()
 
     def _calc_frame(self, context, value):
-        s = context.get_continuous_state_vector()[0]
+        if self.sample_period is None:
+            s = context.get_continuous_state_vector()[0]
+        else:
+            s = context.get_discrete_state(0).GetAtIndex(0)
         # the frame at s; d = S^T (p - r) (Eq. 15) and the margin 1 - k1 d2 - k2 d3 (Eq. 20)
         value.set_value(self.path.source_vector(s, self._p.Eval(context)))
+
+    def _s_rate(self, context) -> float:
+        return kernels.path_state_rate(self._frame_cache.Eval(context), self._pdot.Eval(context),
+                                       self.projection_gain)  # Eq. 20, stabilised
+
+    def _step_s(self, context, discrete_state):
+        s = context.get_discrete_state(0).GetAtIndex(0)
+        discrete_state.set_value(0, [s + self.sample_period * self._s_rate(context)])
 
     def eval_frame(self, context) -> BishopFrame:
         """The Bishop frame at the current s."""
         return frame_from_vector(self._frame_cache.Eval(context)[:FRAME_SIZE])
 
     def DoCalcTimeDerivatives(self, context, derivatives):
-        s_dot = kernels.path_state_rate(self._frame_cache.Eval(context), self._pdot.Eval(context),
-                                        self.projection_gain)  # Eq. 20, stabilised
-        derivatives.get_mutable_vector().SetAtIndex(0, s_dot)
+        if self.sample_period is None:
+            derivatives.get_mutable_vector().SetAtIndex(0, self._s_rate(context))

@@ -96,9 +96,10 @@ paper-contact: &paper-contact
   # the law sampled at the plant's step and not held: the plant's step reads the law at
   # its own state (held, it would act one step late), one evaluation per step
   controller: {boundary_layer: 0.05, sample_rate: 1000.0, hold: false}
-  # the integrator only carries the path source's state (the plant and the law are
-  # discrete): explicit Euler at the plant's step; the reduced twin inherits it
-  # (within a few 1e-6 m of a tight run on Eq. 7, see README "Performance")
+  # the plant, the law and the path source's s all step at the plant's step, so this
+  # run has nothing to integrate; the reduced twin inherits the integrator: explicit
+  # Euler at the same step (within a few 1e-6 m of a tight run on Eq. 7, see README
+  # "Performance")
   simulation: {plant: multibody, integrator: explicit_euler, fixed_step: 0.001}
   contact: {time_step: 0.001, friction: 1.0, contact_model: point, discrete_solver: sap}
 

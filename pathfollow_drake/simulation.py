@@ -68,6 +68,10 @@ class PathFollowingController(Diagram):
     velocity limits and joint stops (then it evaluates the desired profile itself, with
     progress scaling), the controller's integral stops winding up at the effort limits
     (with ``anti_windup``); ``control`` stays the commanded torque.
+    ``path_sample_period``: the path source's ``s`` steps as a discrete state at this
+    period (:class:`BishopPathSource` ``sample_period``), for a discrete plant: with the
+    contact plant's step and ``sample_period`` with ``hold=False`` the whole loop steps
+    together, with nothing left to integrate.
     ``tunable_profile=True``: the planner evaluates the desired profile itself too
     (without limits as well), so its speed and offsets ``v_d``, ``d2_d``, ``d3_d`` are
     live parameters of the planner (:class:`KinematicPlanner`, ``set_gain``); otherwise,
@@ -78,7 +82,7 @@ class PathFollowingController(Diagram):
                  Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
                  sample_period=None, kinematic=False,
                  projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None,
-                 hold=True, tunable_profile: bool = False):
+                 hold=True, tunable_profile: bool = False, path_sample_period=None):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         if desired is None:
@@ -90,7 +94,7 @@ class PathFollowingController(Diagram):
         self.desired = desired
         self.limits = limits
         source = builder.AddNamedSystem("path_source", BishopPathSource(
-            path, s0=s0, projection_gain=projection_gain))
+            path, s0=s0, projection_gain=projection_gain, sample_period=path_sample_period))
         gamma = source.projection_gain
         if limits is not None and limits.plans:  # the planner scales the profile itself
             planner = builder.AddNamedSystem("planner", KinematicPlanner(
@@ -289,7 +293,10 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
         sample_period=1.0 / rate if rate > 0 else None, kinematic=kinematic,
         projection_gain=scenario.controller.projection_gain, limits=limits,
         hold=scenario.controller.hold,
-        tunable_profile=tuning if tunable_profile is None else tunable_profile))
+        tunable_profile=tuning if tunable_profile is None else tunable_profile,
+        # on the discrete contact plant, s steps with the plant (p only moves at its steps)
+        path_sample_period=(scenario.contact.time_step
+                            if scenario.simulation.plant == "multibody" else None)))
     builder.Connect(plant.GetOutputPort("state"), controller.GetInputPort("state"))
     builder.Connect(plant.GetOutputPort("ee_position"), controller.GetInputPort("ee_position"))
     builder.Connect(plant.GetOutputPort("ee_velocity"), controller.GetInputPort("ee_velocity"))

@@ -253,6 +253,37 @@ def test_path_source_d1_decays_exponentially():
         assert d1 == pytest.approx(0.03 * np.exp(-20.0 * t), rel=1e-6, abs=1e-11)
 
 
+def test_sampled_path_source_steps_s_by_explicit_euler():
+    """With a sample period h, s is a discrete state stepped by explicit Euler of the
+    stabilised Eq. 20: a still end-effector 3 cm ahead of s on a line (margin 1) gives
+    d1_k = d1_0 (1 - gamma h)^k exactly; the ports are those of the continuous source at
+    the same s, and there is no continuous state."""
+    from pydrake.systems.analysis import Simulator
+
+    line = StraightLine([1, 0.1, 0.15], [1, 1, 0.05])
+    p = line.frame(0.5).r + 0.1 * line.frame(0.5).N1
+    h, gamma = 2e-3, 20.0
+    source = BishopPathSource(line, s0=0.47, projection_gain=gamma, sample_period=h)
+    simulator = Simulator(source)
+    context = simulator.get_mutable_context()
+    assert context.num_continuous_states() == 0
+    source.GetInputPort("ee_position").FixValue(context, p)
+    source.GetInputPort("ee_velocity").FixValue(context, np.zeros(3))
+    for k in (1, 5, 40):
+        simulator.AdvanceTo(k * h + 1e-9)  # just after the k-th step (steps at 0, h, ...)
+        d1 = source.GetOutputPort("d1").Eval(context)[0]
+        assert d1 == pytest.approx(0.03 * (1 - gamma * h) ** (k + 1), rel=1e-10)
+    continuous = BishopPathSource(line, s0=context.get_discrete_state(0).GetAtIndex(0),
+                                  projection_gain=gamma)
+    other = continuous.CreateDefaultContext()
+    continuous.GetInputPort("ee_position").FixValue(other, p)
+    for name in ("frame", "xi", "d1", "singularity_margin"):
+        np.testing.assert_array_equal(source.GetOutputPort(name).Eval(context),
+                                      continuous.GetOutputPort(name).Eval(other))
+    with pytest.raises(ValueError, match="sample_period must be positive"):
+        BishopPathSource(line, sample_period=0.0)
+
+
 @pytest.mark.parametrize("integrator, step", [("runge_kutta3", 3e-3), ("runge_kutta5", 1e-2)])
 def test_stabilised_projection_does_not_drift(integrator, step):
     """The paper's start on the velocity-controlled robot, integrated with a coarse step:
