@@ -16,7 +16,9 @@ weaves about the paper's line (the same 20 s, the same start), so that the cost 
 sampled path shows as the ratio of its wall time to the line's, measured in the same run.
 Each configuration also reports its wall time over its floor (below).
 
-Each configuration runs `--repeat` times (default 3) and keeps the fastest.  Two floors
+Each configuration runs `--repeat` times (default 3) and keeps the fastest; the time per
+call of each system's callbacks comes from one more, instrumented 5 s run (the wrappers
+that time them would add their own cost to the timed runs).  Two floors
 are measured in the same run (bench_framework_overhead.py): four trivial Python systems
 wired the same way, and the multibody calls alone that the loop makes.  Their sum bounds
 from below any implementation as four Python systems with MultibodyPlant models.  `make
@@ -92,7 +94,9 @@ class CallTimer:
             setattr(cls, attr, self._saved[name])
 
 
-def run(scenario, duration, timed=True):
+def run(scenario, duration, timed=False):
+    """One run; ``timed=True`` wraps the callbacks in :class:`CallTimer` (which adds its
+    own cost to the wall time: the timed rounds run without it)."""
     timer = CallTimer()
     if timed:
         timer.__enter__()  # before building: the systems bind their callbacks then
@@ -248,6 +252,10 @@ def main():
         repeats = all_repeats[name]
         results[name], trace = min(repeats, key=lambda item: item[0]["wall_time_s"])
         results[name]["wall_time_all_runs_s"] = [r["wall_time_s"] for r, _ in repeats]
+        # the callbacks' times from one more run, instrumented (5 s: a profile, not a time)
+        profile = run(scenario, min(args.duration, 5.0), timed=True)[0]
+        for key in ("callbacks_us_per_call", "callback_calls"):
+            results[name][key] = profile[key]
         if name in floors:
             results[name]["framework_floor_s"] = floors[name]
             evals = results[name]["derivative_evaluations"] * 20.0 / args.duration
@@ -262,7 +270,7 @@ def main():
         key = (scenario.path.type, scenario.controller.sample_rate)
         if key not in tight:
             tight_scenario = with_integrator(scenario, "runge_kutta5", TIGHT_STEP)
-            tight[key] = run(tight_scenario, args.duration, timed=False)[1]
+            tight[key] = run(tight_scenario, args.duration)[1]
         compare(results[name], trace, tight[key], args.duration)
     if "spline" in runs and "continuous" in runs:
         results["spline_over_line"] = (results["spline"]["wall_time_s"]
