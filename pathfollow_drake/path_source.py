@@ -9,14 +9,18 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Valu
 from . import kernels
 from .paths import BishopFrame, Path
 
-__all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "frame_from_vector",
-           "frame_to_vector"]
+__all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "PATH_STATE_SIZE",
+           "frame_from_vector", "frame_to_vector", "path_state_vector"]
 
 #: Default ``gamma`` (1/s) of the stabilised Eq. 20: ``d1`` decays as ``exp(-gamma t)``.
 DEFAULT_PROJECTION_GAIN = 20.0
 
 #: Layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1, k2, dk1/ds, dk2/ds.
 FRAME_SIZE = 16
+
+#: Layout of the ``path_state`` port: the frame (:data:`FRAME_SIZE`), d1, then
+#: xi = (s, d2, d3), then the margin 1 - k1 d2 - k2 d3.
+PATH_STATE_SIZE = FRAME_SIZE + 5
 
 
 def frame_to_vector(f: BishopFrame) -> np.ndarray:
@@ -26,6 +30,15 @@ def frame_to_vector(f: BishopFrame) -> np.ndarray:
 def frame_from_vector(v) -> BishopFrame:
     v = np.asarray(v)
     return BishopFrame(v[0:3], v[3:6], v[6:9], v[9:12], v[12], v[13], v[14], v[15])
+
+
+def path_state_vector(frame, d1: float, xi, margin: float) -> np.ndarray:
+    """The ``path_state`` port's vector (:data:`PATH_STATE_SIZE`) from its parts; ``frame``
+    a :class:`~pathfollow_drake.paths.BishopFrame` or its vector."""
+    if isinstance(frame, BishopFrame):
+        frame = frame_to_vector(frame)
+    return np.concatenate([np.asarray(frame, dtype=float).ravel(), [float(d1)],
+                           np.asarray(xi, dtype=float).ravel(), [float(margin)]])
 
 
 class BishopPathSource(LeafSystem):
@@ -42,6 +55,7 @@ class BishopPathSource(LeafSystem):
         - xi
         - d1
         - singularity_margin
+        - path_state
 
     State ``s``, integrated with Eq. 20 stabilised (:func:`~.laws.s_rate`),
 
@@ -62,7 +76,9 @@ class BishopPathSource(LeafSystem):
     - ``frame``: the Bishop frame at ``s`` (layout in :data:`FRAME_SIZE`);
     - ``xi``: ``(s, d2, d3)`` (Eq. 23) with ``d = S^T (p - r)`` (Eq. 15);
     - ``d1``: the tangential distance, zero up to integration error;
-    - ``singularity_margin``: ``1 - k1 d2 - k2 d3``, which must stay away from 0.
+    - ``singularity_margin``: ``1 - k1 d2 - k2 d3``, which must stay away from 0;
+    - ``path_state``: all of them in one vector (layout in :data:`PATH_STATE_SIZE`), what
+      the :class:`~pathfollow_drake.planner.KinematicPlanner` reads (one port read).
 
     ``projection_gain`` is ``gamma`` in 1/s (default :data:`DEFAULT_PROJECTION_GAIN`,
     20/s, a 50 ms time constant; 0 integrates Eq. 20 as the paper writes it).  Keep
@@ -115,6 +131,8 @@ class BishopPathSource(LeafSystem):
             0, cache.Eval(c)[16]), deps)
         self.DeclareVectorOutputPort("singularity_margin", 1, lambda c, o: o.SetAtIndex(
             0, cache.Eval(c)[20]), deps)
+        self.DeclareVectorOutputPort("path_state", PATH_STATE_SIZE, lambda c, o: o.SetFromVector(
+            cache.Eval(c)), deps)
         if s0 is None:
             self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize_s)
 

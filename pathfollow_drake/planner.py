@@ -11,7 +11,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from . import kernels
 from .laws import as_gain_matrix, smallest_singular_value
 from .limits import JointLimits, limited_control, limited_control_rate
-from .path_source import DEFAULT_PROJECTION_GAIN, FRAME_SIZE, frame_from_vector
+from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_SIZE,
+                          frame_from_vector)
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlanner", "desired_profile"]
@@ -68,10 +69,7 @@ class KinematicPlanner(LeafSystem):
         name: KinematicPlanner
         input_ports:
         - state
-        - frame
-        - xi
-        - d1
-        - singularity_margin
+        - path_state
         - desired (without an owned profile)
         output_ports:
         - z_ref
@@ -82,7 +80,9 @@ class KinematicPlanner(LeafSystem):
 
     - ``state``: the robot's ``(q, z)``; with ``kinematic=True`` only ``q`` (the robot
       is velocity controlled, ``z = z_ref``).
-    - ``frame``, ``xi``, ``d1``, ``singularity_margin``: from :class:`BishopPathSource`.
+    - ``path_state``: the frame, ``d1``, ``xi`` and the singularity margin in one vector,
+      the ``path_state`` port of :class:`BishopPathSource` (layout in
+      :data:`~pathfollow_drake.path_source.PATH_STATE_SIZE`).
     - ``desired``: ``(xi_d, xi_d', xi_d'')`` (9), e.g. a ``TrajectorySource`` of
       :func:`desired_profile` with ``output_derivative_order=2``.
     - ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``; ``z_ref_dot`` its exact time
@@ -143,10 +143,7 @@ class KinematicPlanner(LeafSystem):
         self.projection_gain = float(projection_gain)
         n_state = model.nq if kinematic else model.nq + model.nz
         self._state = self.DeclareVectorInputPort("state", n_state)
-        self._frame = self.DeclareVectorInputPort("frame", FRAME_SIZE)
-        self._xi = self.DeclareVectorInputPort("xi", 3)
-        self._d1 = self.DeclareVectorInputPort("d1", 1)
-        self._margin = self.DeclareVectorInputPort("singularity_margin", 1)
+        self._path_state = self.DeclareVectorInputPort("path_state", PATH_STATE_SIZE)
         self.limits = limits if limits is not None and limits.plans else None
         self.owns_profile = self.limits is not None or profile is not None
         if not self.owns_profile:
@@ -265,11 +262,11 @@ class KinematicPlanner(LeafSystem):
         _, Jw, Jv, Gb = model.kinematics(x[: model.nq])  # shared with the plant
         desired = (self._owned_profile(context) if self.owns_profile
                    else self._desired.Eval(context))
+        v = self._path_state.Eval(context)  # frame, d1, xi, margin
         # Eq. 27 and its exact rate (kernels.kinematic_plan)
         out = kernels.kinematic_plan(
-            Jw, Jv, Gb, self._frame.Eval(context), self._xi.Eval(context),
-            self._d1.Eval(context)[0], self._margin.Eval(context)[0],
-            desired, self._Kk(context), x[model.nq:], not self.kinematic,
+            Jw, Jv, Gb, v[:FRAME_SIZE], v[FRAME_SIZE + 1:FRAME_SIZE + 4], v[FRAME_SIZE],
+            v[FRAME_SIZE + 4], desired, self._Kk(context), x[model.nq:], not self.kinematic,
             self.projection_gain)
         if out[-1] == 0.0:
             raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)")
@@ -281,15 +278,15 @@ class KinematicPlanner(LeafSystem):
         q = x[: model.nq]
         kappa = context.get_continuous_state_vector()[1]
         profile = self._owned_profile(context)
-        frame = frame_from_vector(self._frame.Eval(context))
-        xi = self._xi.Eval(context)
-        margin = self._margin.Eval(context)[0]
+        v = self._path_state.Eval(context)  # frame, d1, xi, margin
+        frame = frame_from_vector(v[:FRAME_SIZE])
+        xi, d1, margin = v[FRAME_SIZE + 1:FRAME_SIZE + 4], v[FRAME_SIZE], v[FRAME_SIZE + 4]
         Kk = self._Kk(context)
         terms = limited_control(model, q, frame, xi, margin, profile, kappa, Kk,
                                 self.limits)  # Eq. 27 extended
         z = terms.z_ref if self.kinematic else x[model.nq:]
-        z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, self._d1.Eval(context)[0],
-                                            margin, Kk, terms, gamma=self.projection_gain)
+        z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms,
+                                            gamma=self.projection_gain)
         value.set_value((terms, z_ref_dot))
 
     def _calc_sigma_min_L(self, context, output):

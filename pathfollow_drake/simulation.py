@@ -15,7 +15,7 @@ from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogS
 from .controller import SlidingModeController
 from .laws import as_gain_matrix
 from .limits import JointLimits, resolve_limits, saturate
-from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
+from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_SIZE, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -110,8 +110,7 @@ class PathFollowingController(Diagram):
                 "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic,
                                             projection_gain=gamma))
             builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
-        for name in ("frame", "xi", "d1", "singularity_margin"):
-            builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
+        builder.Connect(source.GetOutputPort("path_state"), planner.GetInputPort("path_state"))
         builder.ExportInput(planner.GetInputPort("state"), "state")
         builder.ExportInput(source.GetInputPort("ee_position"), "ee_position")
         builder.ExportInput(source.GetInputPort("ee_velocity"), "ee_velocity")
@@ -452,7 +451,9 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     _configure_integrator(simulator, sim)
 
     ctrl_context = controller.GetMyContextFromRoot(context)
-    margin_port = controller.GetOutputPort("singularity_margin")
+    # the margin from the vector the planner reads (one cached port, no extra callback)
+    source_context = controller.path_source.GetMyContextFromRoot(context)
+    path_state_port = controller.path_source.GetOutputPort("path_state")
     rank_port = controller.GetOutputPort("sigma_min_L")
     watch = {"margin": np.inf, "sigma": np.inf, "why": None, "next": time.perf_counter() + 1.0}
     tipping = None
@@ -463,7 +464,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     t_wall0 = time.perf_counter()
 
     def monitor(root_context):
-        margin = margin_port.Eval(ctrl_context)[0]
+        margin = path_state_port.Eval(source_context)[PATH_STATE_SIZE - 1]
         sigma = rank_port.Eval(ctrl_context)[0]
         watch["margin"] = min(watch["margin"], margin)
         watch["sigma"] = min(watch["sigma"], sigma)

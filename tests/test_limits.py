@@ -13,7 +13,7 @@ import pytest
 from pathfollow_drake import (KinematicPlanner, MobileManipulatorModel, MobileManipulatorPlant,
                               SlidingModeController, load_scenario, simulate)
 from pathfollow_drake.laws import kinematic_control, kinematic_control_rate, path_coordinates
-from pathfollow_drake.path_source import frame_to_vector
+from pathfollow_drake.path_source import path_state_vector
 from pathfollow_drake.limits import (
     JointLimitOverride,
     JointLimits,
@@ -432,17 +432,15 @@ def test_planner_with_limits_carries_tau_and_kappa(model):
     inputs = [planner.get_input_port(i).get_name() for i in range(planner.num_input_ports())]
     outputs = [planner.get_output_port(i).get_name()
                for i in range(planner.num_output_ports())]
-    assert inputs == ["state", "frame", "xi", "d1", "singularity_margin"]
+    assert inputs == ["state", "path_state"]
     assert outputs == ["z_ref", "z_ref_dot", "e_xi", "sigma_min_L", "progress_scale"]
     q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
     path, frame, xi, margin, d1 = instant(model, q)
     context = planner.CreateDefaultContext()
     context.SetContinuousState([0.4, 0.7])  # tau, kappa
     planner.GetInputPort("state").FixValue(context, np.r_[q, np.zeros(5)])
-    planner.GetInputPort("frame").FixValue(context, frame_to_vector(frame))
-    planner.GetInputPort("xi").FixValue(context, xi)
-    planner.GetInputPort("d1").FixValue(context, [d1])
-    planner.GetInputPort("singularity_margin").FixValue(context, [margin])
+    planner.GetInputPort("path_state").FixValue(context, path_state_vector(frame, d1, xi,
+                                                                           margin))
     profile_values = np.concatenate([profile.value(0.4)[:, 0],
                                      profile.EvalDerivative(0.4, 1)[:, 0],
                                      profile.EvalDerivative(0.4, 2)[:, 0]])

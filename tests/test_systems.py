@@ -14,7 +14,7 @@ from pathfollow_drake import (
     SlidingModeController,
     StraightLine,
 )
-from pathfollow_drake.path_source import frame_to_vector
+from pathfollow_drake.path_source import frame_to_vector, path_state_vector
 
 
 def ports(system):
@@ -26,7 +26,7 @@ def test_path_source_ports_and_eq20_on_an_arc():
     arc = CircularArc([0.0, 0.0, 0.3], 0.5, sweep=np.pi)
     source = BishopPathSource(arc, s0=0.4)
     assert ports(source) == (["ee_position", "ee_velocity"],
-                             ["frame", "xi", "d1", "singularity_margin"])
+                             ["frame", "xi", "d1", "singularity_margin", "path_state"])
     context = source.CreateDefaultContext()
     f = arc.frame(0.4)
     # 0.1 m towards the centre and 0.05 m up from r(s)
@@ -44,6 +44,10 @@ def test_path_source_ports_and_eq20_on_an_arc():
     assert xi[0] == 0.4
     assert np.hypot(xi[1], xi[2]) == pytest.approx(np.hypot(0.1, 0.05), rel=1e-12)
     np.testing.assert_allclose(source.GetOutputPort("frame").Eval(context), frame_to_vector(f))
+    # path_state: the same numbers in one vector, frame, d1, xi, margin
+    np.testing.assert_array_equal(source.GetOutputPort("path_state").Eval(context), np.concatenate(
+        [source.GetOutputPort(n).Eval(context) for n in ("frame", "d1", "xi",
+                                                          "singularity_margin")]))
 
 
 def test_path_source_initializes_s_by_projection():
@@ -76,13 +80,14 @@ def closed_loop_point(model, seed=3):
 def test_planner_ports_and_eq27():
     model = MobileManipulatorModel()
     planner = KinematicPlanner(model, Kk=[100, 50, 20])
-    assert ports(planner) == (["state", "frame", "xi", "d1", "singularity_margin", "desired"],
+    assert ports(planner) == (["state", "path_state", "desired"],
                               ["z_ref", "z_ref_dot", "e_xi", "sigma_min_L"])
     q, z, line, f, xi = closed_loop_point(model)
     context = planner.CreateDefaultContext()
     desired = np.r_[xi + [0.01, -0.02, 0.03], [0.1, 0.0, 0.0], np.zeros(3)]
-    for name, value in (("state", np.r_[q, z]), ("frame", frame_to_vector(f)), ("xi", xi),
-                        ("d1", [0.0]), ("singularity_margin", [1.0]), ("desired", desired)):
+    for name, value in (("state", np.r_[q, z]),
+                        ("path_state", path_state_vector(f, 0.0, xi, 1.0)),
+                        ("desired", desired)):
         planner.GetInputPort(name).FixValue(context, value)
     z_ref = planner.GetOutputPort("z_ref").Eval(context)
     L = np.vstack([f.T, f.N1, f.N2]) @ model.J_star(q)  # F of Eq. 24 on a line (k = 0)
@@ -277,7 +282,7 @@ def test_sampled_path_source_steps_s_by_explicit_euler():
                                   projection_gain=gamma)
     other = continuous.CreateDefaultContext()
     continuous.GetInputPort("ee_position").FixValue(other, p)
-    for name in ("frame", "xi", "d1", "singularity_margin"):
+    for name in ("frame", "xi", "d1", "singularity_margin", "path_state"):
         np.testing.assert_array_equal(source.GetOutputPort(name).Eval(context),
                                       continuous.GetOutputPort(name).Eval(other))
     with pytest.raises(ValueError, match="sample_period must be positive"):

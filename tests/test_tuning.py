@@ -422,8 +422,7 @@ def test_paper_logs_unchanged_when_tuning_is_off(name):
                                                  projection_gain=source.projection_gain))
     smc = builder.AddSystem(SlidingModeController(nominal, Kd=g.Kd, K=g.K, Lambda=g.Lambda))
     builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
-    for name in ("frame", "xi", "d1", "singularity_margin"):
-        builder.Connect(source.GetOutputPort(name), planner.GetInputPort(name))
+    builder.Connect(source.GetOutputPort("path_state"), planner.GetInputPort("path_state"))
     for name in ("ee_position", "ee_velocity"):
         builder.Connect(plant.GetOutputPort(name), source.GetInputPort(name))
     builder.Connect(plant.GetOutputPort("state"), planner.GetInputPort("state"))
