@@ -104,8 +104,9 @@ def _axis_rotation(a, angle, X):
 
 
 @njit(cache=True)
-def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
-    """``(q, z, p_WE, v_WE)`` at the plant state ``x``, as one vector.
+def _adapter_kinematics(x, state_idx, state_sign, rpy, w, radius, X, axis, kind, iq, iv):
+    """``(q, z, p_WE, v_WE)`` at the plant state ``x``, as one vector; ``(q, z)`` is
+    ``state_sign * x[state_idx]`` (-1 for a wheel whose joint turns about -y).
 
     The chain joint ``j`` (base side first) has ``X[j, 0]`` = X_PF (its frame on the
     parent body, a weld's X_FM folded in) and ``X[j, 1]`` = X_MC (the child body in its
@@ -119,7 +120,7 @@ def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
     # P on the floor below the axle midpoint A = X_WB (0, 0, R)
     m = state_idx.shape[0]
     out = np.empty(m + 6)
-    out[:m] = x[state_idx]
+    out[:m] = state_sign * x[state_idx]
     out[0] = p[0] + radius * R[0, 2]
     out[1] = p[1] + radius * R[1, 2]
     n = kind.shape[0]
@@ -159,11 +160,12 @@ def _adapter_kinematics(x, state_idx, rpy, w, radius, X, axis, kind, iq, iv):
 
 
 @njit(cache=True)
-def _wheel_slip(x, rpy, w, axles, rates, point_sums, counts, radius):
+def _wheel_slip(x, rpy, w, axles, rates, signs, point_sums, counts, radius):
     """Longitudinal and lateral velocity of each wheel's material point at its contact
     point: the mean of the wheel's ``counts[k]`` contact points (summed in
     ``point_sums[k]``), or the bottom of the tyre when it has none.  ``axles[k]`` holds
-    the axle point A and direction in the base frame, ``x[rates[k]]`` the wheel's rate.
+    the axle point A and direction (towards +y of the base) in the base frame,
+    ``signs[k] * x[rates[k]]`` the wheel's rate about that direction.
     The base's motion at C plus the wheel's spin about its axle:
     ``v_C = v_WBo + w_WB x (p_C - p_WBo) + omega a x (p_C - p_WA)``."""
     R_WB = _base_rotation(x, rpy)
@@ -179,7 +181,8 @@ def _wheel_slip(x, rpy, w, axles, rates, point_sums, counts, radius):
         else:  # off the floor: the point at the bottom of the tyre
             down = a[2] * a - e_z
             p_C = p_WA + radius * down / math.sqrt(_dot(down, down))
-        v_C = v_WBo + _cross(w_WB, p_C - p_WBo) + x[rates[k]] * _cross(a, p_C - p_WA)
+        v_C = v_WBo + _cross(w_WB, p_C - p_WBo) + signs[k] * x[rates[k]] * _cross(
+            a, p_C - p_WA)
         forward = _cross(a, e_z)
         forward = forward / math.sqrt(_dot(forward, forward))
         slip[2 * k] = _dot(v_C, forward)
@@ -332,6 +335,16 @@ class FloatingBaseAdapter(LeafSystem):
         self._state_idx = np.array([yaw, yaw, yaw, *[j.position_start() for j in joints],
                                     *[nq_plant + j.velocity_start() for j in joints]])
         self._v_joint = np.array([j.velocity_start() for j in joints])
+        # a wheel joint about -y of the base (the reduced model re-adds it about +y) turns
+        # the other way: its angle, rate, torque and disturbance change sign here
+        axles = [self._axle(plant, j) for j in joints[:2]]
+        self.joint_signs = np.ones(len(joints))
+        for k, (_, a_B) in enumerate(axles):
+            self.joint_signs[k] = 1.0 if a_B[1] > 0 else -1.0
+        n_q = model.nq
+        self._state_sign = np.ones(len(self._state_idx))
+        self._state_sign[3:n_q] = self.joint_signs
+        self._state_sign[n_q:] = self.joint_signs
         actuator_of = {}
         for index in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(index)
@@ -342,10 +355,11 @@ class FloatingBaseAdapter(LeafSystem):
         #: the plant's actuation from the package's tau: u = actuation_matrix @ tau
         self.actuation_matrix = np.zeros((plant.num_actuated_dofs(), len(joints)))
         for k, j in enumerate(joints):
-            self.actuation_matrix[actuator_of[j.index()], k] = 1.0
+            self.actuation_matrix[actuator_of[j.index()], k] = self.joint_signs[k]
         self._R = model.wheel_radius
         self._chain = self._ee_chain(plant, plant.GetFrameByName(cfg.end_effector_frame))
-        self._axles = np.array([self._axle(plant, j) for j in joints[:2]])
+        self._axles = np.array([(p_BA, self.joint_signs[k] * a_B)
+                                for k, (p_BA, a_B) in enumerate(axles)])
         self._wheel_rate = np.array([nq_plant + j.velocity_start() for j in joints[:2]])
         self._wheel_slot = {int(j.child_body().index()): k for k, j in enumerate(joints[:2])}
         nx = nq_plant + plant.num_velocities()
@@ -444,8 +458,8 @@ class FloatingBaseAdapter(LeafSystem):
         """``(q, z)``, ee position and ee velocity at the input state: the outputs read at
         every step."""
         output.SetFromVector(_adapter_kinematics(
-            self._mb_state.Eval(context), self._state_idx, self._rpy, self._w, self._R,
-            *self._chain))
+            self._mb_state.Eval(context), self._state_idx, self._state_sign, self._rpy,
+            self._w, self._R, *self._chain))
 
     def _calc_state(self, context, output):
         output.SetFromVector(self._kinematics.Eval(context)[: self._n_state])
@@ -483,7 +497,8 @@ class FloatingBaseAdapter(LeafSystem):
     def _calc_slip(self, context, output):
         sums, counts, _ = self._wheel_contacts.Eval(context)
         output.SetFromVector(_wheel_slip(self._mb_state.Eval(context), self._rpy, self._w,
-                                         self._axles, self._wheel_rate, sums, counts,
+                                         self._axles, self._wheel_rate, self.joint_signs,
+                                         sums, counts,
                                          self._R))
 
     def _calc_normal_forces(self, context, output):
@@ -496,7 +511,7 @@ class FloatingBaseAdapter(LeafSystem):
     def _calc_generalized_force(self, context, output):
         f = np.zeros(self._plant.num_velocities())
         if self._disturbance.HasValue(context):
-            f[self._v_joint] = self._disturbance.Eval(context)
+            f[self._v_joint] = self.joint_signs * self._disturbance.Eval(context)
         output.SetFromVector(f)
 
 
@@ -608,9 +623,10 @@ class MultibodyRobot(Diagram):
             plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
         plant.Finalize()
         self.plant = plant
+        adapter = builder.AddNamedSystem("adapter", FloatingBaseAdapter(plant, model))
+        self.adapter = adapter
         if q0 is not None:
             self._set_defaults(np.asarray(q0, dtype=float))
-        adapter = builder.AddNamedSystem("adapter", FloatingBaseAdapter(plant, model))
         builder.Connect(plant.get_state_output_port(), adapter.GetInputPort("multibody_state"))
         builder.Connect(plant.get_contact_results_output_port(),
                         adapter.GetInputPort("contact_results"))
@@ -631,7 +647,7 @@ class MultibodyRobot(Diagram):
         builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
         builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
         builder.ExportOutput(plant.get_state_output_port(), "multibody_state")
-        self.scene_graph, self.adapter = scene_graph, adapter
+        self.scene_graph = scene_graph
         builder.BuildInto(self)
 
     def _set_defaults(self, q):
@@ -641,8 +657,9 @@ class MultibodyRobot(Diagram):
         base = plant.GetJointByName(f"{model.config.base_body}_floating")
         base.set_default_angles([0.0, 0.0, q[2]])
         base.set_default_translation([q[0], q[1], 0.0])
-        for name, value in zip([*model.config.wheel_joints, *model.config.arm_joints], q[3:]):
-            plant.GetJointByName(name).set_default_positions([value])
+        for name, value, sign in zip([*model.config.wheel_joints, *model.config.arm_joints],
+                                     q[3:], self.adapter.joint_signs):
+            plant.GetJointByName(name).set_default_positions([sign * value])
 
     def set_state(self, context, q, z=None):
         """Start the robot at ``(q, z)`` of the package (``z`` defaults to zero): the
@@ -659,11 +676,12 @@ class MultibodyRobot(Diagram):
         base.SetTranslation(plant_context, [q[0], q[1], 0.0])
         positions = plant.GetPositions(plant_context)
         velocities = plant.GetVelocities(plant_context)
-        for name, value, rate in zip([*model.config.wheel_joints, *model.config.arm_joints],
-                                     q[3:], z):
+        for name, value, rate, sign in zip(
+                [*model.config.wheel_joints, *model.config.arm_joints], q[3:], z,
+                self.adapter.joint_signs):
             joint = plant.GetJointByName(name)
-            positions[joint.position_start()] = value
-            velocities[joint.velocity_start()] = rate
+            positions[joint.position_start()] = sign * value
+            velocities[joint.velocity_start()] = sign * rate
         plant.SetPositions(plant_context, positions)
         plant.SetVelocities(plant_context, velocities)
         R, L = model.wheel_radius, model.half_track

@@ -41,9 +41,9 @@ class _WheelTorquesArmHeld(LeafSystem):
         output.SetFromVector(np.concatenate([self._tau, arm]))
 
 
-def _open_loop(q0, wheel_torques, duration):
+def _open_loop(q0, wheel_torques, duration, model=MODEL):
     builder = DiagramBuilder()
-    robot = add_multibody_robot(builder, MODEL, ContactConfig(), q0=q0)
+    robot = add_multibody_robot(builder, model, ContactConfig(), q0=q0)
     hold = builder.AddSystem(_WheelTorquesArmHeld(wheel_torques, q0[5:]))
     builder.Connect(robot.GetOutputPort("state"), hold.get_input_port())
     builder.Connect(hold.get_output_port(), robot.GetInputPort("control"))
@@ -77,6 +77,56 @@ def test_standing_still_and_driving_straight():
     # sink in and slip while accelerating at 0.4 m/s^2)
     rolled = 0.5 * MODEL.wheel_radius * (x[-1, 3] + x[-1, 4])
     assert abs(along[-1] - rolled) < 0.01 * along[-1]
+
+
+def _left_wheel_about_minus_y(tmp_path):
+    """The package's robot file with the left wheel's joint turning about -y."""
+    text = MODEL.model_file.read_text()
+    joint = text.index('<joint name="wheel_left_joint"')
+    head, tail = text[:joint], text[joint:]
+    assert '<axis xyz="0 1 0"/>' in tail[:300]
+    path = tmp_path / "left_wheel_about_minus_y.urdf"
+    path.write_text(head + tail.replace('<axis xyz="0 1 0"/>', '<axis xyz="0 -1 0"/>', 1))
+    return MobileManipulatorModel(path)
+
+
+def test_a_wheel_about_minus_y_keeps_the_package_coordinates(tmp_path):
+    """A file whose left wheel joint turns about -y: the contact plant's joint angle and
+    rate are the negatives of the package's, and the adapter turns them back.  Set to the
+    same (q, z), both files give the same state, end-effector position and velocity and
+    slip (to 1e-12), their plants the opposite left-wheel coordinates; equal wheel torques
+    drive the robot straight ahead (one wheel pushed backwards would turn it in place)."""
+    flipped = _left_wheel_about_minus_y(tmp_path)
+    q = np.array([0.5, -0.2, 0.4, 0.3, -0.7, 0.3, 0.45, -1.2])
+    z = np.array([1.0, -0.5, 0.2, 0.1, 0.3])
+    out, left = {}, {}
+    for name, model in (("plus_y", MODEL), ("minus_y", flipped)):
+        builder = DiagramBuilder()
+        robot = add_multibody_robot(builder, model, ContactConfig(), q0=q)
+        diagram = builder.Build()
+        context = diagram.CreateDefaultContext()
+        robot_context = robot.GetMyMutableContextFromRoot(context)
+        robot.GetInputPort("control").FixValue(robot_context, np.zeros(5))
+        robot.set_state(robot_context, q, z)
+        out[name] = {port: robot.GetOutputPort(port).Eval(robot_context).copy()
+                     for port in ("state", "ee_position", "ee_velocity", "slip")}
+        joint = robot.plant.GetJointByName(model.config.wheel_joints[1])
+        plant_context = robot.GetSubsystemContext(robot.plant, robot_context)
+        left[name] = (joint.get_angle(plant_context), joint.get_angular_rate(plant_context))
+    np.testing.assert_allclose(out["plus_y"]["state"], np.r_[q, z], atol=1e-12)
+    for port in out["plus_y"]:
+        np.testing.assert_allclose(out["minus_y"][port], out["plus_y"][port], atol=1e-12)
+    np.testing.assert_allclose(left["minus_y"], [-q[4], -z[1]], atol=1e-15)
+    np.testing.assert_allclose(left["plus_y"], [q[4], z[1]], atol=1e-15)
+
+    q0 = np.array([0.0, 0.0, 0.3, 0.0, 0.0, 0.0, 0.5, -math.pi / 2])
+    x = _open_loop(q0, [2.0, 2.0], 1.5, model=flipped)
+    heading = np.array([math.cos(q0[2]), math.sin(q0[2])])
+    d = x[:, :2] - q0[:2]
+    assert d[-1] @ heading > 0.3  # forwards
+    assert np.abs(d[:, 1] * heading[0] - d[:, 0] * heading[1]).max() < 1e-3
+    assert np.abs(x[:, 2] - q0[2]).max() < 1e-3
+    assert x[-1, 3] > 0 and x[-1, 4] > 0  # both wheel angles grow: rolling forwards
 
 
 def test_wheel_loop_check():
