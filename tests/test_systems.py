@@ -261,8 +261,9 @@ def test_path_source_d1_decays_exponentially():
 def test_sampled_path_source_steps_s_by_explicit_euler():
     """With a sample period h, s is a discrete state stepped by explicit Euler of the
     stabilised Eq. 20: a still end-effector 3 cm ahead of s on a line (margin 1) gives
-    d1_k = d1_0 (1 - gamma h)^k exactly; the ports are those of the continuous source at
-    the same s, and there is no continuous state."""
+    d1 = d1_0 (1 - gamma h)^n after n steps, exactly; the ports are those of the
+    continuous source at the same s, there is no continuous state, and without s0 the
+    source starts at the projection of p."""
     from pydrake.systems.analysis import Simulator
 
     line = StraightLine([1, 0.1, 0.15], [1, 1, 0.05])
@@ -285,6 +286,14 @@ def test_sampled_path_source_steps_s_by_explicit_euler():
     for name in ("frame", "xi", "d1", "singularity_margin", "path_state"):
         np.testing.assert_array_equal(source.GetOutputPort(name).Eval(context),
                                       continuous.GetOutputPort(name).Eval(other))
+    # without s0, the discrete s starts at the projection of p, as the continuous one does
+    projected = BishopPathSource(line, sample_period=h)
+    simulator = Simulator(projected)
+    context = simulator.get_mutable_context()
+    projected.GetInputPort("ee_position").FixValue(context, p)
+    projected.GetInputPort("ee_velocity").FixValue(context, np.zeros(3))
+    simulator.Initialize()
+    assert context.get_discrete_state(0).GetAtIndex(0) == pytest.approx(0.5, abs=1e-12)
     with pytest.raises(ValueError, match="sample_period must be positive"):
         BishopPathSource(line, sample_period=0.0)
 
