@@ -9,8 +9,9 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, Valu
 from . import kernels
 from .paths import BishopFrame, Path
 
-__all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "PATH_STATE_SIZE",
-           "frame_from_vector", "frame_to_vector", "path_state_vector"]
+__all__ = ["BishopPathSource", "DEFAULT_PROJECTION_GAIN", "FRAME_SIZE", "PATH_STATE_D1",
+           "PATH_STATE_MARGIN", "PATH_STATE_SIZE", "PATH_STATE_XI", "frame_from_vector",
+           "frame_to_vector", "path_state_vector"]
 
 #: Default ``gamma`` (1/s) of the stabilised Eq. 20: ``d1`` decays as ``exp(-gamma t)``.
 DEFAULT_PROJECTION_GAIN = 20.0
@@ -19,8 +20,12 @@ DEFAULT_PROJECTION_GAIN = 20.0
 FRAME_SIZE = 16
 
 #: Layout of the ``path_state`` port: the frame (:data:`FRAME_SIZE`), d1, then
-#: xi = (s, d2, d3), then the margin 1 - k1 d2 - k2 d3.
+#: xi = (s, d2, d3), then the margin 1 - k1 d2 - k2 d3 (as ``kernels.path_state``
+#: writes it); ``PATH_STATE_D1``, ``PATH_STATE_XI`` and ``PATH_STATE_MARGIN`` index it.
 PATH_STATE_SIZE = FRAME_SIZE + 5
+PATH_STATE_D1 = FRAME_SIZE
+PATH_STATE_XI = slice(FRAME_SIZE + 1, FRAME_SIZE + 4)
+PATH_STATE_MARGIN = FRAME_SIZE + 4
 
 
 def frame_to_vector(f: BishopFrame) -> np.ndarray:
@@ -126,11 +131,11 @@ class BishopPathSource(LeafSystem):
         self.DeclareVectorOutputPort("frame", FRAME_SIZE, lambda c, o: o.SetFromVector(
             cache.Eval(c)[:FRAME_SIZE]), deps)
         self.DeclareVectorOutputPort("xi", 3, lambda c, o: o.SetFromVector(
-            cache.Eval(c)[17:20]), deps)
+            cache.Eval(c)[PATH_STATE_XI]), deps)
         self.DeclareVectorOutputPort("d1", 1, lambda c, o: o.SetAtIndex(
-            0, cache.Eval(c)[16]), deps)
+            0, cache.Eval(c)[PATH_STATE_D1]), deps)
         self.DeclareVectorOutputPort("singularity_margin", 1, lambda c, o: o.SetAtIndex(
-            0, cache.Eval(c)[20]), deps)
+            0, cache.Eval(c)[PATH_STATE_MARGIN]), deps)
         self.DeclareVectorOutputPort("path_state", PATH_STATE_SIZE, lambda c, o: o.SetFromVector(
             cache.Eval(c)), deps)
         if s0 is None:

@@ -11,8 +11,8 @@ from pydrake.trajectories import PiecewisePolynomial
 from . import kernels
 from .laws import as_gain_matrix, smallest_singular_value
 from .limits import JointLimits, limited_control, limited_control_rate
-from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_SIZE,
-                          frame_from_vector)
+from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_D1,
+                          PATH_STATE_MARGIN, PATH_STATE_SIZE, PATH_STATE_XI, frame_from_vector)
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlanner", "desired_profile"]
@@ -265,8 +265,8 @@ class KinematicPlanner(LeafSystem):
         v = self._path_state.Eval(context)  # frame, d1, xi, margin
         # Eq. 27 and its exact rate (kernels.kinematic_plan)
         out = kernels.kinematic_plan(
-            Jw, Jv, Gb, v[:FRAME_SIZE], v[FRAME_SIZE + 1:FRAME_SIZE + 4], v[FRAME_SIZE],
-            v[FRAME_SIZE + 4], desired, self._Kk(context), x[model.nq:], not self.kinematic,
+            Jw, Jv, Gb, v[:FRAME_SIZE], v[PATH_STATE_XI], v[PATH_STATE_D1],
+            v[PATH_STATE_MARGIN], desired, self._Kk(context), x[model.nq:], not self.kinematic,
             self.projection_gain)
         if out[-1] == 0.0:
             raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)")
@@ -280,7 +280,7 @@ class KinematicPlanner(LeafSystem):
         profile = self._owned_profile(context)
         v = self._path_state.Eval(context)  # frame, d1, xi, margin
         frame = frame_from_vector(v[:FRAME_SIZE])
-        xi, d1, margin = v[FRAME_SIZE + 1:FRAME_SIZE + 4], v[FRAME_SIZE], v[FRAME_SIZE + 4]
+        xi, d1, margin = v[PATH_STATE_XI], v[PATH_STATE_D1], v[PATH_STATE_MARGIN]
         Kk = self._Kk(context)
         terms = limited_control(model, q, frame, xi, margin, profile, kappa, Kk,
                                 self.limits)  # Eq. 27 extended

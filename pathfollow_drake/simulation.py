@@ -15,7 +15,7 @@ from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogS
 from .controller import SlidingModeController
 from .laws import as_gain_matrix
 from .limits import JointLimits, resolve_limits, saturate
-from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_SIZE, BishopPathSource
+from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_MARGIN, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -464,7 +464,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     t_wall0 = time.perf_counter()
 
     def monitor(root_context):
-        margin = path_state_port.Eval(source_context)[PATH_STATE_SIZE - 1]
+        margin = path_state_port.Eval(source_context)[PATH_STATE_MARGIN]
         sigma = rank_port.Eval(ctrl_context)[0]
         watch["margin"] = min(watch["margin"], margin)
         watch["sigma"] = min(watch["sigma"], sigma)
