@@ -14,6 +14,8 @@ import tempfile
 import warnings
 from pathlib import Path
 
+from .errors import one_line
+
 __all__ = ["main"]
 
 PROG = "pathfollow-drake"
@@ -55,7 +57,7 @@ def _parser():
 
 
 def _fail(message) -> int:
-    sys.stderr.write(f"{PROG}: error: {' '.join(str(message).split())}\n")
+    sys.stderr.write(f"{PROG}: error: {one_line(message)}\n")
     return 1
 
 

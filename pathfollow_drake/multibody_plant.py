@@ -34,6 +34,7 @@ from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoi
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
+from .errors import one_line
 from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
 from .robot import MobileManipulatorModel
@@ -201,9 +202,6 @@ def _tipping(x, rpy, axles, radius):
     return np.array([math.atan2(R[2, 1], R[2, 2]),
                      math.asin(max(-1.0, min(1.0, -R[2, 0]))), lift])
 
-
-def _one_line(err) -> str:
-    return " ".join(str(err).split())
 
 
 def check_contact_config(contact) -> None:
@@ -596,7 +594,7 @@ class MultibodyRobot(Diagram):
             parser.AddModels(str(model.model_file))
         except RuntimeError as err:
             raise ValueError(f"cannot parse model file {model.model_file}: "
-                             f"{_one_line(err)}") from None
+                             f"{one_line(err)}") from None
         cfg = model.config
         base = plant.GetBodyByName(cfg.base_body)
         for index in list(plant.GetJointIndices()):

@@ -20,6 +20,7 @@ from pathlib import Path as FilePath
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from . import paths as _paths
+from .errors import one_line
 from .path_source import DEFAULT_PROJECTION_GAIN
 from .limits import LimitsConfig
 from .robot import BodyOverride, RobotConfig
@@ -257,9 +258,6 @@ def list_scenarios() -> list[str]:
     return list(yaml_load(filename=str(_NAMED)).keys())
 
 
-def _one_line(err: Exception) -> str:
-    return " ".join(str(err).split())
-
 
 def load_typed(schema, named_file, text: str, kind: str):
     """An object of dataclass ``schema``: the entry ``text`` of the YAML file
@@ -285,7 +283,7 @@ def load_typed(schema, named_file, text: str, kind: str):
     except ValueError:
         raise
     except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
-        raise ValueError(f"cannot read {kind} {text}: {_one_line(err)}") from None
+        raise ValueError(f"cannot read {kind} {text}: {one_line(err)}") from None
     if not isinstance(value, schema):
         raise ValueError(f"{kind} {text} is not a mapping of {kind} fields")
     return value, path

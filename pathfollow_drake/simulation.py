@@ -13,6 +13,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
 from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogSink
 
 from .controller import SlidingModeController
+from .errors import one_line
 from .laws import as_gain_matrix
 from .limits import JointLimits, resolve_limits, saturate
 from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_MARGIN, BishopPathSource
@@ -395,7 +396,7 @@ def _configure_integrator(simulator, sim):
                                               sim.fixed_step or sim.max_step)
     except Exception as err:  # noqa: BLE001 - Drake reports an unknown name as RuntimeError
         raise ValueError(f"unknown integrator '{sim.integrator}': "
-                         f"{' '.join(str(err).split())}") from None
+                         f"{one_line(err)}") from None
     if sim.fixed_step > 0:
         integrator.set_fixed_step_mode(True)
         integrator.set_maximum_step_size(sim.fixed_step)
@@ -539,7 +540,7 @@ def dask_client(client=None, workers: int | None = None, dashboard: bool = False
             connected = Client(client, timeout="10s")
         except Exception as err:  # noqa: BLE001 - OSError, TimeoutError, ValueError
             raise ValueError(f"cannot connect to the Dask scheduler {client}: "
-                             f"{' '.join(str(err).split())}") from None
+                             f"{one_line(err)}") from None
         with connected:
             yield connected
         return

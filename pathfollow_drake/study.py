@@ -30,6 +30,7 @@ from pathlib import Path as FilePath
 import numpy as np
 from pydrake.common.yaml import yaml_load
 
+from .errors import one_line
 from .robot import BodyOverride, MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, load_typed
 
@@ -155,9 +156,6 @@ def list_studies() -> list[str]:
     """Names of the studies shipped with the package."""
     return list(yaml_load(filename=str(_NAMED)).keys())
 
-
-def _one_line(err) -> str:
-    return " ".join(str(err).split())
 
 
 def load_study(name_or_path, count: int | None = None, duration: float | None = None) -> Study:
@@ -381,7 +379,7 @@ def _error_row(item: StudyItem, err, wall) -> dict:
     return {"id": item.id, "index": item.index, **item.values, "converged": False,
             "final_e_xi": math.nan, "max_e_xi_after_transient": math.nan,
             "max_abs_tau": math.nan, "wall_time_s": wall,
-            "error": f"{type(err).__name__}: {_one_line(err)}"}
+            "error": f"{type(err).__name__}: {one_line(err)}"}
 
 
 def _schema(study: Study):
@@ -422,7 +420,7 @@ def _prepare_folder(study: Study, out: FilePath):
         try:
             previous = json.loads(saved.read_text())
         except (OSError, ValueError) as err:
-            raise ValueError(f"cannot read {saved}: {_one_line(err)}") from None
+            raise ValueError(f"cannot read {saved}: {one_line(err)}") from None
         if previous != json.loads(json.dumps(definition)):
             raise ValueError(f"{out} holds another study (its {DEFINITION} differs); "
                              "use another --out")

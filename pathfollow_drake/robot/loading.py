@@ -39,6 +39,8 @@ from pydrake.multibody.tree import (
     WeldJoint,
 )
 
+from ..errors import one_line
+
 __all__ = [
     "LoadedRobot",
     "ModelFileWarning",
@@ -150,7 +152,7 @@ def _parse(plant, model_file: Path, strict: bool) -> list[str]:
     try:
         parser.AddModels(str(model_file))
     except RuntimeError as err:
-        message = " ".join(str(err).split())
+        message = one_line(err)
         raise ValueError(f"cannot parse model file {model_file}: {message}") from None
     finally:
         logger.removeFilter(collect)
