@@ -1,16 +1,19 @@
 """Command line: ``pathfollow-drake run`` and ``pathfollow-drake study``.
 
-Writes ``summary.json``, ``log.npz``, the four figures (with ``limits.png`` for a run
-with limits and ``slip.png`` on the contact plant) and ``replay.html`` into the output
-folder, all at once at the end (a failed run leaves nothing behind).
+``run`` writes ``summary.json``, ``log.npz``, the four figures (with ``limits.png`` for a
+run with limits and ``slip.png`` on the contact plant) and ``replay.html`` into the
+output folder at the end, replacing the files of an earlier run there (see
+:mod:`pathfollow_drake.output_folder`); a failed or interrupted run leaves nothing
+behind.  Both commands say what they do at once, then show progress on stderr.  Exit
+status: 0 done, 1 bad input or a failed run, 2 bad arguments, 130 Ctrl-C, 143 SIGTERM
+(129 SIGHUP), each interrupt with one line.
 """
 
 import argparse
 import json
 import logging
-import shutil
+import signal
 import sys
-import tempfile
 import warnings
 from pathlib import Path
 
@@ -53,6 +56,8 @@ def _parser():
                        help="Dask scheduler address tcp://HOST:PORT (default: a LocalCluster "
                             "with one worker per core)")
     study.add_argument("--out", default=None, help="output folder (default: results/<study>)")
+    study.add_argument("--no-retry", action="store_true",
+                       help="keep the rows that ended in an error (default: run them again)")
     return parser
 
 
@@ -61,11 +66,33 @@ def _fail(message) -> int:
     return 1
 
 
-def _progress(total):
-    def report(t, wall):
-        sys.stdout.write(f"\r  t = {t:6.2f} / {total:.2f} s   wall {wall:6.1f} s")
-        sys.stdout.flush()
-    return report
+def _say(text: str) -> None:
+    """A status line on stdout, at once (also through a pipe)."""
+    sys.stdout.write(text + "\n")
+    sys.stdout.flush()
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, raised in the main thread like Ctrl-C, so that every ``finally``
+    runs (staging removed, a study's table closed)."""
+
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _on_signal(signum, frame):
+    raise Terminated(signum)
+
+
+def _interrupted(err: KeyboardInterrupt, what: str) -> int:
+    """One line for Ctrl-C (exit 130) or SIGTERM/SIGHUP (128 + the signal's number)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the line
+    signum = err.signum if isinstance(err, Terminated) else signal.SIGINT
+    name = signal.Signals(signum).name
+    sys.stderr.write(f"{PROG}: stopped by {name}; {what}\n")
+    sys.stderr.flush()
+    return 128 + signum
 
 
 def _format_warning(message, category, filename, lineno, line=None):
@@ -84,16 +111,22 @@ _PYTHON_FORMAT = warnings.formatwarning
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     warnings.formatwarning = _format_warning
-    if args.command == "run":
-        return _run(args)
-    if args.command == "study":
-        return _study(args)
-    return _fail(f"unknown command {args.command}")  # pragma: no cover
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, _on_signal)
+    try:
+        if args.command == "run":
+            return _run(args)
+        if args.command == "study":
+            return _study(args)
+        return _fail(f"unknown command {args.command}")  # pragma: no cover
+    except KeyboardInterrupt as err:  # outside a command's own handling
+        return _interrupted(err, "nothing written")
 
 
 def _run(args) -> int:
     import numpy as np
 
+    from .output_folder import OutputFolder
     from .scenarios import load_scenario
 
     try:
@@ -107,36 +140,55 @@ def _run(args) -> int:
     if args.realtime and not args.meshcat:
         return _fail("--realtime needs --meshcat (the sliders live in the viewer)")
     out = Path(args.out) if args.out else Path("results") / scenario.name
-    parent = out.parent
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=parent))
+        folder = OutputFolder(out)  # writable, checked before the run
+    except ValueError as err:
+        return _fail(err)
+    try:
+        written = _simulate_and_write(scenario, args, folder.staging, out)
+        folder.commit(written)
+    except ValueError as err:
+        return _fail(err)
     except OSError as err:
         return _fail(f"cannot write to {out}: {err.strerror or err}")
-    if out.exists() and not out.is_dir():
-        shutil.rmtree(staging, ignore_errors=True)
-        return _fail(f"--out {out} exists and is not a folder")
-    try:
-        written = _simulate_and_write(scenario, args, staging)
-    except ValueError as err:
-        shutil.rmtree(staging, ignore_errors=True)
-        return _fail(err)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    out.mkdir(exist_ok=True)
-    for name in written:
-        (staging / name).replace(out / name)
-    shutil.rmtree(staging, ignore_errors=True)
+    except KeyboardInterrupt as err:
+        folder.discard()
+        return _interrupted(err, "nothing written")
+    finally:
+        folder.discard()
     print(f"results in {out}/: {', '.join(written)}")
     return 0
 
 
-def _simulate_and_write(scenario, args, staging: Path) -> list:
+def _run_progress(duration: float, compiles):
+    """Simulated time of ``duration``, the real-time rate and the ETA."""
+    from .console import Progress, eta
+
+    def line(t, total, rate, elapsed):
+        return (f"  t = {t:.2f} / {total:.2f} s simulated, {rate:.2f}x real time, "
+                f"{eta(t, total, rate)}")
+
+    def idle(elapsed):
+        if compiles.count:
+            return f"  compiling the numeric kernels ({compiles.count} so far), {elapsed:.0f} s"
+        return f"  building and starting the simulation, {elapsed:.0f} s"
+
+    return Progress(duration, line, idle=idle, unit="s",
+                    bar_format="  t = {n:6.2f} / {total:.2f} s {percentage:3.0f}%|{bar}| "
+                               "[{elapsed}<{remaining}]")
+
+
+def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
     import matplotlib
     import numpy as np
     from pydrake.geometry import Meshcat, MeshcatParams
 
+    from .console import KernelCompiles, kernel_cache_is_cold
+
+    duration = args.duration if args.duration is not None else scenario.duration
+    cold = kernel_cache_is_cold()
+    _say(f"{scenario.name}: simulating {duration:g} s into {out}/"
+         + ("; compiling the numeric kernels first, once, about 20 s" if cold else ""))
     matplotlib.use("Agg")  # files only
     from .figures import save_figures
     from .simulation import simulate
@@ -155,16 +207,19 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
             meshcat = Meshcat(params)
         finally:
             drake_log.setLevel(level)
-    duration = args.duration if args.duration is not None else scenario.duration
-    progress = _progress(duration) if sys.stdout.isatty() else None
     if args.realtime:
         print("Live tuning: sliders for the gains, the desired speed v_d and offsets "
               "d2_d, d3_d, 'push' and 'stop' in the viewer's Controls panel")
-    result = simulate(scenario, duration=args.duration, meshcat=meshcat,
-                      log_rate=args.log_rate, progress=progress, tuning=args.realtime,
-                      realtime_rate=1.0 if args.realtime else 0.0)
-    if progress is not None:
-        sys.stdout.write("\n")
+    with KernelCompiles() as compiles:
+        progress = _run_progress(duration, compiles)
+        try:
+            result = simulate(scenario, duration=args.duration, meshcat=meshcat,
+                              log_rate=args.log_rate,
+                              progress=lambda t, wall: progress.update(t),
+                              tuning=args.realtime,
+                              realtime_rate=1.0 if args.realtime else 0.0)
+        finally:
+            progress.close()
     s = result.summary
     print(f"{s['scenario']}: {s['duration_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
           f"({s['realtime_factor']:.2f}x real time), final |e_xi| = "
@@ -185,19 +240,24 @@ def _study(args) -> int:
         return _fail(f"--count must be a positive integer, got {args.count}")
     if args.duration is not None and not (args.duration > 0 and args.duration < float("inf")):
         return _fail(f"--duration must be positive, got {args.duration}")
+    out = None
     try:
         study = load_study(args.study, count=args.count, duration=args.duration)
         out = Path(args.out) if args.out else Path("results") / study.name
-        summary = run_study(study, out, client=args.scheduler, progress=True)
+        summary = run_study(study, out, client=args.scheduler, progress=True, echo=_say,
+                            retry_errors=not args.no_retry)
     except ValueError as err:
         return _fail(err)
-    except KeyboardInterrupt:
-        sys.stderr.write(f"{PROG}: interrupted; the rows so far are in {out / TABLE}; "
-                         "run again to resume\n")
-        return 130
-    print(f"{study.name}: {summary['rows']} of {summary['count']} runs, "
-          f"{summary['failed']} failed, convergence rate {summary['convergence_rate']:.3f} "
-          f"({summary['criterion']})")
+    except KeyboardInterrupt as err:
+        where = (f"the rows finished are in {out / TABLE}; run again to resume"
+                 if out is not None else "nothing written")
+        return _interrupted(err, where)
+    print(f"{study.name}: {summary['rows']} of {summary['count']} runs in the table "
+          f"({summary['reused']} reused, {summary['ran']} run now"
+          + (f", {summary['retried']} of them retried after an error" if summary['retried']
+             else "")
+          + f"), {summary['failed']} failed, convergence rate "
+          f"{summary['convergence_rate']:.3f} ({summary['criterion']})")
     print(f"results in {out}/: {TABLE}, {SUMMARY}, {FIGURE}")
     return 0
 

@@ -264,9 +264,14 @@ def load_typed(schema, named_file, text: str, kind: str):
     ``named_file`` (the package's named ones), or the YAML file ``text``.
 
     Returns ``(object, path)`` with ``path`` the file read (None for a named entry).
-    Raises ``ValueError`` with one line, naming the ``kind`` ("scenario", "study"), for
-    an unknown name, a missing or malformed file, or an unknown field.
+    Raises ``ValueError`` with one line, naming the ``kind`` ("scenario", "study") and
+    the file, for an unknown name, a missing, malformed, binary or too large file
+    (:data:`~pathfollow_drake.yaml_files.MAX_FILE_BYTES`, refused before reading it),
+    an unknown field, a value that does not fit its field (the field named), or a
+    ``name`` that is a path rather than a name.
     """
+    from .yaml_files import check_text_file, locate_field
+
     names = list(yaml_load(filename=str(named_file)).keys())
     path = None
     try:
@@ -279,13 +284,28 @@ def load_typed(schema, named_file, text: str, kind: str):
                                  " or give a .yaml file)")
             if not path.is_file():
                 raise ValueError(f"{kind} file not found: {text}")
-            value = yaml_load_typed(schema=schema, filename=str(path))
+            check_text_file(path, kind)
+            try:
+                value = yaml_load_typed(schema=schema, filename=str(path))
+            except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
+                message = one_line(err)
+                where = locate_field(schema, path, message)
+                raise ValueError(f"cannot read {kind} file {text}: "
+                                 + (f"field '{where}': " if where else "") + message) from None
     except ValueError:
         raise
+    except OSError as err:
+        raise ValueError(f"cannot read {kind} file {text}: {err.strerror or one_line(err)}"
+                         ) from None
     except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds
         raise ValueError(f"cannot read {kind} {text}: {one_line(err)}") from None
     if not isinstance(value, schema):
         raise ValueError(f"{kind} {text} is not a mapping of {kind} fields")
+    name = getattr(value, "name", None)
+    if isinstance(name, str) and (not name or name in (".", "..") or "/" in name
+                                  or "\\" in name or "\0" in name):
+        raise ValueError(f"{kind} {text}: name '{name}' must be a name, not a path "
+                         "(it names the output folder)")
     return value, path
 
 

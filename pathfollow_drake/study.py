@@ -14,15 +14,21 @@ count, declared in YAML (named studies live in ``studies.yaml`` beside this modu
       - {name: gravity_dropped, parameter: drop_gravity, values: [0, 1]}
       - {name: K, parameter: gain, gain: K, values: [5, 10, 20]}
 
-Each item is a :class:`~pathfollow_drake.scenarios.Scenario` with an id reproducible
-from the study definition; :func:`run_study` runs the missing ids into a folder.
+Each item is a :class:`~pathfollow_drake.scenarios.Scenario` whose id is a hash of the
+item fully resolved (its scenario's content, the robot file's content, the package's
+version, the log rate and the convergence criterion): :func:`run_study` runs the ids that
+are not in the folder's table yet (and, by default, those whose row is an error), so an
+edit of the base scenario or of the robot file means new rows, never stale ones.
 """
 
+import contextlib
 import dataclasses
 import hashlib
 import json
+import logging
 import math
 import os
+import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
@@ -49,7 +55,7 @@ __all__ = [
 ]
 
 _NAMED = FilePath(__file__).with_name("studies.yaml")
-TABLE = "study.parquet"  # a folder of Parquet part files, one per session
+TABLE = "study.parquet"  # a folder of Parquet files, one per row: part-<id>.parquet
 SUMMARY = "study_summary.json"
 FIGURE = "study.png"
 DEFINITION = "study.json"
@@ -222,6 +228,9 @@ def _check(study: Study):
             size = 3 if v.gain == "Kk" else model.nz
         if size is not None and not -1 <= v.index < size:
             raise ValueError(f"{where}: index {v.index} outside -1..{size - 1}")
+        if need not in ("index", "gain") and v.index != -1:
+            raise ValueError(f"{where}: index applies only to disturbance_amplitude, "
+                             "disturbance_frequency, q0_offset and gain")
         if bool(v.range) == bool(v.values):
             raise ValueError(f"{where}: give either range [low, high] or values")
         if v.range:
@@ -233,6 +242,23 @@ def _check(study: Study):
                 raise ValueError(f"{where}: a grid over a range needs points >= 1")
         elif not np.all(np.isfinite(v.values)):
             raise ValueError(f"{where}: values must be finite numbers")
+        _check_values(where, v, v.range or v.values, model)
+
+
+def _check_values(where, v: Variation, values, model):
+    """What a parameter's values must be (a range's ends bound every draw)."""
+    values = [float(x) for x in values]
+    if v.parameter in ("mass_scale", "inertia_scale") and min(values) <= 0:
+        raise ValueError(f"{where}: {v.parameter} must be positive, got {min(values):g}")
+    if v.parameter == "disturbance_frequency" and min(values) < 0:
+        raise ValueError(f"{where}: a frequency must be >= 0, got {min(values):g}")
+    if v.parameter == "drop_inertia_entry":
+        if v.range:
+            raise ValueError(f"{where}: drop_inertia_entry takes values (entries), not a range")
+        bad = [x for x in values if x != int(x) or not -1 <= x < model.nz]
+        if bad:
+            raise ValueError(f"{where}: drop_inertia_entry values must be entries "
+                             f"-1..{model.nz - 1}, got {bad[0]:g}")
 
 
 _RESERVED = ("id", "index", "converged", "final_e_xi", "max_e_xi_after_transient",
@@ -260,11 +286,36 @@ def _definition(study: Study) -> dict:
 
 
 def _digest(obj) -> str:
-    return hashlib.sha1(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+    return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
+
+
+def _package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pathfollow_drake")
+    except PackageNotFoundError:  # pragma: no cover - a source tree not installed
+        return "unknown"
+
+
+def _file_digest(path) -> str:
+    return hashlib.sha256(FilePath(path).read_bytes()).hexdigest()
+
+
+def _item_id(k: int, scenario: Scenario, model_digest: str, study: Study) -> str:
+    """``kkkkk-<hash>``: the hash of the resolved item (the scenario's content as YAML,
+    the robot file's bytes, the package's version, what makes the row from the run)."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    content = {"scenario": yaml_dump_typed(scenario), "model": model_digest,
+               "package": _package_version(), "log_rate": float(study.log_rate),
+               "convergence": dataclasses.asdict(study.convergence)}
+    return f"{k:05d}-{_digest(content)[:16]}"
 
 
 def study_items(study: Study) -> list[StudyItem]:
-    """The study's items in order, each a scenario with a reproducible id."""
+    """The study's items in order, each a scenario with an id that is a hash of its
+    content (see the module's text)."""
     study = load_study(study)
     base = load_scenario(study.scenario)
     if study.duration > 0:
@@ -282,19 +333,23 @@ def study_items(study: Study) -> list[StudyItem]:
         for k in range(study.count):
             rng = np.random.default_rng([study.seed, k])
             combos.append([_draw(v, rng) for v in study.variations])
-    definition = _definition(study)
+    from .robot import default_model_file
+
+    model_digest = _file_digest(base.model_file or default_model_file())
     items = []
     for k, combo in enumerate(combos):
         values = {v.name: x for v, x in zip(study.variations, combo)}
-        digest = _digest([definition, k, values])[:10]
         scenario = _apply(base, model, study.variations, combo)
         scenario = dataclasses.replace(scenario, name=f"{base.name}-{k:05d}")
-        items.append(StudyItem(f"{k:05d}-{digest}", k, values, scenario))
+        items.append(StudyItem(_item_id(k, scenario, model_digest, study), k, values,
+                               scenario))
     return items
 
 
-def _set_entries(values, index, x):
-    values = list(values)
+def _set_entries(values, index, x, size):
+    """``values`` (a list, or one number for every entry) with entry ``index`` (-1:
+    every entry) set to ``x``."""
+    values = list(values) if np.ndim(values) == 1 else [float(values)] * size
     for i in range(len(values)) if index < 0 else (index,):
         values[i] = x
     return values
@@ -325,12 +380,13 @@ def _apply(base: Scenario, model: MobileManipulatorModel, variations, combo) -> 
             dist.amplitude = list(dist.amplitude) or [0.0] * nz
             dist.frequency = list(dist.frequency) or [0.0] * nz
             name = "amplitude" if p == "disturbance_amplitude" else "frequency"
-            setattr(dist, name, _set_entries(getattr(dist, name), v.index, x))
+            setattr(dist, name, _set_entries(getattr(dist, name), v.index, x, nz))
         elif p == "q0_offset":
             for i in range(len(q0)) if v.index < 0 else (v.index,):
                 q0[i] += x
         elif p == "gain":
-            setattr(gains, v.gain, _set_entries(getattr(gains, v.gain), v.index, x))
+            size = 3 if v.gain == "Kk" else model.nz
+            setattr(gains, v.gain, _set_entries(getattr(gains, v.gain), v.index, x, size))
     for body, s in scales.items():
         # absolute values from the model file's own body parameters
         mass = model.body_mass(body)
@@ -394,26 +450,35 @@ def _schema(study: Study):
     return pa.schema(fields)
 
 
-def read_table(out):
-    """The study's rows in a folder as a pandas DataFrame (every part file), by index."""
+def read_table(out, study=None):
+    """The study's rows in a folder as a pandas DataFrame, by index.
+
+    The table keeps the rows of earlier contents of the study (a base scenario edited
+    since); with ``study`` (a :class:`Study`, name or file) only its current items' rows.
+    """
     import pandas as pd
     import pyarrow.parquet as pq
 
-    parts = sorted((FilePath(out) / TABLE).glob("part-*.parquet"))
     tables = []
-    for part in parts:
+    for part in sorted((FilePath(out) / TABLE).glob("part-*.parquet")):
         try:
             tables.append(pq.read_table(part).to_pandas())
-        except Exception:  # noqa: BLE001 - a part whose writer was killed has no footer
+        except Exception:  # noqa: BLE001 - not a Parquet file the package finished
             continue
     if not tables:
         return pd.DataFrame()
-    frame = pd.concat(tables, ignore_index=True).drop_duplicates("id", keep="first")
+    frame = pd.concat(tables, ignore_index=True).drop_duplicates("id", keep="last")
+    if study is not None:
+        frame = frame[frame["id"].isin({item.id for item in study_items(study)})]
     return frame.sort_values("index").reset_index(drop=True)
 
 
-def _prepare_folder(study: Study, out: FilePath):
-    """Check the folder holds nothing or the same study; return the ids already done."""
+_ROW_TEMP = ".row-"  # a row being written: out/.row-<id>.parquet, outside the table
+
+
+def _prepare_folder(study: Study, out: FilePath) -> dict:
+    """Check the folder holds nothing or the same study; return its rows by id (the
+    error text of each: "" for a finished run)."""
     definition = _definition(study)
     saved = out / DEFINITION
     if saved.is_file():
@@ -427,109 +492,241 @@ def _prepare_folder(study: Study, out: FilePath):
     elif out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ValueError(f"{out} exists and is not an empty folder or a study's folder")
     done = read_table(out)
-    return set(done["id"]) if len(done) else set()
+    return dict(zip(done["id"], done["error"])) if len(done) else {}
+
+
+def _probe_writable(out: FilePath):
+    """Write and remove a file where the study will write: ``out`` or its nearest
+    existing parent (a real write, not a permission bit: root ignores those)."""
+    import tempfile
+
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ValueError(f"cannot write to {out}: {existing} is not a folder")
+    try:
+        fd, probe = tempfile.mkstemp(prefix=_ROW_TEMP + "probe-", dir=existing)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as err:
+        raise ValueError(f"cannot write to {out}: {err.strerror or one_line(err)}") from None
+
+
+def _check_items(base: Scenario, items, study: Study):
+    """Every item builds (each scenario's own checks, the base's first): an invalid base
+    scenario or variation value is refused before any run, with one line."""
+    from .simulation import build_diagram
+
+    try:
+        build_diagram(base)
+    except ValueError as err:
+        raise ValueError(f"scenario '{study.scenario}': {one_line(err)}") from None
+    for item in items:
+        try:
+            build_diagram(item.scenario)
+        except ValueError as err:
+            values = ", ".join(f"{k} = {v:g}" for k, v in item.values.items())
+            raise ValueError(f"item {item.index} ({values}): {one_line(err)}") from None
+
+
+class _RowWriter:
+    """Rows to ``out/study.parquet/part-<id>.parquet``, each durable as it comes: written
+    to ``out/.row-<id>.parquet`` (outside the table), flushed to disk, then renamed into
+    the table, so a reader never sees a partial file and a crash loses only the rows in
+    flight.  A row of an id already in the table replaces it (a retried error)."""
+
+    def __init__(self, study: Study, out: FilePath):
+        self.study, self.out = study, out
+        self.table = out / TABLE
+        self.schema = _schema(study)
+        self.ready = False
+
+    def _open(self):
+        self.table.mkdir(parents=True, exist_ok=True)
+        definition = self.out / DEFINITION
+        if not definition.is_file():
+            temp = self.out / f"{_ROW_TEMP}{DEFINITION}"
+            temp.write_text(json.dumps(_definition(self.study), indent=2) + "\n")
+            os.replace(temp, definition)
+        self.ready = True
+
+    def write(self, row: dict):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        if not self.ready:
+            self._open()
+        temp = self.out / f"{_ROW_TEMP}{row['id']}.parquet"
+        try:
+            pq.write_table(pa.Table.from_pylist([row], schema=self.schema), temp)
+            with open(temp, "rb") as f:
+                os.fsync(f.fileno())
+            os.replace(temp, self.table / f"part-{row['id']}.parquet")
+        except BaseException:
+            temp.unlink(missing_ok=True)
+            raise
+        _fsync_folder(self.table)
+
+
+def _fsync_folder(folder: FilePath):
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # pragma: no cover - a platform without folder handles
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
 
 
 def run_study(study, out, client=None, processes: int | None = None, retries: int = 2,
-              progress: bool = False, on_row=None, echo=print) -> dict:
+              progress: bool = False, on_row=None, echo=print, retry_errors: bool = True
+              ) -> dict:
     """Run a study into the folder ``out`` and write its report; return the summary.
 
-    ``study`` is a :class:`Study`, a name or a YAML file.  Only the ids not yet in the
-    folder's table run (resume): running the same study again into the same folder
-    finishes it, with no lost work.  Items run as Dask tasks on ``client`` (a
-    ``distributed.Client`` or a scheduler address), or on a temporary ``LocalCluster`` of
-    ``processes`` worker processes (default one per core; ``processes=1`` without a
-    client runs them here).  A task whose worker dies is rescheduled by Dask on another
-    worker, at most ``distributed.scheduler.allowed-failures`` times (Dask's setting,
-    default 3), then it is a row with the error; ``retries`` reruns a task that raised
-    outside the run itself (e.g. while unpacking it on the worker).
+    ``study`` is a :class:`Study`, a name or a YAML file.  Every item to run and the base
+    scenario are checked first (``ValueError``, one line, nothing written).  Only the ids
+    not yet in the folder's table run (resume), and the ids whose row is an error unless
+    ``retry_errors=False``; an item's id is a hash of its content, so after an edit of the
+    base scenario or of the robot file its rows are new ones.  Items run as Dask tasks on
+    ``client`` (a ``distributed.Client`` or a scheduler address), or on a temporary
+    ``LocalCluster`` of ``processes`` worker processes (default one per core;
+    ``processes=1`` without a client runs them here).  A task whose worker dies is
+    rescheduled by Dask on another worker, at most
+    ``distributed.scheduler.allowed-failures`` times (Dask's setting, default 3), then it
+    is a row with the error; ``retries`` reruns a task that raised outside the run itself.
 
-    Rows (see :func:`run_item`) are written to ``out/study.parquet/part-*.parquet`` as
-    runs finish, one row group each; on Ctrl-C (``KeyboardInterrupt``) the part is
-    closed, so the table stays readable and complete up to that point, and the
-    interrupt propagates.  ``on_row(row)`` is called after each row is written;
-    ``progress`` shows a tqdm bar.  At the end ``study_summary.json`` and ``study.png``
-    are written (see :func:`summarize`).
+    Each row (see :func:`run_item`) is on disk as soon as it is back: one Parquet file
+    ``out/study.parquet/part-<id>.parquet`` per row, renamed into place once complete, so
+    ``pandas.read_parquet(out / "study.parquet")`` always reads the table, and a kill
+    loses only the rows in flight.  ``on_row(row)`` is called after each row is written;
+    ``progress`` shows progress on stderr (a bar on a terminal, else a line every few
+    seconds).  On ``KeyboardInterrupt`` the workers are stopped quietly and the interrupt
+    propagates.  At the end ``study_summary.json`` and ``study.png`` are written (see
+    :func:`summarize`); the summary also has ``reused`` (rows of this study's items
+    already in the table), ``ran`` (run now) and ``retried`` (of those, errors rerun).
     """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     study = load_study(study)
     out = FilePath(out)
+    base = load_scenario(study.scenario)
+    if study.duration > 0:
+        base = dataclasses.replace(base, duration=float(study.duration))
     items = study_items(study)
-    done = _prepare_folder(study, out)
-    todo = [item for item in items if item.id not in done]
+    rows = _prepare_folder(study, out)
+    todo = [item for item in items if item.id not in rows
+            or (retry_errors and rows[item.id] != "")]
+    retried = sum(1 for item in todo if item.id in rows)
+    reused = len(items) - len(todo)
+    _check_items(base, todo, study)
+    if echo is not None:
+        echo(f"{study.name}: {len(items)} runs of {base.duration:g} s: {reused} in the table, "
+             f"{len(todo)} to run" + (f" ({retried} retried after an error)" if retried else ""))
     ran = []
     if todo:
-        existing = out
-        while not existing.exists():
-            existing = existing.parent
-        if not os.access(existing, os.W_OK):
-            raise ValueError(f"cannot write to {out}: permission denied")
-        schema = _schema(study)
-        part = out / TABLE / f"part-{time.time_ns()}.parquet"
-        writer = []  # opened with the first row: nothing is written before a run ends
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(items), initial=len(items) - len(todo), unit="run",
-                       desc=study.name)
+        _probe_writable(out)
+        for stale in out.glob(_ROW_TEMP + "*") if out.is_dir() else ():
+            stale.unlink(missing_ok=True)  # rows a killed run was writing
+        writer = _RowWriter(study, out)
+        bar = _study_progress(len(items), reused) if progress else None
 
         def write(row):
-            if not writer:
-                (out / TABLE).mkdir(parents=True, exist_ok=True)
-                (out / DEFINITION).write_text(json.dumps(_definition(study), indent=2) + "\n")
-                writer.append(pq.ParquetWriter(str(part) + ".tmp", schema))
-            writer[0].write_table(pa.Table.from_pylist([row], schema=schema))
             ran.append(row["id"])
             if bar is not None:
-                bar.update(1)
+                bar.update(reused + len(ran))  # a run done: its row follows at once
+            writer.write(row)
             if on_row is not None:
                 on_row(row)
 
         try:
-            _execute(study, todo, write, client, processes, retries, echo)
+            _execute(study, todo, write, client, processes, retries, echo, bar)
         finally:
             if bar is not None:
                 bar.close()
-            if writer:
-                writer[0].close()
-                FilePath(str(part) + ".tmp").replace(part)
     summary = summarize(study, out)
-    summary["ran"] = len(ran)
+    summary.update(reused=reused, ran=len(ran), retried=retried)
     return summary
 
 
-def _execute(study, todo, write, client, processes, retries, echo):
+def _study_progress(total, reused):
+    from .console import Progress, eta
+
+    def line(done, total, rate, elapsed):
+        return (f"  {done:.0f} of {total:.0f} runs done, {elapsed:.0f} s, "
+                f"{60 * rate:.1f} runs/min, {eta(done, total, rate)}")
+
+    return Progress(total, line, unit="run", initial=reused,
+                    bar_format="  {n:.0f} of {total:.0f} runs {percentage:3.0f}%|{bar}| "
+                               "[{elapsed}<{remaining}, {rate_fmt}]")
+
+
+@contextlib.contextmanager
+def _sigint_ignored():
+    """Ctrl-C ignored while the worker processes start, so they inherit the ignore (an
+    ignored signal stays ignored in a child, and Python then installs no handler): Ctrl-C
+    at a terminal reaches the whole process group, and only this process should act on
+    it (stop the workers, one line), not each worker with its own traceback."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _quiet_dask():
+    """No log lines or tracebacks from Dask while it shuts down after an interrupt."""
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _execute(study, todo, write, client, processes, retries, echo, bar=None):
     if processes == 1 and client is None:
         for item in todo:
             write(run_item(item, study.convergence, study.log_rate))
         return
     from distributed import as_completed
 
+    from .console import kernel_cache_is_cold
     from .simulation import available_cores, dask_client, warm_up
 
+    if echo is not None and kernel_cache_is_cold():
+        echo("compiling the numeric kernels, once, about 20 s")
     try:  # compile numba's kernels here, once, if their cache is cold
         warm_up(todo[0].scenario, log_rate=study.log_rate)
     except Exception:  # noqa: BLE001 - that item's own run records why
         pass
     workers = min(processes or available_cores(), len(todo))
-    with dask_client(client, workers=workers, dashboard=client is None) as dask:
-        if echo is not None:
-            echo(f"Dask dashboard: {dask.dashboard_link}")
-        futures = {dask.submit(run_item, item, study.convergence, study.log_rate,
-                               key=f"run-{item.id}-{time.time_ns()}", retries=retries,
-                               pure=False): item for item in todo}
+    with contextlib.ExitStack() as stack:
         try:
-            for future in as_completed(futures):
-                try:
-                    row = future.result()
-                except Exception as err:  # noqa: BLE001 - e.g. KilledWorker after the retries
-                    row = _error_row(futures[future], err, math.nan)
-                write(row)
-        finally:
-            dask.cancel(list(futures))
+            with _sigint_ignored():
+                dask = stack.enter_context(
+                    dask_client(client, workers=workers, dashboard=client is None))
+            if echo is not None:
+                echo(f"Dask dashboard: {dask.dashboard_link}")
+            if bar is not None:
+                bar.update(bar.total - len(todo))  # the rate counts from here
+            futures = {dask.submit(run_item, item, study.convergence, study.log_rate,
+                                   key=f"run-{item.id}-{time.time_ns()}", retries=retries,
+                                   pure=False): item for item in todo}
+            try:
+                for future in as_completed(futures):
+                    try:
+                        row = future.result()
+                    except Exception as err:  # noqa: BLE001 - e.g. KilledWorker
+                        row = _error_row(futures[future], err, math.nan)
+                    write(row)
+            finally:
+                dask.cancel(list(futures))
+        except BaseException:
+            _quiet_dask()
+            raise
 
 
 def summarize(study: Study, out) -> dict:
@@ -551,6 +748,8 @@ def summarize(study: Study, out) -> dict:
     table = read_table(out)
     if len(table):
         table = table[table["id"].isin(ids)]
+    if not out.is_dir():
+        out.mkdir(parents=True)
     finished = table[table["error"] == ""] if len(table) else table
     summary = {
         "study": study.name,

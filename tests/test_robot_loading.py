@@ -291,6 +291,15 @@ def test_joint_damping_of_the_file(vendor):
      "wheel joint 'l_wheel_joint' must turn about an axis parallel to the y axis"),
     (('<origin xyz="0.0012914 0.18738 0.055325"', '<origin xyz="0.0022914 0.18738 0.055325"'),
      {}, "'r_wheel_joint' and 'l_wheel_joint' must lie on one axle line"),
+    (('<joint name="l_wheel_joint" type="continuous">\n    <origin xyz="0.0012914 0.18738 '
+      '0.055325" rpy="0 0 0"/>\n    <parent link="base_link"/>\n    <child '
+      'link="l_wheel_link"/>\n    <axis xyz="0 1 0"/>\n    <limit effort="8.85" '
+      'velocity="17.4"/>', '<joint name="l_wheel_joint" type="revolute">\n    <origin '
+      'xyz="0.0012914 0.18738 0.055325" rpy="0 0 0"/>\n    <parent link="base_link"/>\n    '
+      '<child link="l_wheel_link"/>\n    <axis xyz="0 1 0"/>\n    <limit effort="8.85" '
+      'velocity="17.4" lower="-1" upper="1"/>'), {},
+     r"wheel joint 'l_wheel_joint' has position stops \[-1, 1\] rad: a wheel turns without "
+     "end"),
     (None, dict(locked_joints={"antenna_joint": 0.0}), "joint 'antenna_joint' not found"),
     (None, dict(locked_joints={"r_wheel_joint": 0.0}), "'r_wheel_joint' is a wheel or arm joint"),
     (None, dict(locked_joints={"elbow_flex_joint": 0.0}), "'elbow_flex_joint' is a wheel or arm"),
@@ -308,6 +317,16 @@ def test_bad_configurations(tmp_path, edit, fields, message):
     with pytest.raises(ValueError, match=message) as err:
         load(path, **fields)
     assert "\n" not in str(err.value)
+
+
+def test_revolute_wheel_without_stops_is_a_wheel(tmp_path):
+    """A wheel given as a revolute joint without position limits turns freely like a
+    continuous one: it loads, with the same dynamics."""
+    revolute = variant(tmp_path, '<joint name="r_wheel_joint" type="continuous">',
+                       '<joint name="r_wheel_joint" type="revolute">')
+    model, reference = load(revolute), load()
+    q = np.r_[0.1, 0.2, 0.3, 0.5, -0.4, 0.2, np.linspace(-0.5, 0.5, 7)]
+    np.testing.assert_allclose(model.Q_star(q), reference.Q_star(q), rtol=1e-13, atol=1e-13)
 
 
 def test_wheel_about_minus_y_rolls_forward(tmp_path):

@@ -186,16 +186,197 @@ def test_interrupted_study_resumes_with_only_the_missing_ids(client, tmp_path):
 
 
 def test_failing_item_is_a_row_and_the_study_completes(tmp_path):
+    """A run that fails while it runs (Kd = 1e7: L loses rank at once) is a row with its
+    message; the other items complete."""
     study = Study(name="fails", scenario="paper", sampling="grid", count=0, duration=0.2,
-                  variations=[Variation(name="K", parameter="gain", gain="K",
-                                        values=[10.0, -5.0, 20.0])])
+                  variations=[Variation(name="Kd", parameter="gain", gain="Kd",
+                                        values=[200.0, 1e7, 300.0])])
     summary = run_study(study, tmp_path, processes=1)
     table = read_table(tmp_path)
-    assert list(table["K"]) == [10.0, -5.0, 20.0]
+    assert list(table["Kd"]) == [200.0, 1e7, 300.0]
     assert list(table["error"] == "") == [True, False, True]
-    assert "gains.K" in table["error"][1] and "ValueError" in table["error"][1]
+    assert "lost rank" in table["error"][1] and "ValueError" in table["error"][1]
     assert not table["converged"][1] and math.isnan(table["final_e_xi"][1])
     assert summary["failed"] == 1 and summary["rows"] == 3
+
+
+def test_invalid_variation_value_is_refused_before_any_run(tmp_path):
+    """Every item is checked before the first run: K = -5 is refused in one line that
+    names the item and the field, and nothing is written."""
+    study = Study(name="bad", scenario="paper", sampling="grid", count=0, duration=0.2,
+                  variations=[Variation(name="K", parameter="gain", gain="K",
+                                        values=[10.0, -5.0, 20.0])])
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=r"item 1 \(K = -5\): gains.K must be symmetric "
+                       "with non-negative eigenvalues") as err:
+        run_study(study, out, processes=1)
+    assert "\n" not in str(err.value)
+    assert not out.exists()
+
+
+def test_invalid_base_scenario_is_refused_before_any_run(tmp_path):
+    """A base scenario that cannot run (Lambda = -1) is refused, naming it, not turned
+    into a table of error rows; fixed, the same folder runs."""
+    scenario = tmp_path / "base.yaml"
+    scenario.write_text("name: base\ngains: {Lambda: -1}\n")
+    study = Study(name="s", scenario=str(scenario), count=1, duration=0.1,
+                  variations=[Variation(name="x0", parameter="q0_offset", index=0,
+                                        range=[-0.01, 0.01])])
+    out = tmp_path / "out"
+    with pytest.raises(ValueError, match=f"scenario '{scenario}': gains.Lambda must be"):
+        run_study(study, out, processes=1)
+    assert not out.exists()
+    scenario.write_text("name: base\ngains: {Lambda: 0.1}\n")
+    summary = run_study(study, out, processes=1)
+    assert summary["ran"] == 1 and summary["failed"] == 0
+
+
+def test_gain_variation_on_a_gain_given_as_one_number(tmp_path):
+    """``K: 10`` (one number for every entry) varied at entry 2 is K = [10, 10, x, 10,
+    10]; the items build."""
+    from pathfollow_drake.simulation import build_diagram
+
+    scenario = tmp_path / "base.yaml"
+    scenario.write_text("name: base\ngains: {K: 10, Kk: 50}\n")
+    study = Study(name="g", scenario=str(scenario), sampling="grid", count=0, duration=0.1,
+                  variations=[Variation(name="K2", parameter="gain", gain="K", index=2,
+                                        values=[5.0, 20.0]),
+                              Variation(name="Kk", parameter="gain", gain="Kk",
+                                        values=[70.0])])
+    items = study_items(study)
+    assert [i.scenario.gains.K for i in items] == [[10.0, 10.0, 5.0, 10.0, 10.0],
+                                                  [10.0, 10.0, 20.0, 10.0, 10.0]]
+    assert [i.scenario.gains.Kk for i in items] == [[70.0] * 3] * 2
+    for item in items:
+        build_diagram(item.scenario)
+
+
+def _sliding_mode_nominal(diagram):
+    from pathfollow_drake.controller import SlidingModeController
+
+    systems = list(diagram.GetSystems())
+    while systems:
+        system = systems.pop()
+        if isinstance(system, SlidingModeController):
+            return system.nominal
+        if hasattr(system, "GetSystems"):
+            systems.extend(system.GetSystems())
+    raise AssertionError("no SlidingModeController in the diagram")
+
+
+def test_com_scale_reaches_the_model_the_run_uses():
+    """com_scale c of link3: the controller's model in the diagram a run builds has the
+    centre of mass c * p_com of the URDF's <inertial><origin> (0.1, 0, 0)."""
+    from pathfollow_drake.simulation import build_diagram
+
+    study = Study(name="c", scenario="paper", sampling="grid", count=0, duration=0.1,
+                  variations=[Variation(name="c", parameter="com_scale", body="link3",
+                                        values=[0.5, 1.7])])
+    root = ET.parse(default_model_file()).getroot()
+    origin = root.find("link[@name='link3']/inertial/origin").get("xyz")
+    com = np.array([float(x) for x in origin.split()])
+    assert np.linalg.norm(com) > 0.05  # the scale acts on a real offset
+    m3, _ = _urdf_inertial("link3")
+    for item in study_items(study):
+        nominal = _sliding_mode_nominal(build_diagram(item.scenario))
+        M = nominal.body_spatial_inertia("link3")
+        np.testing.assert_allclose(M.get_com(), item.values["c"] * com, rtol=0, atol=1e-15)
+        # a varied body's override replaces the base's estimate: the file's mass
+        assert M.get_mass() == pytest.approx(m3, rel=1e-12)
+
+
+def _same_rows(a, b):
+    a, b = _rows(a).reset_index(drop=True), _rows(b).reset_index(drop=True)
+    assert list(a.columns) == list(b.columns)
+    for column in a.columns:
+        np.testing.assert_array_equal(a[column].to_numpy(), b[column].to_numpy(),
+                                      err_msg=column)
+
+
+def test_ids_are_a_hash_of_the_resolved_item(tmp_path, monkeypatch):
+    """An edit of the base scenario's content, of the robot file's bytes or of the
+    package's version gives new ids (same file names, same study definition)."""
+    import shutil
+
+    from pathfollow_drake import study as study_module
+
+    scenario = tmp_path / "base.yaml"
+    scenario.write_text("name: base\ngains: {Kk: 100}\n")
+    study = Study(name="h", scenario=str(scenario), count=2, duration=0.1,
+                  variations=[Variation(name="x0", parameter="q0_offset", index=0,
+                                        range=[-0.01, 0.01])])
+    first = [i.id for i in study_items(study)]
+    assert first == [i.id for i in study_items(study)]
+    scenario.write_text("name: base\ngains: {Kk: 5}\n")
+    edited = [i.id for i in study_items(study)]
+    scenario.write_text("name: base\ngains: {Kk: 100}\n")
+    assert [i.id for i in study_items(study)] == first
+    model = tmp_path / "robot.urdf"
+    shutil.copy(default_model_file(), model)
+    scenario.write_text(f"name: base\ngains: {{Kk: 100}}\nmodel_file: {model}\n")
+    copied = [i.id for i in study_items(study)]
+    model.write_text(model.read_text() + "\n<!-- an edit -->\n")
+    model_edited = [i.id for i in study_items(study)]
+    monkeypatch.setattr(study_module, "_package_version", lambda: "99.0")
+    version = [i.id for i in study_items(study)]
+    ids = [first, edited, copied, model_edited, version]
+    assert len({i for group in ids for i in group}) == 2 * len(ids)
+    assert [i[:6] for i in edited] == ["00000-", "00001-"]
+
+
+def test_edited_base_scenario_is_recomputed_like_a_fresh_folder(tmp_path):
+    """Run, edit the base scenario (Kk 100 -> 5), run again into the same folder: every
+    item runs again, and its rows equal those of a fresh folder; the old rows stay."""
+    scenario = tmp_path / "base.yaml"
+    scenario.write_text("name: base\ngains: {Kk: 100}\n")
+    study = Study(name="e", scenario=str(scenario), count=2, duration=0.3,
+                  variations=[Variation(name="x0", parameter="q0_offset", index=0,
+                                        range=[-0.02, 0.02])])
+    first = run_study(study, tmp_path / "a", processes=1)
+    assert first["ran"] == 2 and first["reused"] == 0
+    before = read_table(tmp_path / "a")
+    scenario.write_text("name: base\ngains: {Kk: 5}\n")
+    second = run_study(study, tmp_path / "a", processes=1)
+    assert second["ran"] == 2 and second["reused"] == 0 and second["rows"] == 2
+    fresh = run_study(study, tmp_path / "b", processes=1)
+    assert fresh["ran"] == 2
+    _same_rows(read_table(tmp_path / "a", study), read_table(tmp_path / "b"))
+    # the edit matters: the rows differ from the first run's
+    assert not np.array_equal(before["final_e_xi"], read_table(tmp_path / "b")["final_e_xi"])
+    assert len(read_table(tmp_path / "a")) == 4  # the first content's rows are kept
+    third = run_study(study, tmp_path / "a", processes=1)
+    assert third["ran"] == 0 and third["reused"] == 2
+
+
+def test_error_row_is_retried_and_replaced(tmp_path, monkeypatch):
+    """A row that ended in an error (here a run that raised, as on a lost worker) is run
+    again next time and replaced (``retry_errors=False`` keeps it); the table then holds
+    each id once, with the values of an undisturbed study."""
+    import pandas as pd
+
+    from pathfollow_drake import simulation
+
+    study = short_study(count=3, duration=0.3)
+    ids = [i.id for i in study_items(study)]
+    real = simulation.simulate
+
+    def flaky(scenario, **kwargs):
+        if scenario.name.endswith("-00001"):
+            raise RuntimeError("the worker's memory ran out")
+        return real(scenario, **kwargs)
+
+    monkeypatch.setattr(simulation, "simulate", flaky)
+    first = run_study(study, tmp_path / "a", processes=1)
+    assert first["failed"] == 1
+    monkeypatch.setattr(simulation, "simulate", real)
+    kept = run_study(study, tmp_path / "a", processes=1, retry_errors=False)
+    assert kept["ran"] == 0 and kept["failed"] == 1
+    retried = run_study(study, tmp_path / "a", processes=1)
+    assert retried["ran"] == 1 and retried["retried"] == 1 and retried["failed"] == 0
+    table = pd.read_parquet(tmp_path / "a" / TABLE)  # the plain reader: each id once
+    assert sorted(table["id"]) == sorted(ids)
+    run_study(study, tmp_path / "b", processes=1)
+    _same_rows(read_table(tmp_path / "a"), read_table(tmp_path / "b"))
 
 
 def test_killed_worker_is_retried_and_every_row_written(client, tmp_path):
@@ -231,6 +412,26 @@ BAD = {
     "negative count": ("count: -3", "count must be a positive integer"),
     "unknown scenario": ("scenario: paper-nonesuch", "unknown scenario 'paper-nonesuch'"),
     "unknown field": ("runs: 3", "cannot read study"),
+    "negative mass scale": ("variations: [{name: a, parameter: mass_scale, body: link3, "
+                            "range: [-0.5, 1.5]}]", "mass_scale must be positive, got -0.5"),
+    "zero inertia scale": ("variations: [{name: a, parameter: inertia_scale, body: link3, "
+                           "values: [0, 1]}]", "inertia_scale must be positive, got 0"),
+    "inertia entry out of range": ("variations: [{name: a, parameter: drop_inertia_entry, "
+                                   "values: [-1, 7]}]",
+                                   "drop_inertia_entry values must be entries -1..4, got 7"),
+    "index on a body parameter": ("variations: [{name: a, parameter: mass_scale, "
+                                  "body: link3, index: 2, range: [0.5, 1.5]}]",
+                                  "index applies only to"),
+    "NaN value": ("variations: [{name: a, parameter: q0_offset, index: 0, values: [.nan]}]",
+                  "values must be finite numbers"),
+    "infinite range": ("variations: [{name: a, parameter: q0_offset, index: 0, "
+                       "range: [0, .inf]}]", "range must be"),
+    "NaN duration": ("duration: .nan", "duration must be positive"),
+    "infinite log rate": ("log_rate: .inf", "log_rate must be positive"),
+    "NaN transient": ("convergence: {transient: .nan}", "convergence.transient must be in"),
+    "NaN threshold": ("convergence: {threshold: .nan}", "convergence.threshold must be"),
+    "a value that is not a number": ("duration: fast", "field 'duration': could not convert"),
+    "a name that is a path": ("name: ../elsewhere", "name '../elsewhere' must be a name"),
 }
 
 
@@ -243,6 +444,8 @@ def test_bad_study_file_is_one_line_and_writes_nothing(case, tmp_path):
     with pytest.raises(ValueError, match=message) as err:
         run_study(str(file), out, processes=1)
     assert "\n" not in str(err.value)
+    if "cannot" in str(err.value) or "field" in str(err.value):
+        assert str(file) in str(err.value)  # a read error names the file
     assert not out.exists()
 
 

@@ -9,9 +9,9 @@ structure (paper Sec. 2, conventions of the package):
   base body's +x axis; when the base body has no joint from the world, a
   ``FixedOffsetFrame`` at P and a ``PlanarJoint`` from the world to it are added, so
   ``(x, y, phi)`` are always P's pose;
-- the wheels are two revolute joints on the base body on one axle line parallel to its y
-  axis (a wheel turning about -y is re-added about +y, so a positive wheel angle always
-  rolls forward);
+- the wheels are two continuous joints (revolute without position stops) on the base
+  body on one axle line parallel to its y axis (a wheel turning about -y is re-added
+  about +y, so a positive wheel angle always rolls forward);
 - every other joint that is neither a wheel nor an arm joint is welded at its locked
   position (``RemoveJoint`` + ``WeldFrames``), so its body stays in the dynamics;
 - position, velocity and effort limits are read from the file, in the package's
@@ -218,6 +218,11 @@ def _wheels(plant, base, cfg):
         joint = plant.GetJointByName(n)
         if not isinstance(joint, RevoluteJoint):
             raise ValueError(f"wheel joint '{n}' must be revolute")
+        stops = (joint.position_lower_limits()[0], joint.position_upper_limits()[0])
+        if np.any(np.isfinite(stops)):
+            raise ValueError(f"wheel joint '{n}' has position stops [{stops[0]:g}, "
+                             f"{stops[1]:g}] rad: a wheel turns without end (a continuous "
+                             "joint, or a revolute one without position limits)")
         if joint.parent_body().index() != base.index():
             raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
         X_BF = _pose_in_body(joint.frame_on_parent())
