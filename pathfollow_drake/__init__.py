@@ -6,36 +6,28 @@ orthogonal Bishop parametrization for a non-holonomic mobile manipulator" (AMCS)
 equation numbers in the code (Eq. N) refer to that paper.
 """
 
-from .paths import (
-    BishopFrame,
-    Chain,
-    CircularArc,
-    CompositePath,
-    Helix,
-    ParametricCurve,
-    Path,
-    SplinePath,
-    StraightLine,
-)
-from .controller import SlidingModeController
-from .limits import JointLimitOverride, JointLimits, LimitsConfig
-from .path_source import BishopPathSource
-from .planner import KinematicPlanner, desired_profile
-from .plant import KinematicPlant, MobileManipulatorPlant
-from .multibody_plant import MultibodyRobot, add_multibody_robot
-from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
-from .robot import ModelFileWarning
-from .scenarios import ContactConfig, Scenario, list_scenarios, load_scenario
-from .simulation import (
-    PathFollowingController,
-    Result,
-    build_diagram,
-    configure_integrator,
-    simulate,
-    simulate_many,
-)
-from .study import Study, Variation, load_study, run_study
-from .tuning import MeshcatTuning, add_tuning
+import importlib
+
+# where each public name lives; imported on first use (PEP 562), so that
+# ``import pathfollow_drake`` is quick and a command can speak before Drake has loaded
+_EXPORTS = {
+    "paths": ["BishopFrame", "Chain", "CircularArc", "CompositePath", "Helix",
+              "ParametricCurve", "Path", "SplinePath", "StraightLine"],
+    "controller": ["SlidingModeController"],
+    "limits": ["JointLimitOverride", "JointLimits", "LimitsConfig"],
+    "path_source": ["BishopPathSource"],
+    "planner": ["KinematicPlanner", "desired_profile"],
+    "plant": ["KinematicPlant", "MobileManipulatorPlant"],
+    "multibody_plant": ["MultibodyRobot", "add_multibody_robot"],
+    "robot": ["BodyOverride", "MobileManipulatorModel", "RobotConfig", "default_model_file",
+              "ModelFileWarning"],
+    "scenarios": ["ContactConfig", "Scenario", "list_scenarios", "load_scenario"],
+    "simulation": ["PathFollowingController", "Result", "build_diagram",
+                   "configure_integrator", "simulate", "simulate_many"],
+    "study": ["Study", "Variation", "load_study", "run_study"],
+    "tuning": ["MeshcatTuning", "add_tuning"],
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
 __all__ = [
     "BishopFrame",
@@ -80,3 +72,22 @@ __all__ = [
     "load_study",
     "run_study",
 ]
+
+
+def __getattr__(name):
+    """A public name (imported from its module on first use) or a submodule."""
+    module = _WHERE.get(name)
+    if module is None:
+        try:
+            return importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as err:
+            if err.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -114,6 +114,10 @@ def main(argv=None) -> int:
     for signum in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, _on_signal)
     try:
+        # first, at once: what the command does (Drake and the kernels take seconds)
+        what = args.scenario if args.command == "run" else args.study
+        kind = "scenario" if args.command == "run" else "study"
+        _say(f"{PROG} {args.command} {what}: loading Drake and the {kind}")
         if args.command == "run":
             return _run(args)
         if args.command == "study":
