@@ -90,10 +90,15 @@ class Progress:
         self._thread = None
         self._first = None  # (wall time, done) at the first update: the rate starts there
         if self._tty:
+            import shutil
+
             from tqdm import tqdm
 
+            # a terminal that reports no size (0 x 0) would get no bar: 80 x 24 then
+            size = shutil.get_terminal_size()
             self._bar = tqdm(total=self.total, initial=initial, unit=unit,
-                             bar_format=bar_format, file=self._stream, dynamic_ncols=True)
+                             bar_format=bar_format, file=self._stream,
+                             ncols=size.columns, nrows=size.lines)
         else:
             self._thread = threading.Thread(target=self._heartbeat, daemon=True,
                                             name="pathfollow-progress")

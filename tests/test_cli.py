@@ -36,9 +36,15 @@ def run_dir(tmp_path_factory):
     return out
 
 
+MANIFEST = ".pathfollow-drake.json"
+
+
 def test_writes_every_file(run_dir):
     names = sorted(p.name for p in run_dir.iterdir())
-    assert names == sorted(["summary.json", "log.npz", "replay.html", *FIGURES])
+    files = ["summary.json", "log.npz", "replay.html", *FIGURES]
+    assert names == sorted([*files, MANIFEST])
+    assert json.loads((run_dir / MANIFEST).read_text())["files"] == \
+        ["summary.json", "log.npz", *FIGURES, "replay.html"]
     assert not [p for p in run_dir.parent.iterdir() if p.name.startswith(".")]  # no staging
 
 
@@ -92,6 +98,12 @@ def bad_yaml(tmp_path, text, name="bad.yaml"):
     return str(path)
 
 
+def binary_file(tmp_path):
+    path = tmp_path / "binary.yaml"
+    path.write_bytes(Path(sys.executable).read_bytes()[:4096])
+    return str(path)
+
+
 @pytest.mark.parametrize(
     "make_args, message",
     [
@@ -111,6 +123,16 @@ def bad_yaml(tmp_path, text, name="bad.yaml"):
          "controller.projection_gain must be >= 0"),
         (lambda tmp: ["--out", str(Path(bad_yaml(tmp, "x", "a_file")) / "sub")], "cannot write"),
         (lambda tmp: ["--realtime"], "--realtime needs --meshcat"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "duration: fast\n", "fast.yaml")],
+         "scenario file {tmp}/fast.yaml: field 'duration': could not convert string to float"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "desired: {speed: [1, 2]}\n", "v.yaml")],
+         "scenario file {tmp}/v.yaml: field 'desired.speed'"),
+        (lambda tmp: ["--scenario", binary_file(tmp)],
+         "scenario file {tmp}/binary.yaml is not a text (UTF-8 YAML) file"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "name: /tmp/elsewhere\n")],
+         "name '/tmp/elsewhere' must be a name, not a path"),
+        (lambda tmp: ["--scenario", bad_yaml(tmp, "name: ../up\n")],
+         "name '../up' must be a name, not a path"),
     ],
 )
 def test_bad_input(tmp_path, make_args, message):
@@ -125,7 +147,7 @@ def test_bad_input(tmp_path, make_args, message):
     lines = proc.stderr.strip().splitlines()
     lines = [ln for ln in lines if not ln.startswith("INFO:drake:")]
     assert len(lines) == 1, proc.stderr
-    assert message in lines[0]
+    assert message.format(tmp=tmp_path) in lines[0]
     assert "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     assert not out.exists()
@@ -139,13 +161,13 @@ def test_default_output_folder(tmp_path):
 
 
 def test_progress_line_on_a_terminal(tmp_path):
-    """Attached to a terminal, a long run reports simulated time / total and wall time."""
+    """Attached to a terminal, a run draws a bar of simulated time / total."""
     import pty
 
     master, slave = pty.openpty()
     proc = subprocess.Popen([sys.executable, "-m", "pathfollow_drake.cli", "run", "--scenario",
                              "paper", "--duration", "0.6", "--out", str(tmp_path / "o")],
-                            stdout=slave, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL)
+                            stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
     os.close(slave)
     chunks = []
     while True:
@@ -160,7 +182,7 @@ def test_progress_line_on_a_terminal(tmp_path):
     os.close(master)
     text = b"".join(chunks).decode()
     assert proc.returncode == 0
-    assert "t =   0.60 / 0.60 s" in text and "wall" in text
+    assert "t =   0.60 / 0.60 s 100%|" in text  # a tqdm bar
 
 
 def test_meshcat_flag_serves_a_live_view(tmp_path):
@@ -182,7 +204,7 @@ def test_realtime_run_is_paced_and_writes_the_outputs(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Meshcat: http://localhost:" in proc.stdout and "push" in proc.stdout
     names = sorted(p.name for p in (tmp_path / "o").iterdir())
-    assert names == sorted(["summary.json", "log.npz", "replay.html", *FIGURES])
+    assert names == sorted(["summary.json", "log.npz", "replay.html", *FIGURES, MANIFEST])
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["duration_s"] == pytest.approx(0.8)
     assert summary["wall_time_s"] >= 0.8 * 0.98
@@ -204,3 +226,75 @@ def test_a_repaired_robot_file_warns_in_one_line(tmp_path):
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("ModelFileWarning: ")
     assert "vendor_mobile_manipulator.urdf" in lines[0] and "triangle inequality" in lines[0]
+
+
+def _runs_into(out, scenario, tmp_path, duration="0.05"):
+    proc = cli("run", "--scenario", scenario, "--duration", duration, "--out", str(out),
+               "--log-rate", "100", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def test_two_runs_into_one_folder_leave_exactly_the_second_runs_files(tmp_path):
+    """A run with limits (writes limits.png), then one without into the same folder: the
+    folder holds the second run's files only, and a file the package did not write."""
+    out = tmp_path / "o"
+    _runs_into(out, "paper-limited", tmp_path)
+    assert (out / "limits.png").is_file()
+    (out / "notes.txt").write_text("mine")
+    _runs_into(out, "paper-ideal", tmp_path)
+    second = ["summary.json", "log.npz", *FIGURES, "replay.html"]
+    assert sorted(p.name for p in out.iterdir()) == sorted([*second, MANIFEST, "notes.txt"])
+    assert json.loads((out / "summary.json").read_text())["scenario"] == "paper-ideal"
+    assert (out / "notes.txt").read_text() == "mine"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o"]  # no staging left
+
+
+def test_run_into_a_read_only_folder_is_refused_before_simulating(tmp_path):
+    """An existing folder that cannot be written (immutable, ``chattr +i``: even root
+    cannot create a file in it) is refused in under 10 s, before the simulation starts,
+    with one line; the folder is unchanged."""
+    import shutil
+    import time
+
+    out = tmp_path / "ro"
+    out.mkdir()
+    (out / "old.txt").write_text("kept")
+    if shutil.which("chattr") is None or subprocess.run(
+            ["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available on this filesystem")
+    try:
+        start = time.monotonic()
+        proc = cli("run", "--scenario", "paper", "--duration", "30", "--out", str(out))
+        elapsed = time.monotonic() - start
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert proc.returncode == 1 and elapsed < 10, (elapsed, proc.stderr)
+    assert proc.stderr.strip() == f"pathfollow-drake: error: cannot write to {out}: " \
+        "Operation not permitted"
+    assert "simulating" not in proc.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+
+
+def test_a_failing_run_creates_no_folders(tmp_path):
+    """A run that fails while it runs (Kd = 1e7: L loses rank at once) with --out in
+    folders that do not exist yet leaves no folder behind."""
+    scenario = bad_yaml(tmp_path, "name: stiff\ngains: {Kd: 10000000.0}\n", "stiff.yaml")
+    proc = cli("run", "--scenario", scenario, "--duration", "0.2", "--out",
+               str(tmp_path / "new" / "p2" / "X"))
+    assert proc.returncode == 1
+    assert "lost rank" in proc.stderr and "Traceback" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["stiff.yaml"]
+
+
+def test_a_file_larger_than_1_mb_is_refused_at_once(tmp_path):
+    """A 10 MB scenario file is refused from its size, before it is parsed."""
+    import time
+
+    path = tmp_path / "huge.yaml"
+    path.write_text("name: huge\nbogus: '" + "x" * 10_000_000 + "'\n")
+    start = time.monotonic()
+    proc = cli("run", "--scenario", str(path), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 1 and time.monotonic() - start < 30
+    assert proc.stderr.strip() == (f"pathfollow-drake: error: scenario file {path} is 10.0 "
+                                   "MB, larger than the 1 MB a scenario file may be")
