@@ -616,6 +616,8 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
         base = dataclasses.replace(base, duration=float(study.duration))
     items = study_items(study)
     rows = _prepare_folder(study, out)
+    for stale in (out / TABLE).glob("part-*.parquet.tmp"):
+        stale.unlink()  # an unfinished part of an older version of the package: unreadable
     todo = [item for item in items if item.id not in rows
             or (retry_errors and rows[item.id] != "")]
     retried = sum(1 for item in todo if item.id in rows)
@@ -725,7 +727,8 @@ def _execute(study, todo, write, client, processes, retries, echo, bar=None):
             finally:
                 dask.cancel(list(futures))
         except BaseException:
-            _quiet_dask()
+            if client is None or isinstance(client, str):  # a client this call closes
+                _quiet_dask()
             raise
 
 

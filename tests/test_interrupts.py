@@ -203,3 +203,18 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
         np.testing.assert_array_equal(mine[column].to_numpy(), fresh[column].to_numpy(),
                                       err_msg=column)
     _no_staging(out)
+
+
+def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
+    """``kernel_cache_is_cold`` is True for an empty numba cache folder (then a run says
+    it compiles) and False once a run has filled the cache."""
+    from pathfollow_drake.console import kernel_cache_is_cold
+    from pathfollow_drake.simulation import simulate
+
+    code = "from pathfollow_drake.console import kernel_cache_is_cold as c; print(c())"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300, env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["True"]
+    simulate("paper-ideal", 2e-3)  # compiles into (or loads from) the package's cache
+    assert not kernel_cache_is_cold()

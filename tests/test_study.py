@@ -449,6 +449,27 @@ def test_bad_study_file_is_one_line_and_writes_nothing(case, tmp_path):
     assert not out.exists()
 
 
+def test_study_into_a_folder_it_cannot_write_is_refused_before_any_run(tmp_path):
+    """An immutable folder (``chattr +i``: root cannot write it either) is refused with
+    one line before the first run."""
+    import shutil
+
+    out = tmp_path / "ro"
+    out.mkdir()
+    if shutil.which("chattr") is None or subprocess.run(
+            ["chattr", "+i", str(out)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available on this filesystem")
+    ran = []
+    try:
+        with pytest.raises(ValueError, match=f"cannot write to {out}: Operation not "
+                           "permitted"):
+            run_study(short_study(count=1, duration=0.1), out, processes=1,
+                      on_row=ran.append)
+    finally:
+        subprocess.run(["chattr", "-i", str(out)], check=True)
+    assert not ran and list(out.iterdir()) == []
+
+
 def test_cli_study_bad_file_and_run_on_a_scheduler(client, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text(BAD["reversed range"][0] + "\n")
