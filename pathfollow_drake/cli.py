@@ -87,11 +87,14 @@ def _on_signal(signum, frame):
 
 def _interrupted(err: KeyboardInterrupt, what: str) -> int:
     """One line for Ctrl-C (exit 130) or SIGTERM/SIGHUP (128 + the signal's number)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not cut the line
-    signum = err.signum if isinstance(err, Terminated) else signal.SIGINT
-    name = signal.Signals(signum).name
-    sys.stderr.write(f"{PROG}: stopped by {name}; {what}\n")
-    sys.stderr.flush()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C: no cut line
+    try:
+        signum = err.signum if isinstance(err, Terminated) else signal.SIGINT
+        name = signal.Signals(signum).name
+        sys.stderr.write(f"{PROG}: stopped by {name}; {what}\n")
+        sys.stderr.flush()
+    finally:
+        signal.signal(signal.SIGINT, previous)
     return 128 + signum
 
 
@@ -111,8 +114,12 @@ _PYTHON_FORMAT = warnings.formatwarning
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     warnings.formatwarning = _format_warning
-    for signum in (signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, _on_signal)
+    import threading
+
+    previous = {}
+    if threading.current_thread() is threading.main_thread():  # signals reach it only
+        previous = {signum: signal.signal(signum, _on_signal)
+                    for signum in (signal.SIGTERM, signal.SIGHUP)}
     try:
         # first, at once: what the command does (Drake and the kernels take seconds)
         what = args.scenario if args.command == "run" else args.study
@@ -125,6 +132,9 @@ def main(argv=None) -> int:
         return _fail(f"unknown command {args.command}")  # pragma: no cover
     except KeyboardInterrupt as err:  # outside a command's own handling
         return _interrupted(err, "nothing written")
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _run(args) -> int:

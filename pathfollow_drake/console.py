@@ -9,7 +9,7 @@ import sys
 import threading
 import time
 
-__all__ = ["KernelCompiles", "Progress", "kernel_cache_is_cold"]
+__all__ = ["KernelCompiles", "Progress", "eta", "kernel_cache_is_cold"]
 
 LINE_PERIOD = 5.0  # s of wall time between two progress lines off a terminal
 
@@ -67,10 +67,11 @@ class KernelCompiles:
 class Progress:
     """Progress of ``total`` units (simulated seconds of a run, runs of a study).
 
-    ``update(done)`` records how far the work is (any thread).  On a terminal (``tty=None``: stderr's) a tqdm bar
-    is drawn; otherwise the line ``line(done, total, rate, elapsed)`` is written to stderr
-    every ``period`` s of wall time, also before the first update (then ``idle(elapsed)``
-    says why); ``rate`` is units per wall second since the first update.
+    ``update(done)`` records how far the work is (any thread).  On a terminal
+    (``tty=None``: if stderr is one) a tqdm bar is drawn; otherwise the line
+    ``line(done, total, rate, elapsed)`` is written to stderr every ``period`` s of wall
+    time, also before the first update (then ``idle(elapsed)`` says why); ``rate`` is
+    units per wall second since the first update.
     """
 
     def __init__(self, total: float, line, idle=None, bar_format: str | None = None,
