@@ -632,7 +632,7 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
         for stale in out.glob(_ROW_TEMP + "*") if out.is_dir() else ():
             stale.unlink(missing_ok=True)  # rows a killed run was writing
         writer = _RowWriter(study, out)
-        bar = _study_progress(len(items), reused) if progress else None
+        bar = _study_progress(len(items), reused, base.duration) if progress else None
 
         def write(row):
             ran.append(row["id"])
@@ -652,12 +652,14 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
     return summary
 
 
-def _study_progress(total, reused):
+def _study_progress(total, reused, duration):
+    """Runs done of ``total`` (``reused`` of them from the table), the simulated time they
+    make (``duration`` each), runs per minute and the ETA."""
     from .console import Progress, eta
 
     def line(done, total, rate, elapsed):
-        return (f"  {done:.0f} of {total:.0f} runs done, {elapsed:.0f} s, "
-                f"{60 * rate:.1f} runs/min, {eta(done, total, rate)}")
+        return (f"  {done:.0f} of {total:.0f} runs done ({done * duration:g} s simulated), "
+                f"{elapsed:.0f} s, {60 * rate:.1f} runs/min, {eta(done, total, rate)}")
 
     return Progress(total, line, unit="run", initial=reused,
                     bar_format="  {n:.0f} of {total:.0f} runs {percentage:3.0f}%|{bar}| "
