@@ -28,15 +28,16 @@ from pydrake.multibody.plant import (
     AddMultibodyPlant,
     ContactResults,
     CoulombFriction,
-    MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoint, WeldJoint
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
-from pydrake.systems.primitives import Demultiplexer, MatrixGain
+from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough, Saturation
 
 from .errors import one_line
 from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
+from .plants import ContactPlantConfig
+from .limits import effort_vector
 from .robot import MobileManipulatorModel
 
 __all__ = [
@@ -50,8 +51,6 @@ __all__ = [
     "wheel_spin_inertia",
 ]
 
-CONTACT_MODELS = ("point", "hydroelastic_with_fallback", "hydroelastic")
-DISCRETE_SOLVERS = ("sap", "similar", "lagged", "tamsi")
 #: Bounds of Kd_wheel h / I_wheel: the wheel loop of a slipping wheel is
 #: ``I w' = -Kd w``; with the law evaluated at the plant's step (no delay) the discrete
 #: loop ``w+ = (1 - a) w`` is stable for ``a < 2``, with the law sampled at that step and
@@ -205,25 +204,16 @@ def _tipping(x, rpy, axles, radius):
 
 
 def check_contact_config(contact) -> None:
-    """ValueError naming the first bad field of a scenario's ``contact`` section."""
-    if not (np.isfinite(contact.time_step) and contact.time_step > 0):
-        raise ValueError(f"contact.time_step must be positive, got {contact.time_step}")
-    if not (np.isfinite(contact.friction) and contact.friction >= 0):
-        raise ValueError(f"contact.friction must be >= 0, got {contact.friction}")
-    if contact.contact_model not in CONTACT_MODELS:
-        raise ValueError(f"contact.contact_model must be one of {', '.join(CONTACT_MODELS)},"
-                         f" got '{contact.contact_model}'")
-    if contact.discrete_solver not in DISCRETE_SOLVERS:
-        raise ValueError(f"contact.discrete_solver must be one of "
-                         f"{', '.join(DISCRETE_SOLVERS)}, got '{contact.discrete_solver}'")
-    for caster in contact.casters:
-        if len(caster) != 4 or not np.all(np.isfinite(caster)) or caster[2] <= 0 \
-                or caster[3] < 0:
-            raise ValueError(f"contact.casters entries are [x, y, radius > 0, lift >= 0],"
-                             f" got {list(caster)}")
-    for name in ("ground_stiffness", "max_tilt", "max_wheel_lift"):
-        if not getattr(contact, name) > 0:
-            raise ValueError(f"contact.{name} must be positive")
+    """ValueError naming the first bad field of a contact plant's config
+    (:class:`~pathfollow_drake.plants.ContactPlantConfig`, or the deprecated
+    ``ContactConfig``)."""
+    _as_plant_config(contact).check()
+
+
+def _as_plant_config(contact) -> ContactPlantConfig:
+    if isinstance(contact, ContactPlantConfig):
+        return contact
+    return ContactPlantConfig.from_contact_config(contact)  # the deprecated contact: section
 
 
 def wheel_spin_inertia(model: MobileManipulatorModel) -> float:
@@ -558,6 +548,7 @@ class MultibodyRobot(Diagram):
         - state
         - ee_position
         - ee_velocity
+        - actuation
         - positions
         - slip
         - normal_forces
@@ -570,13 +561,16 @@ class MultibodyRobot(Diagram):
     (``state``, ``ee_position`` and ``ee_velocity`` split by a ``Demultiplexer`` from
     the adapter's ``kinematics``; ``contact_results`` and ``query_object`` of the plant
     and its SceneGraph, for ``ContactVisualizer`` and ``MeshcatVisualizer``;
-    ``multibody_state`` the plant's own state).  Attributes: ``plant``, ``scene_graph``,
-    ``adapter``, ``model``, ``contact``.
+    ``multibody_state`` the plant's own state; ``actuation`` the torques the actuators
+    apply, in ``z`` order: ``control`` clipped to ``effort_limits``).  Attributes:
+    ``plant``, ``scene_graph``, ``adapter``, ``model``, ``contact`` (its
+    :class:`~pathfollow_drake.plants.ContactPlantConfig`), ``effort_limits``.
     """
 
-    def __init__(self, model: MobileManipulatorModel, contact, q0=None):
+    def __init__(self, model: MobileManipulatorModel, contact, q0=None, effort_limits=None):
         Diagram.__init__(self)
-        check_contact_config(contact)
+        contact = _as_plant_config(contact)
+        contact.check()
         _check_structure(model)
         self.model, self.contact = model, contact
         builder = DiagramBuilder()
@@ -584,10 +578,7 @@ class MultibodyRobot(Diagram):
         # update, computed from the same context as a sampled controller's (one law
         # evaluation per step), and it stores no sampled outputs (reaction forces, ...);
         # contact results at a state are the contact solve of the step from that state
-        config = MultibodyPlantConfig(
-            time_step=contact.time_step, discrete_contact_approximation=contact.discrete_solver,
-            contact_model=contact.contact_model, use_sampled_output_ports=False)
-        plant, scene_graph = AddMultibodyPlant(config, builder)
+        plant, scene_graph = AddMultibodyPlant(contact.plant_config, builder)
         parser = Parser(plant)
         parser.SetStrictParsing()
         try:
@@ -632,7 +623,15 @@ class MultibodyRobot(Diagram):
         builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
         builder.Connect(adapter.GetOutputPort("generalized_force"),
                         plant.get_applied_generalized_force_input_port())
-        builder.ExportInput(actuation.get_input_port(), "control")
+        effort = effort_vector(effort_limits, model.nz)
+        if effort is None:
+            applied = builder.AddNamedSystem("actuators", PassThrough(model.nz))
+        else:  # the actuators saturate, as on the reduced plant
+            applied = builder.AddNamedSystem("actuators", Saturation(-effort, effort))
+        builder.Connect(applied.get_output_port(), actuation.get_input_port())
+        builder.ExportInput(applied.get_input_port(), "control")
+        builder.ExportOutput(applied.get_output_port(), "actuation")
+        self.effort_limits = effort
         builder.ExportInput(adapter.GetInputPort("disturbance"), "disturbance")
         # the outputs read at every step, split from one evaluation of the adapter
         split = builder.AddNamedSystem(
@@ -690,7 +689,7 @@ class MultibodyRobot(Diagram):
 
 
 def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None,
-                        name: str = "plant") -> MultibodyRobot:
+                        name: str = "plant", effort_limits=None) -> MultibodyRobot:
     """Add the robot of ``model``'s file as a contact plant to ``builder``.
 
     Parameters
@@ -701,19 +700,25 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         Its ``model_file`` and ``config`` are parsed again into a discrete MultibodyPlant
         (the base joint removed: the platform floats); its wheel radius and half track
         define the package's coordinates.
-    contact : ContactConfig
-        Step, friction, contact model, discrete solver, casters and tipping thresholds
-        (:class:`pathfollow_drake.scenarios.ContactConfig`).
+    contact : ContactPlantConfig
+        Drake's ``MultibodyPlantConfig`` (step, contact model, discrete approximation),
+        friction, casters and tipping thresholds
+        (:class:`pathfollow_drake.plants.ContactPlantConfig`; the deprecated
+        :class:`pathfollow_drake.scenarios.ContactConfig` is converted).
     q0 : array, optional
         Default configuration in the package's coordinates (the base on the floor, at
         rest); ``set_state`` sets ``(q, z)`` in a context.
+    effort_limits : array, optional
+        The actuators' limits (``n_z``, ``inf`` where none): ``control`` is clipped to
+        them (a ``Saturation``) before it reaches the plant, and ``actuation`` is what
+        the plant gets.
 
     The file's ``<collision>`` elements are used where the wheels or the base have any,
     else wheel cylinders of the model's wheel radius and ``contact.casters``; actuators
     are added in the package's order if the file has none; the ground is a half-space
     with friction ``contact.friction``.
     """
-    robot = MultibodyRobot(model, contact, q0=q0)
+    robot = MultibodyRobot(model, contact, q0=q0, effort_limits=effort_limits)
     return builder.AddNamedSystem(name, robot)
 
 
@@ -746,8 +751,8 @@ def _tipping_why(contact, tipping, t: float) -> str | None:
     tilt = max(abs(roll), abs(pitch))
     if tilt > contact.max_tilt:
         return (f"the robot tipped over: base roll {roll:.3g} rad, pitch {pitch:.3g} rad "
-                f"beyond contact.max_tilt = {contact.max_tilt:g} at t = {t:.3f} s")
+                f"beyond plant.max_tilt = {contact.max_tilt:g} at t = {t:.3f} s")
     if lift > contact.max_wheel_lift:
         return (f"a wheel left the ground: {lift * 1e3:.3g} mm above rolling height, beyond "
-                f"contact.max_wheel_lift = {contact.max_wheel_lift:g} m at t = {t:.3f} s")
+                f"plant.max_wheel_lift = {contact.max_wheel_lift:g} m at t = {t:.3f} s")
     return None

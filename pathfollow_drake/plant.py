@@ -77,6 +77,7 @@ class MobileManipulatorPlant(_RobotOutputs):
         - ee_position
         - ee_velocity
         - positions
+        - actuation
 
     Continuous state ``(q, z)``: ``q = (x, y, phi, thetaR, thetaL, q1, q2, q3)`` and
     ``z = (omegaR, omegaL, q1', q2', q3')`` for the package's robot (13 numbers; in
@@ -88,7 +89,8 @@ class MobileManipulatorPlant(_RobotOutputs):
     - ``disturbance``: generalized forces added to ``B* tau`` in the z coordinates
       (zero when unconnected), for robustness studies; added after the actuator.
     - ``state``: ``(q, z)``; ``ee_position``: ``p(q)``; ``ee_velocity``: ``p' = J* z``;
-      ``positions``: q in the MultibodyPlant's own order (for visualization).
+      ``positions``: q in the MultibodyPlant's own order (for visualization);
+      ``actuation``: the torques the actuators apply (``control``, saturated).
 
     Derivatives: ``q' = Gbar(q) z`` and ``Q* z' = B* tau + disturbance - C* z - D*``.
     The plant integrates the true model: a model with dropped terms is refused.
@@ -112,6 +114,9 @@ class MobileManipulatorPlant(_RobotOutputs):
         self._control = self.DeclareVectorInputPort("control", nz)
         self._disturbance = self.DeclareVectorInputPort("disturbance", nz)
         self._declare_outputs()
+        self.DeclareVectorOutputPort(
+            "actuation", nz, self._calc_actuation,
+            prerequisites_of_calc={self.input_port_ticket(self._control.get_index())})
 
     def _q_z(self, context):
         x = self._state_port.Eval(context)
@@ -126,6 +131,10 @@ class MobileManipulatorPlant(_RobotOutputs):
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
         derivatives.SetFromVector(model._state_derivatives(q, z, tau))  # Eqs. 3 and 7
+
+    def _calc_actuation(self, context, output):
+        tau = self._control.Eval(context)
+        output.SetFromVector(tau if self._effort is None else saturate(tau, self._effort))
 
     def set_state(self, context, q, z=None):
         """Set ``(q, z)`` in this system's context (``z`` defaults to zero)."""

@@ -13,16 +13,21 @@ YAML file with the same fields (any field left out keeps its default)::
       drop_gravity: true
 """
 
+import dataclasses
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
+import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.systems.analysis import SimulatorConfig
 
 from . import paths as _paths
 from .errors import one_line
 from .path_source import DEFAULT_PROJECTION_GAIN
 from .limits import LimitsConfig
+from .plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig, PlantKind
 from .robot import BodyOverride, RobotConfig
 
 __all__ = [
@@ -35,6 +40,7 @@ __all__ = [
     "NominalConfig",
     "PathConfig",
     "Scenario",
+    "ScenarioDeprecationWarning",
     "SimulationConfig",
     "list_scenarios",
     "load_scenario",
@@ -115,6 +121,16 @@ class GainsConfig:
     K: list[float] | float | int = 10.0
     Lambda: list[float] | float | int = 0.1
 
+    def check(self, nz: int) -> None:
+        """ValueError naming the first gain of the wrong size or sign (``nz`` velocities)."""
+        from .laws import as_gain_matrix
+
+        for name, size in (("Kk", 3), ("Kd", nz), ("K", nz), ("Lambda", nz)):
+            value = getattr(self, name)
+            if np.ndim(value) == 1 and len(value) != size:  # or one number for every entry
+                raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
+            as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
+
 
 @dataclass
 class ControllerConfig:
@@ -131,6 +147,17 @@ class ControllerConfig:
     hold: bool = True
     projection_gain: float = DEFAULT_PROJECTION_GAIN
 
+    def check(self) -> None:
+        """ValueError naming the first bad field."""
+        for name in ("boundary_layer", "sample_rate", "projection_gain"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"controller.{name} must be >= 0, got {getattr(self, name)}")
+
+    @property
+    def sample_period(self) -> float | None:
+        """``1 / sample_rate``, or None for the continuous-time law."""
+        return 1.0 / self.sample_rate if self.sample_rate > 0 else None
+
 
 @dataclass
 class NominalConfig:
@@ -145,38 +172,55 @@ class NominalConfig:
 
 @dataclass
 class SimulationConfig:
-    """How the loop is integrated and watched.
+    """What the run watches.
 
-    - ``plant``: "dynamic" (Eq. 7 with the sliding-mode controller), "kinematic"
-      (velocity-controlled robot, z = z_ref: Theorem 1) or "multibody" (the robot file
-      as a Drake MultibodyPlant with wheel-ground contact, see :class:`ContactConfig`;
-      the integrator then only integrates the controller's own state).
-    - ``integrator``: a Drake integrator name (runge_kutta2, runge_kutta3, runge_kutta5,
-      bogacki_shampine3, radau3, ...); ``fixed_step`` > 0 runs it at that fixed step,
-      0 lets it control the error to ``accuracy`` with steps up to ``max_step`` (an
-      integrator with an error estimate, e.g. runge_kutta3; ``sgn`` makes error control
-      crawl).  Default: RK2 at 1 ms, two derivative evaluations a step.  The stiff
-      wheel loop (eigenvalues of ``Q*^-1 Kd`` up to about 1200/s with the paper's gains)
-      bounds explicit steps: RK2 and explicit Euler are stable below 2 / 1200 s, RK3
-      below 2.5 / 1200 s.  explicit_euler at 1 ms takes half the evaluations, with more
-      chattering; ``benchmarks/bench_simulation.py --sweep`` compares it and RK3 at 1,
-      1.5 and 2 ms with the default.
     - ``min_singularity_margin``: stop when ``1 - k1 d2 - k2 d3`` falls below it;
       ``min_sigma_L``: stop when the smallest singular value of L falls below it.
+
+    Deprecated fields (still read, with one :class:`ScenarioDeprecationWarning` that
+    says what to write instead): ``plant`` ("dynamic", "kinematic", "multibody": now
+    the scenario's ``plant:`` kind) and ``integrator``, ``fixed_step``, ``accuracy``,
+    ``max_step`` (now the scenario's ``simulator:``, Drake's ``SimulatorConfig``:
+    ``integration_scheme``; ``max_step_size`` with ``use_error_control: false`` for a
+    fixed step, or ``use_error_control: true``, ``accuracy`` and ``max_step_size``).
     """
 
-    plant: str = "dynamic"
-    integrator: str = "runge_kutta2"
-    fixed_step: float = 1e-3
-    accuracy: float = 1e-6
-    max_step: float = 1e-2
     min_singularity_margin: float = 0.05
     min_sigma_L: float = 1e-6
+    plant: str | None = None
+    integrator: str | None = None
+    fixed_step: float | None = None
+    accuracy: float | None = None
+    max_step: float | None = None
+
+    def check(self) -> None:
+        """ValueError naming the first bad field."""
+        for name in ("min_singularity_margin", "min_sigma_L"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"simulation.{name} must be >= 0, got {getattr(self, name)}")
+
+
+def default_simulator_config() -> SimulatorConfig:
+    """The loop's integrator: RK2 at a fixed 1 ms step, two derivative evaluations a step.
+
+    The stiff wheel loop (eigenvalues of ``Q*^-1 Kd`` up to about 1200/s with the paper's
+    gains) bounds explicit steps: RK2 and explicit Euler are stable below 2 / 1200 s, RK3
+    below 2.5 / 1200 s.  ``use_error_control: true`` controls the error to ``accuracy``
+    with steps up to ``max_step_size`` (an integrator with an error estimate, e.g.
+    runge_kutta3; ``sgn`` makes error control crawl).
+    """
+    return SimulatorConfig(integration_scheme="runge_kutta2", max_step_size=1e-3,
+                           accuracy=1e-6, use_error_control=False)
 
 
 @dataclass
 class ContactConfig:
-    """The contact plant of ``simulation.plant: multibody`` (Drake's MultibodyPlant).
+    """Deprecated: the contact plant's settings of the old ``contact:`` section, read with
+    ``simulation: {plant: multibody}``.  Write ``plant: !ContactPlantConfig {...}``
+    instead (:class:`~pathfollow_drake.plants.ContactPlantConfig`: ``time_step``,
+    ``contact_model`` and ``discrete_solver`` go into its ``plant_config``, Drake's
+    ``MultibodyPlantConfig``, as ``time_step``, ``contact_model`` and
+    ``discrete_contact_approximation``; the other fields keep their names).
 
     - ``time_step``: the discrete plant's step, s.  With the law evaluated at every step
       ``Kd_wheel time_step / I_wheel`` must stay below 2 (below 1 for a controller
@@ -216,6 +260,22 @@ class DisturbanceConfig:
     frequency: list[float] = field(default_factory=list)
     phase: list[float] = field(default_factory=list)
 
+    def check(self, nz: int) -> None:
+        """ValueError naming the first entry of the wrong size (``nz`` velocities)."""
+        if not self.amplitude:
+            return
+        for name in ("amplitude", "frequency", "phase"):
+            value = getattr(self, name)
+            if name != "amplitude" and not value:
+                continue  # frequency and phase default to zeros
+            if len(value) != nz:
+                raise ValueError(f"disturbance.{name} must be {nz} numbers, got {list(value)}")
+
+
+class ScenarioDeprecationWarning(FutureWarning):
+    """A scenario written in a deprecated form: it still runs; the message says what to
+    write instead."""
+
 
 @dataclass
 class Scenario:
@@ -227,12 +287,25 @@ class Scenario:
       give ``wheel_radius`` and ``locked_joints``).
     - ``q0``, ``z0``: initial state (Eq. 53: x = 0.5, q1 = pi/4, q2 = 0.5, q3 = -pi/2);
       ``z0`` left out is zero (of the model's size).
-    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation``,
-      ``contact`` (the contact plant of ``simulation.plant: multibody``): see their classes;
-      ``disturbance``: see :class:`DisturbanceConfig`.
+    - ``plant``: the plant kind, a tagged variant (:mod:`pathfollow_drake.plants`):
+      ``!DynamicPlantConfig {}`` (Eq. 7, the default), ``!KinematicPlantConfig {}``
+      (z = z_ref) or ``!ContactPlantConfig {...}`` (Drake's MultibodyPlant with
+      contact).
+    - ``simulator``: Drake's ``SimulatorConfig`` (``integration_scheme``,
+      ``max_step_size``, ``use_error_control``, ``accuracy``, ...), applied with
+      ``ApplySimulatorConfig``; default :func:`default_simulator_config` (RK2 at a
+      fixed 1 ms).  A fixed step must not exceed the log period.
+    - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation`` (the
+      run's stop thresholds), ``disturbance``: see their classes.
     - ``limits``: effort, velocity and position limits in the loop
       (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
       file has limits, with per-joint overrides; the package's robot file has none.
+    - ``contact``: deprecated (:class:`ContactConfig`), see ``plant``.
+
+    Deprecated forms (``simulation: {plant: multibody, fixed_step: ...}``, ``contact:``)
+    are translated into ``plant`` and ``simulator`` when the scenario is loaded or
+    constructed, ``dataclasses.replace`` included, with one
+    :class:`ScenarioDeprecationWarning` naming the form to write instead.
     """
 
     name: str = "custom"
@@ -247,10 +320,131 @@ class Scenario:
     gains: GainsConfig = field(default_factory=GainsConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     nominal: NominalConfig = field(default_factory=NominalConfig)
+    plant: PlantKind = field(default_factory=DynamicPlantConfig)
+    simulator: SimulatorConfig = field(default_factory=default_simulator_config)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
-    contact: ContactConfig = field(default_factory=ContactConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    contact: ContactConfig | None = None
+
+    def __post_init__(self):
+        _migrate(self)
+
+    def check(self, model) -> None:
+        """ValueError naming the first bad field, for a run of this scenario on ``model``
+        (:class:`~pathfollow_drake.robot.MobileManipulatorModel`): every number finite
+        (NaN nowhere; inf only where a field says it means "none"), then each section's
+        own check, then the plant kind's."""
+        check_finite(self)
+        if not self.duration > 0:
+            raise ValueError(f"duration must be positive, got {self.duration}")
+        if not self.name or any(c in self.name for c in "/\\") or self.name in (".", ".."):
+            raise ValueError(f"name must be a plain name (no path), got '{self.name}'")
+        for name, value, size in (("q0", self.q0, model.nq), ("z0", self.z0, model.nz)):
+            if value is None:
+                continue  # z0: zeros of the model's size
+            if np.shape(value) != (size,):
+                raise ValueError(f"{name} must be {size} finite numbers, got {list(value)}")
+        self.gains.check(model.nz)
+        self.controller.check()
+        self.simulation.check()
+        self.disturbance.check(model.nz)
+        check_simulator_config(self.simulator)
+        self.plant.check(self, model)
+
+
+#: The deprecated integrator fields of ``simulation:`` and their old defaults.
+_OLD_INTEGRATOR = {"integrator": "runge_kutta2", "fixed_step": 1e-3, "accuracy": 1e-6,
+                   "max_step": 1e-2}
+_OLD_PLANTS = {"dynamic": DynamicPlantConfig, "kinematic": KinematicPlantConfig,
+               "multibody": ContactPlantConfig}
+
+
+def _migrate(scenario: Scenario) -> None:
+    """Translate the deprecated ``simulation: {plant, integrator, fixed_step, accuracy,
+    max_step}`` and ``contact:`` forms into ``plant`` and ``simulator`` (in place), with
+    one warning line naming what to write instead.  Idempotent: the deprecated fields are
+    cleared."""
+    sim, notes = scenario.simulation, []
+    if sim.plant is not None:
+        kind = _OLD_PLANTS.get(sim.plant)
+        if kind is None:
+            raise ValueError(f"simulation.plant must be 'dynamic', 'kinematic' or 'multibody'"
+                             f" (deprecated; write plant: !DynamicPlantConfig {{}}, ...), "
+                             f"got '{sim.plant}'")
+        if not isinstance(scenario.plant, kind):
+            scenario.plant = kind()
+        notes.append(f"'simulation: {{plant: {sim.plant}}}' is now 'plant: !{kind.__name__} {{}}'")
+        sim.plant = None
+    if scenario.contact is not None:
+        if isinstance(scenario.plant, ContactPlantConfig):
+            scenario.plant = ContactPlantConfig.from_contact_config(scenario.contact)
+        notes.append("'contact: {time_step, contact_model, discrete_solver, ...}' is now "
+                     "'plant: !ContactPlantConfig {plant_config: {time_step, contact_model, "
+                     "discrete_contact_approximation}, friction, ...}'")
+        scenario.contact = None
+    given = {name: getattr(sim, name) for name in _OLD_INTEGRATOR if getattr(sim, name) is not None}
+    if given:
+        old = scenario.simulator  # the fields not given keep what the simulator says
+        values = {"integrator": old.integration_scheme, "accuracy": old.accuracy,
+                  "fixed_step": 0.0 if old.use_error_control else old.max_step_size,
+                  "max_step": old.max_step_size if old.use_error_control
+                  else _OLD_INTEGRATOR["max_step"], **given}
+        fixed = values["fixed_step"]
+        scenario.simulator = SimulatorConfig(
+            integration_scheme=values["integrator"], accuracy=values["accuracy"],
+            use_error_control=not fixed > 0,
+            max_step_size=fixed if fixed > 0 else values["max_step"],
+            start_time=old.start_time, target_realtime_rate=old.target_realtime_rate,
+            publish_every_time_step=old.publish_every_time_step)
+        notes.append(f"'simulation: {{{', '.join(given)}}}' is now 'simulator: "
+                     "{integration_scheme, max_step_size, use_error_control, accuracy}' "
+                     "(Drake's SimulatorConfig)")
+        for name in given:
+            setattr(sim, name, None)
+    if notes:
+        warnings.warn(f"scenario '{scenario.name}' uses a deprecated form: "
+                      + "; ".join(notes), ScenarioDeprecationWarning, stacklevel=4)
+
+
+def check_simulator_config(config: SimulatorConfig) -> None:
+    """ValueError naming the first bad field of the ``simulator:`` section."""
+    for name in ("max_step_size", "accuracy"):
+        if not getattr(config, name) > 0:
+            raise ValueError(f"simulator.{name} must be positive, got {getattr(config, name)}")
+    if config.target_realtime_rate < 0:
+        raise ValueError(f"simulator.target_realtime_rate must be >= 0, got "
+                         f"{config.target_realtime_rate}")
+
+
+#: Fields whose ``inf`` means "no limit" (a joint's limit override).
+_INF_ALLOWED = {"effort", "velocity", "lower", "upper"}
+
+
+def check_finite(config, prefix: str = "") -> None:
+    """ValueError naming the first number of a config dataclass (recursively: nested
+    configs, lists) that is NaN, or inf where inf means nothing (it means "no limit" in
+    a joint's limit override)."""
+
+    def walk(value, name, inf_ok):
+        if isinstance(value, bool) or value is None or isinstance(value, str):
+            return
+        if isinstance(value, (int, float)):
+            if math.isnan(value) or (math.isinf(value) and not inf_ok):
+                raise ValueError(f"{name} must be a finite number, got {value}")
+        elif isinstance(value, (list, tuple)):
+            for k, item in enumerate(value):
+                walk(item, f"{name}[{k}]", inf_ok)
+        elif dataclasses.is_dataclass(value):
+            for f in dataclasses.fields(value):
+                walk(getattr(value, f.name), f"{name}.{f.name}" if name else f.name,
+                     inf_ok or (type(value).__name__ == "JointLimitOverride"
+                                and f.name in _INF_ALLOWED))
+        elif hasattr(type(value), "__fields__"):  # a Drake config struct
+            for f in type(value).__fields__:
+                walk(getattr(value, f.name), f"{name}.{f.name}", inf_ok)
+
+    walk(config, prefix, False)
 
 
 def list_scenarios() -> list[str]:
@@ -296,8 +490,10 @@ def load_scenario(name_or_path) -> Scenario:
     malformed file, or an unknown field.
     """
     if isinstance(name_or_path, Scenario):
+        _migrate(name_or_path)  # deprecated fields set by assignment
         return name_or_path
     scenario, path = load_typed(Scenario, _NAMED, str(name_or_path), "scenario")
+    _migrate(scenario)  # the loader sets the fields after construction
     if path is None:
         return scenario
     if scenario.model_file and not FilePath(scenario.model_file).is_absolute():

@@ -1,0 +1,247 @@
+"""The plant kinds of a scenario, each a typed config part.
+
+A scenario's ``plant:`` holds one of three dataclasses, chosen in YAML by its tag (as
+Drake's ``hardware_sim`` chooses a model driver)::
+
+    plant: !DynamicPlantConfig {}           # Eq. 7, perfect rolling (the default)
+    plant: !KinematicPlantConfig {}         # velocity-controlled robot, z = z_ref
+    plant: !ContactPlantConfig              # Drake's MultibodyPlant with contact
+      plant_config: {time_step: 0.001, contact_model: point,
+                     discrete_contact_approximation: sap}
+      friction: 1.0
+
+Each kind owns its settings, its checks (:meth:`check`), how it is added to a builder
+(:meth:`add_to_builder`), how the controller drives it (:meth:`controller_options`,
+:meth:`connect`), what it logs beyond the common signals (:meth:`log_ports`) and what
+the run watches on it (:meth:`monitor`).  Adding a kind is one more class here and one
+more member of :data:`PlantKind`; nothing else compares plant kinds.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlantConfig
+
+__all__ = [
+    "ContactPlantConfig",
+    "DynamicPlantConfig",
+    "KinematicPlantConfig",
+    "PlantKind",
+]
+
+CONTACT_MODELS = ("point", "hydroelastic_with_fallback", "hydroelastic")
+DISCRETE_APPROXIMATIONS = ("sap", "similar", "lagged", "tamsi")
+
+
+def _positive(name: str, value) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value}")
+
+
+class _ReducedPlant:
+    """What the two reduced-model kinds share: the package's own plant systems."""
+
+    def path_sample_period(self) -> float | None:
+        """The path source's ``s`` steps continuously on a continuous plant."""
+        return None
+
+    def log_ports(self, plant) -> dict:
+        """Extra signals to log (none beyond the common ones)."""
+        return {}
+
+    def monitor(self, plant, root_context):
+        """A per-step check of the plant (none)."""
+        return None
+
+
+@dataclass
+class DynamicPlantConfig(_ReducedPlant):
+    """The reduced model of Eq. 7 (perfect rolling, no lateral slip: the paper's plant),
+    driven by the sliding-mode controller; integrated by the scenario's ``simulator``.
+
+    The actuators saturate at the scenario's effort limits (``limits``)."""
+
+    def check(self, scenario, model) -> None:
+        """Nothing beyond the scenario's common checks."""
+
+    def controller_options(self, scenario) -> dict:
+        """The loop has the sliding-mode controller."""
+        return {"kinematic": False}
+
+    def add_to_builder(self, builder, model, scenario, limits):
+        """Add :class:`~pathfollow_drake.plant.MobileManipulatorPlant` named ``plant``."""
+        from .plant import MobileManipulatorPlant
+
+        effort = limits.effort if limits is not None and limits.has_effort else None
+        return builder.AddNamedSystem("plant", MobileManipulatorPlant(
+            model, q0=scenario.q0, z0=scenario.z0, effort_limits=effort))
+
+    def connect(self, builder, controller, plant) -> None:
+        """The controller's torques drive the plant."""
+        builder.Connect(controller.GetOutputPort("control"), plant.GetInputPort("control"))
+
+
+@dataclass
+class KinematicPlantConfig(_ReducedPlant):
+    """A velocity-controlled robot, ``z = z_ref`` (the kinematic level alone: Theorem 1);
+    the loop has no sliding-mode controller and no torques."""
+
+    def check(self, scenario, model) -> None:
+        """A disturbance is a force: this plant has none to add it to."""
+        if scenario.disturbance.amplitude:
+            raise ValueError("a disturbance needs a dynamic plant (plant: "
+                             "!DynamicPlantConfig or !ContactPlantConfig)")
+
+    def controller_options(self, scenario) -> dict:
+        """The planner alone, its ``state`` input ``q`` only."""
+        return {"kinematic": True}
+
+    def add_to_builder(self, builder, model, scenario, limits):
+        """Add :class:`~pathfollow_drake.plant.KinematicPlant` named ``plant``."""
+        from .plant import KinematicPlant
+
+        return builder.AddNamedSystem("plant", KinematicPlant(model, q0=scenario.q0))
+
+    def connect(self, builder, controller, plant) -> None:
+        """The planned velocities drive the plant."""
+        builder.Connect(controller.GetOutputPort("z_ref"), plant.GetInputPort("z"))
+
+
+def _default_multibody_config() -> MultibodyPlantConfig:
+    # outputs from the current state (use_sampled_output_ports=False): the plant's step is
+    # then a plain discrete update, computed from the same context as a sampled law's
+    return MultibodyPlantConfig(time_step=1e-3, contact_model="point",
+                                discrete_contact_approximation="sap",
+                                use_sampled_output_ports=False)
+
+
+@dataclass
+class ContactPlantConfig:
+    """The robot file as a discrete Drake ``MultibodyPlant`` with wheel-ground contact
+    (:class:`~pathfollow_drake.multibody_plant.MultibodyRobot`), a plant that is not the
+    controller's own model.
+
+    - ``plant_config``: Drake's ``MultibodyPlantConfig``, passed to
+      ``AddMultibodyPlant``: ``time_step`` (s; default 1 ms), ``contact_model``
+      (point, hydroelastic_with_fallback, hydroelastic), ``discrete_contact_approximation``
+      (sap, similar, lagged, tamsi), ``penetration_allowance``, ... .
+      ``use_sampled_output_ports`` must stay false: the plant's outputs come from its
+      current state, so its step and a sampled law's update share one evaluation.
+      With the law evaluated at every step ``Kd_wheel time_step / I_wheel`` must stay
+      below 2 (below 1 for a law sampled and held at ``controller.sample_rate``): a run
+      checks it first.
+    - ``friction``: Coulomb coefficient of the ground (and of wheels made from the
+      wheel radius); Drake combines it with the file's wheel friction.
+    - ``ground_stiffness``: point-contact stiffness of the floor, N/m (in series with
+      the file's ``drake:point_contact_stiffness`` of each tyre); the robot sinks in by
+      its weight over the combined stiffness and its wheels roll on a radius smaller by
+      about half of that than the model's ``R``.
+    - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
+      used only when the model file has no ``<collision>`` geometry (then the wheels
+      are cylinders of the model's wheel radius).
+    - ``max_tilt``: stop when the base's roll or pitch exceeds it, rad;
+      ``max_wheel_lift``: stop when a wheel axle rises that far above its rolling
+      height, m.
+
+    The actuators saturate at the scenario's effort limits (``limits``), as on the
+    reduced plant.  The path source's ``s`` steps with the plant, so the whole loop is
+    discrete.
+    """
+
+    plant_config: MultibodyPlantConfig = field(default_factory=_default_multibody_config)
+    friction: float = 1.0
+    ground_stiffness: float = 1e8
+    casters: list[list[float]] = field(default_factory=list)
+    max_tilt: float = 0.3
+    max_wheel_lift: float = 0.01
+
+    @classmethod
+    def from_contact_config(cls, contact) -> "ContactPlantConfig":
+        """The same plant from the deprecated ``contact:`` section
+        (:class:`~pathfollow_drake.scenarios.ContactConfig`): its ``time_step``,
+        ``contact_model`` and ``discrete_solver`` go into ``plant_config``."""
+        config = _default_multibody_config()
+        config.time_step = contact.time_step
+        config.contact_model = contact.contact_model
+        config.discrete_contact_approximation = contact.discrete_solver
+        return cls(plant_config=config, friction=contact.friction,
+                   ground_stiffness=contact.ground_stiffness,
+                   casters=[list(c) for c in contact.casters], max_tilt=contact.max_tilt,
+                   max_wheel_lift=contact.max_wheel_lift)
+
+    @property
+    def time_step(self) -> float:
+        """The plant's step, s (``plant_config.time_step``)."""
+        return self.plant_config.time_step
+
+    def check(self, scenario=None, model=None) -> None:
+        """ValueError naming the first bad field; with the ``scenario`` and its ``model``
+        also the stability of the explicit wheel loop at this step."""
+        config = self.plant_config
+        _positive("plant.plant_config.time_step", config.time_step)
+        if config.contact_model not in CONTACT_MODELS:
+            raise ValueError(f"plant.plant_config.contact_model must be one of "
+                             f"{', '.join(CONTACT_MODELS)}, got '{config.contact_model}'")
+        if config.discrete_contact_approximation not in DISCRETE_APPROXIMATIONS:
+            raise ValueError(f"plant.plant_config.discrete_contact_approximation must be one "
+                             f"of {', '.join(DISCRETE_APPROXIMATIONS)}, got "
+                             f"'{config.discrete_contact_approximation}'")
+        if config.use_sampled_output_ports:
+            raise ValueError("plant.plant_config.use_sampled_output_ports must be false "
+                             "(the loop reads the plant's outputs at its current state)")
+        if not (math.isfinite(self.friction) and self.friction >= 0):
+            raise ValueError(f"plant.friction must be >= 0, got {self.friction}")
+        for caster in self.casters:
+            if len(caster) != 4 or not np.all(np.isfinite(caster)) or caster[2] <= 0 \
+                    or caster[3] < 0:
+                raise ValueError(f"plant.casters entries are [x, y, radius > 0, lift >= 0],"
+                                 f" got {list(caster)}")
+        for name in ("ground_stiffness", "max_tilt", "max_wheel_lift"):
+            _positive(f"plant.{name}", getattr(self, name))
+        if scenario is not None and model is not None:
+            from .multibody_plant import check_wheel_loop
+
+            rate = scenario.controller.sample_rate
+            held = rate > 0 and scenario.controller.hold
+            check_wheel_loop(model, scenario.gains.Kd, self.time_step,
+                             1.0 / rate if held else None)
+
+    def controller_options(self, scenario) -> dict:
+        """The sliding-mode controller, and ``s`` stepped at the plant's step (``p`` only
+        moves at the plant's steps)."""
+        return {"kinematic": False, "path_sample_period": self.time_step}
+
+    def path_sample_period(self) -> float | None:
+        """The path source's ``s`` steps with the plant."""
+        return self.time_step
+
+    def add_to_builder(self, builder, model, scenario, limits):
+        """Add :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` named ``plant``."""
+        from .multibody_plant import add_multibody_robot
+
+        effort = limits.effort if limits is not None and limits.has_effort else None
+        return add_multibody_robot(builder, model, self, q0=scenario.q0,
+                                   effort_limits=effort)
+
+    def connect(self, builder, controller, plant) -> None:
+        """The controller's torques drive the plant's actuators."""
+        builder.Connect(controller.GetOutputPort("control"), plant.GetInputPort("control"))
+
+    def log_ports(self, plant) -> dict:
+        """Wheel slip and normal forces."""
+        return {"slip": plant.GetOutputPort("slip"),
+                "normal_forces": plant.GetOutputPort("normal_forces")}
+
+    def monitor(self, plant, root_context):
+        """Stop a run whose base tips over or whose wheel leaves the ground."""
+        from .multibody_plant import TippingMonitor
+
+        return TippingMonitor(plant, plant.GetMyContextFromRoot(root_context))
+
+
+#: The plant kinds a scenario's ``plant:`` may hold (the YAML tag is the class name).
+PlantKind = typing.Union[DynamicPlantConfig, KinematicPlantConfig, ContactPlantConfig]
