@@ -36,7 +36,7 @@ import platform
 import time
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import Simulator, SimulatorConfig
 
 from pathfollow_drake import load_scenario, simulate, simulate_many
 from pathfollow_drake.controller import SlidingModeController
@@ -106,7 +106,7 @@ def run(scenario, duration, timed=False):
         context = simulator.get_mutable_context()
         built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0,
                               scenario.z0)
-        integrator = _configure_integrator(simulator, scenario.simulation)
+        integrator = _configure_integrator(simulator, scenario.simulator)
         simulator.Initialize()
         timer.stats = {name: [0, 0.0] for name in CALLBACKS}
         t0 = time.perf_counter()
@@ -122,8 +122,9 @@ def run(scenario, duration, timed=False):
     e_xi = built.controller.GetOutputPort("e_xi").Eval(built.controller.GetMyContextFromRoot(
         context)).copy()
     result = {
-        "integrator": scenario.simulation.integrator,
-        "fixed_step_s": scenario.simulation.fixed_step,
+        "integrator": scenario.simulator.integration_scheme,
+        "fixed_step_s": (0.0 if scenario.simulator.use_error_control
+                         else scenario.simulator.max_step_size),
         "wall_time_s": wall,
         "realtime_factor": duration / wall,
         "steps": integrator.get_num_steps_taken(),
@@ -141,8 +142,8 @@ def run(scenario, duration, timed=False):
 
 
 def with_integrator(scenario, integrator, step):
-    return dataclasses.replace(scenario, simulation=dataclasses.replace(
-        scenario.simulation, integrator=integrator, fixed_step=step))
+    return dataclasses.replace(scenario, simulator=SimulatorConfig(
+        integration_scheme=integrator, max_step_size=step, use_error_control=False))
 
 
 def compare(result, trace, reference, duration):
@@ -234,8 +235,8 @@ def main():
     # evaluations and one controller sample), scaled to the evaluations below.
     floor_rounds, model_rounds, all_repeats = [], [], {name: [] for name in runs}
     for _ in range(max(args.repeat, 1)):
-        floor_rounds.append((floor(None, base.simulation.integrator)[1],
-                             floor(1e-3, base.simulation.integrator)[1]))
+        floor_rounds.append((floor(None, base.simulator.integration_scheme)[1],
+                             floor(1e-3, base.simulator.integration_scheme)[1]))
         model_rounds.append(model_floor())
         for name, scenario in runs.items():
             all_repeats[name].append(run(scenario, args.duration))

@@ -17,7 +17,6 @@ the run watches on it (:meth:`monitor`).  Adding a kind is one more class here a
 more member of :data:`PlantKind`; nothing else compares plant kinds.
 """
 
-from __future__ import annotations
 
 import math
 import typing

@@ -13,6 +13,7 @@ YAML file with the same fields (any field left out keeps its default)::
       drop_gravity: true
 """
 
+import copyreg
 import dataclasses
 import math
 import warnings
@@ -21,6 +22,7 @@ from pathlib import Path as FilePath
 
 import numpy as np
 from pydrake.common.yaml import yaml_load, yaml_load_typed
+from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 
 from . import paths as _paths
@@ -48,6 +50,22 @@ __all__ = [
 ]
 
 _NAMED = FilePath(__file__).with_name("scenarios.yaml")
+
+
+def _drake_config(cls, fields: dict):
+    return cls(**fields)
+
+
+def _reduce_drake_config(config):
+    """Pickle a Drake config struct by its fields: Drake's bindings do not pickle
+    ``SimulatorConfig`` or ``MultibodyPlantConfig``, and a scenario travels to Dask
+    workers by pickle."""
+    cls = type(config)
+    return _drake_config, (cls, {f.name: getattr(config, f.name) for f in cls.__fields__})
+
+
+for _cls in (SimulatorConfig, MultibodyPlantConfig):
+    copyreg.pickle(_cls, _reduce_drake_config)
 
 
 @dataclass
@@ -366,6 +384,7 @@ def _migrate(scenario: Scenario) -> None:
     one warning line naming what to write instead.  Idempotent: the deprecated fields are
     cleared."""
     sim, notes = scenario.simulation, []
+    cleared = {}  # the deprecated fields, cleared in a copy (the section may be shared)
     if sim.plant is not None:
         kind = _OLD_PLANTS.get(sim.plant)
         if kind is None:
@@ -375,7 +394,7 @@ def _migrate(scenario: Scenario) -> None:
         if not isinstance(scenario.plant, kind):
             scenario.plant = kind()
         notes.append(f"'simulation: {{plant: {sim.plant}}}' is now 'plant: !{kind.__name__} {{}}'")
-        sim.plant = None
+        cleared["plant"] = None
     if scenario.contact is not None:
         if isinstance(scenario.plant, ContactPlantConfig):
             scenario.plant = ContactPlantConfig.from_contact_config(scenario.contact)
@@ -400,8 +419,9 @@ def _migrate(scenario: Scenario) -> None:
         notes.append(f"'simulation: {{{', '.join(given)}}}' is now 'simulator: "
                      "{integration_scheme, max_step_size, use_error_control, accuracy}' "
                      "(Drake's SimulatorConfig)")
-        for name in given:
-            setattr(sim, name, None)
+        cleared.update({name: None for name in given})
+    if cleared:
+        scenario.simulation = dataclasses.replace(sim, **cleared)
     if notes:
         warnings.warn(f"scenario '{scenario.name}' uses a deprecated form: "
                       + "; ".join(notes), ScenarioDeprecationWarning, stacklevel=4)

@@ -73,7 +73,7 @@ paper-limited:
     # clipped at 40 N m for a few tens of ms, and the path error still falls below
     # 0.5 mm within 2 s.
 
-# The paper-ideal study on the contact plant (simulation.plant: multibody): the robot file
+# The paper-ideal study on the contact plant (plant: !ContactPlantConfig): the robot file
 # as a Drake MultibodyPlant, floating base on its wheels and casters, SAP point contact
 # at a 1 ms step.  While a wheel slips its torque loop feels only the wheel's own spin
 # inertia I_wheel = 0.0141 kg m^2 (about 0.33 reflected when rolling), so the law,
@@ -100,14 +100,16 @@ paper-contact: &paper-contact
   # run has nothing to integrate; the reduced twin inherits the integrator: explicit
   # Euler at the same step (within a few 1e-6 m of a tight run on Eq. 7, see README
   # "Performance")
-  simulation: {plant: multibody, integrator: explicit_euler, fixed_step: 0.001}
-  contact: {time_step: 0.001, friction: 1.0, contact_model: point, discrete_solver: sap}
+  plant: !ContactPlantConfig
+    plant_config: {time_step: 0.001, contact_model: point, discrete_contact_approximation: sap}
+    friction: 1.0
+  simulator: {integration_scheme: explicit_euler, max_step_size: 0.001}
 
 # The same run on the reduced model (Eq. 7, perfect rolling): the comparison twin.
 paper-contact-reduced:
   <<: *paper-contact
   name: paper-contact-reduced
-  simulation: {plant: dynamic, integrator: explicit_euler, fixed_step: 0.001}
+  plant: !DynamicPlantConfig {}
 
 # paper-contact with the paper's model errors in the controller (Sec. 7.2).
 paper-contact-errors:

@@ -313,7 +313,7 @@ def _configure_integrator(simulator, config: SimulatorConfig):
         raise ValueError(f"unknown integrator '{config.integration_scheme}': "
                          f"{one_line(err)}") from None
     integrator = simulator.get_mutable_integrator()
-    if config.use_error_control and not integrator.supports_error_estimation():
+    if config.use_error_control and integrator.get_fixed_step_mode():  # no error estimate
         raise ValueError(f"integrator '{config.integration_scheme}' has no error estimate: "
                          "use simulator.use_error_control: false (a fixed step)")
     return integrator

@@ -1,5 +1,6 @@
 """The controller systems in closed loop, and the paper's simulation study."""
 
+import copy
 import dataclasses
 from pathlib import Path as FilePath
 
@@ -21,25 +22,31 @@ from pathfollow_drake import (
     simulate_many,
 )
 from pathfollow_drake.planner import desired_profile
+from pathfollow_drake.plants import KinematicPlantConfig
 from pathfollow_drake.simulation import SimulationStopped, _build
 
 
 def variant(name="paper", **changes):
-    """A named scenario with some sub-fields changed: variant(simulation={"plant": ...})."""
+    """A named scenario with some sub-fields changed: variant(simulator={"max_step_size": ...})
+    (a section given as a dict changes those fields of a copy of that section)."""
     scenario = load_scenario(name)
     for section, fields in changes.items():
         if isinstance(fields, dict):
-            fields = dataclasses.replace(getattr(scenario, section), **fields)
+            section_copy = copy.deepcopy(getattr(scenario, section))
+            for key, value in fields.items():
+                setattr(section_copy, key, value)
+            fields = section_copy
         scenario = dataclasses.replace(scenario, **{section: fields})
     return scenario
 
 
-TIGHT = {"integrator": "runge_kutta5", "fixed_step": 0.0, "accuracy": 1e-11, "max_step": 1e-3}
+TIGHT = {"integration_scheme": "runge_kutta5", "use_error_control": True, "accuracy": 1e-11,
+         "max_step_size": 1e-3}
 
 
 def test_theorem1_kinematic_level():
     """z = z_ref: e_xi(t) = e_xi(0) exp(-Kk t) (Eq. 28) and d1 stays 0 (Eq. 20)."""
-    scenario = variant(simulation={"plant": "kinematic", **TIGHT})
+    scenario = variant(plant=KinematicPlantConfig(), simulator=TIGHT)
     r = simulate(scenario, duration=0.08, log_rate=1000.0)
     Kk = scenario.gains.Kk[0]
     e0 = r.e_xi[0]
@@ -64,7 +71,7 @@ def test_z_ref_dot_is_time_derivative_of_z_ref(path_name):
         "spline": SplinePath([[0.9, 0.2, 0.45], [1.2, 0.4, 0.5], [1.5, 0.3, 0.6],
                               [1.8, 0.6, 0.5]]),
     }[path_name]
-    scenario = variant("paper", simulation={"fixed_step": 1e-3})
+    scenario = variant("paper", simulator={"max_step_size": 1e-3})
     built = _build(scenario, path=path)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
@@ -109,7 +116,7 @@ def test_exact_model_without_switching_V2_decreases():
     """
     model = MobileManipulatorModel()
     base = variant("paper-ideal", gains={"K": [0.0] * 5, "Lambda": [2.0] * 5},
-                   simulation={"integrator": "runge_kutta3", "fixed_step": 5e-4})
+                   simulator={"integration_scheme": "runge_kutta3", "max_step_size": 5e-4})
     # z(0) = z_ref(0): one evaluation of the planner at the initial state
     built = _build(base)
     ctx = built.diagram.CreateDefaultContext()
@@ -188,11 +195,11 @@ def test_integrator_independence_paper_ideal():
     for the third- and fifth-order runs; RK2 chatters more in z (2.2e-3 of it), its own
     bound is 3e-3."""
     runs = {}
-    for name, sim in {"rk2_1ms": {"fixed_step": 1e-3},
-                      "rk3_1ms": {"integrator": "runge_kutta3", "fixed_step": 1e-3},
-                      "rk3_0.5ms": {"integrator": "runge_kutta3", "fixed_step": 5e-4},
-                      "rk5_1ms": {"integrator": "runge_kutta5", "fixed_step": 1e-3}}.items():
-        runs[name] = simulate(variant("paper-ideal", simulation=sim), duration=2.0,
+    for name, sim in {"rk2_1ms": {"max_step_size": 1e-3},
+                      "rk3_1ms": {"integration_scheme": "runge_kutta3", "max_step_size": 1e-3},
+                      "rk3_0.5ms": {"integration_scheme": "runge_kutta3", "max_step_size": 5e-4},
+                      "rk5_1ms": {"integration_scheme": "runge_kutta5", "max_step_size": 1e-3}}.items():
+        runs[name] = simulate(variant("paper-ideal", simulator=sim), duration=2.0,
                               log_rate=50.0)
     ref = runs["rk3_0.5ms"]
     scale = np.max(np.abs(ref.z_ref))
@@ -392,7 +399,7 @@ def test_z_ref_dot_is_exact_off_the_projection():
     """With s moved 5 mm off the foot of the projection (d1 = -5 mm), the stabilised
     s' = (T^T p' + gamma d1) / margin differs from Eq. 20 by 0.1 m/s, and z_ref_dot is
     still a central difference of z_ref along the motion."""
-    scenario = variant("paper", simulation={"fixed_step": 1e-3})
+    scenario = variant("paper", simulator={"max_step_size": 1e-3})
     built = _build(scenario)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()

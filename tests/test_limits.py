@@ -12,6 +12,7 @@ import pytest
 
 from pathfollow_drake import (KinematicPlanner, MobileManipulatorModel, MobileManipulatorPlant,
                               SlidingModeController, load_scenario, simulate)
+from pathfollow_drake.plants import KinematicPlantConfig
 from pathfollow_drake.laws import kinematic_control, kinematic_control_rate, path_coordinates
 from pathfollow_drake.path_source import path_state_vector
 from pathfollow_drake.limits import (
@@ -206,7 +207,7 @@ def test_inactive_limits_leave_the_loop_bit_identical():
 # ------------------------------------------------------------------ closed loops
 def kinematic_paper(**limits):
     s = load_scenario("paper-ideal")
-    s.simulation.plant = "kinematic"
+    s.plant = KinematicPlantConfig()
     s.limits = LimitsConfig(**limits)
     return s
 
@@ -258,7 +259,7 @@ def test_null_space_term_keeps_a_vendor_joint_inside_its_file_stop():
     joint stays inside with margin, every other stop and rate limit holds, and the path
     error stays at the integrator's level (Theorem 1: the term leaves xi' unchanged)."""
     base = load_scenario(str(DATA / "vendor_mobile_manipulator.yaml"))
-    base.simulation.plant = "kinematic"
+    base.plant = KinematicPlantConfig()
     base.q0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, -1.1, 0.0, 1.1, 0.0, 0.0, 0.0]
     with pytest.warns(ModelFileWarning, match="triangle inequality"):
         vendor = MobileManipulatorModel(base.model_file, config=base.robot)

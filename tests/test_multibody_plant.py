@@ -148,8 +148,8 @@ def test_wheel_loop_check():
         simulate(dataclasses.replace(load_scenario("paper-contact"), gains=GainsConfig()),
                  duration=0.01)
     bad = load_scenario("paper-contact")
-    bad.contact.time_step = 0.0
-    with pytest.raises(ValueError, match="contact.time_step must be positive"):
+    bad.plant.plant_config.time_step = 0.0
+    with pytest.raises(ValueError, match="plant.plant_config.time_step must be a positive"):
         simulate(bad, duration=0.01)
 
 
@@ -158,8 +158,8 @@ def test_tipping_monitor_stops_cleanly():
     the robot throws a wheel off the floor within a few ms; the monitor stops the run
     with a one-line message instead of a blow-up."""
     s = load_scenario("paper-contact-errors")
-    s = dataclasses.replace(s, gains=GainsConfig(),
-                            contact=dataclasses.replace(s.contact, time_step=1e-4))
+    s.plant.plant_config.time_step = 1e-4
+    s = dataclasses.replace(s, gains=GainsConfig())
     with pytest.raises(SimulationStopped) as err:
         simulate(s, duration=0.3)
     message = str(err.value)

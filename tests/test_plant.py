@@ -30,7 +30,8 @@ def port_table(system):
 def test_ports_and_state_size(plant):
     ins, outs = port_table(plant)
     assert ins == [("control", 5), ("disturbance", 5)]
-    assert outs == [("state", 13), ("ee_position", 3), ("ee_velocity", 3), ("positions", 8)]
+    assert outs == [("state", 13), ("ee_position", 3), ("ee_velocity", 3), ("positions", 8),
+                    ("actuation", 5)]
     assert plant.CreateDefaultContext().num_continuous_states() == 13
     ins, outs = port_table(KinematicPlant())
     assert ins == [("z", 5)]

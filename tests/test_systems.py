@@ -303,15 +303,19 @@ def test_stabilised_projection_does_not_drift(integrator, step):
     """The paper's start on the velocity-controlled robot, integrated with a coarse step:
     Eq. 20 as written keeps the error the violent first 0.1 s puts into d1 (above
     1e-5 m) for good; stabilised, |d1| is below 1e-8 m after the first second."""
+    from pydrake.systems.analysis import SimulatorConfig
+
     from pathfollow_drake import load_scenario, simulate
+    from pathfollow_drake.plants import KinematicPlantConfig
 
     runs = {}
     for gamma in (0.0, None):
         scenario = load_scenario("paper")
         controller = scenario.controller if gamma is None else \
             dataclasses.replace(scenario.controller, projection_gain=gamma)
-        scenario = dataclasses.replace(scenario, controller=controller, simulation=dataclasses.replace(
-            scenario.simulation, plant="kinematic", integrator=integrator, fixed_step=step))
+        scenario = dataclasses.replace(
+            scenario, controller=controller, plant=KinematicPlantConfig(),
+            simulator=SimulatorConfig(integration_scheme=integrator, max_step_size=step))
         runs[gamma] = simulate(scenario, duration=3.0, log_rate=100.0)
     today, stabilised = runs[0.0], runs[None]
     late = today.t >= 1.0

@@ -16,6 +16,7 @@ from pathfollow_drake import (BishopPathSource, KinematicPlanner, MobileManipula
                               SlidingModeController, desired_profile, load_scenario,
                               simulate)
 from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.plants import KinematicPlantConfig
 from pathfollow_drake.scenarios import make_path
 from pathfollow_drake.simulation import _build, _models, configure_integrator
 from pathfollow_drake.tuning import DEFAULT_PUSH, TUNABLES
@@ -32,7 +33,8 @@ def meshcat():
 def variant(name="paper", **changes):
     scenario = load_scenario(name)
     for section, fields in changes.items():
-        fields = dataclasses.replace(getattr(scenario, section), **fields)
+        if isinstance(fields, dict):
+            fields = dataclasses.replace(getattr(scenario, section), **fields)
         scenario = dataclasses.replace(scenario, **{section: fields})
     return scenario
 
@@ -59,7 +61,7 @@ def click(meshcat, name):
     meshcat._InjectWebsocketMessage(msgpack.packb({"type": "button", "name": name}))
 
 
-KINEMATIC = {"simulation": {"plant": "kinematic"}, "gains": {"Kk": [2.0, 2.0, 2.0]}}
+KINEMATIC = {"plant": KinematicPlantConfig(), "gains": {"Kk": [2.0, 2.0, 2.0]}}
 
 
 def test_controls_appear_with_the_gains_as_starting_values(meshcat):
@@ -160,7 +162,7 @@ def test_sliding_mode_gains_live_follow_lyapunov_and_eq35(meshcat):
     phi)) (Eq. 34 with Property 1) with the gains set live, and sigma = e_z + Lambda e
     (Eq. 35) with the new Lambda."""
     scenario = variant("paper-ideal", controller={"boundary_layer": 0.05},
-                       simulation={"fixed_step": 2.5e-4})
+                       simulator={"max_step_size": 2.5e-4})
     built, simulator, context = start(scenario, meshcat, log_rate=4000.0)
     simulator.AdvanceTo(0.2)
     new = {"Kd": 60.0, "K": 20.0, "Lambda": 2.0, "boundary_layer": 0.02}
@@ -376,7 +378,7 @@ def test_live_speed_change_equals_a_change_made_by_other_means(meshcat, case):
 def test_speed_raised_on_a_finite_path_still_stops_at_its_end(meshcat):
     """line-arc-line, v_d raised fivefold at 0.1 s: s_d rises monotonically, never
     passes the path's end and comes to rest exactly there (the smooth stop, warped)."""
-    scenario = variant("line-arc-line", simulation={"plant": "kinematic"},
+    scenario = variant("line-arc-line", plant=KinematicPlantConfig(),
                        gains={"Kk": [5.0, 5.0, 5.0]})
     built, simulator, context = start(scenario, meshcat, log_rate=100.0)
     simulator.AdvanceTo(0.1)
