@@ -25,10 +25,18 @@ from .plant import KinematicPlant, MobileManipulatorPlant
 from .multibody_plant import MultibodyRobot, add_multibody_robot
 from .robot import BodyOverride, MobileManipulatorModel, RobotConfig, default_model_file
 from .robot import ModelFileWarning
-from .scenarios import ContactConfig, Scenario, list_scenarios, load_scenario
+from .plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig
+from .scenarios import (
+    ContactConfig,
+    Scenario,
+    ScenarioDeprecationWarning,
+    list_scenarios,
+    load_scenario,
+)
+from .monitor import SimulationStopped
+from .results import Result
 from .simulation import (
     PathFollowingController,
-    Result,
     build_diagram,
     configure_integrator,
     simulate,
@@ -73,6 +81,11 @@ __all__ = [
     "JointLimits",
     "LimitsConfig",
     "ContactConfig",
+    "ContactPlantConfig",
+    "DynamicPlantConfig",
+    "KinematicPlantConfig",
+    "ScenarioDeprecationWarning",
+    "SimulationStopped",
     "MultibodyRobot",
     "add_multibody_robot",
     "Study",

@@ -44,10 +44,6 @@ def _positive(name: str, value) -> None:
 class _ReducedPlant:
     """What the two reduced-model kinds share: the package's own plant systems."""
 
-    def path_sample_period(self) -> float | None:
-        """The path source's ``s`` steps continuously on a continuous plant."""
-        return None
-
     def log_ports(self, plant) -> dict:
         """Extra signals to log (none beyond the common ones)."""
         return {}
@@ -213,10 +209,6 @@ class ContactPlantConfig:
         """The sliding-mode controller, and ``s`` stepped at the plant's step (``p`` only
         moves at the plant's steps)."""
         return {"kinematic": False, "path_sample_period": self.time_step}
-
-    def path_sample_period(self) -> float | None:
-        """The path source's ``s`` steps with the plant."""
-        return self.time_step
 
     def add_to_builder(self, builder, model, scenario, limits):
         """Add :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` named ``plant``."""

@@ -288,8 +288,9 @@ def build_diagram(scenario, meshcat=None, path: Path | None = None,
     scenario)`` applies its ``simulator:`` settings.
     ``tuning=True`` (needs ``meshcat``) adds live sliders and buttons, the
     :class:`~pathfollow_drake.tuning.MeshcatTuning` subsystem ``tuning`` (its push drives
-    the plant's ``disturbance``, logged by ``log_disturbance``); attach it to the
-    simulator's context: ``diagram.GetSubsystemByName("tuning").attach(context)``.
+    the plant's ``disturbance``, logged by ``log_disturbance``); run it with
+    ``diagram.GetSubsystemByName("tuning").advance_to(simulator, t)``, which reads the
+    controls between ``AdvanceTo`` calls.
     ``tunable_profile`` (default: as ``tuning``) makes the desired speed and offsets
     live parameters of the planner (see :class:`PathFollowingController`); without it
     and without limits the profile is the ``TrajectorySource`` ``desired``.
@@ -365,8 +366,6 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate, tuning=tuning)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
-    if built.tuning is not None:
-        built.tuning.attach(context)
     built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0,
                           scenario.z0)
     _configure_integrator(simulator, scenario.simulator)
@@ -380,7 +379,10 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
 
         start_recording(meshcat)
     simulator.Initialize()
-    simulator.AdvanceTo(scenario.duration)
+    if built.tuning is not None:  # the controls are read between AdvanceTo calls
+        built.tuning.advance_to(simulator, scenario.duration)
+    else:
+        simulator.AdvanceTo(scenario.duration)
     wall = monitor.wall_time()
     if meshcat is not None:
         from .visualization import stop_recording

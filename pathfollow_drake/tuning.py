@@ -1,10 +1,12 @@
 """Live tuning in Meshcat: sliders for the gains and the desired speed and offsets, a
 "push" button and a "stop" button.
 
-:class:`MeshcatTuning` reads the controls at a fixed rate while a simulation runs and
-writes them into the planner's and the controller's numeric parameters; :func:`add_tuning` wires it
-into a closed loop (``build_diagram(..., tuning=True)`` does it for a scenario).  The
-caller creates the ``Meshcat``; nothing here opens a browser.
+:class:`MeshcatTuning` reads the controls at a fixed rate of simulated time, between the
+run's ``AdvanceTo`` calls (:meth:`MeshcatTuning.advance_to`), and sets the planner's and
+the controller's numeric parameters through their own ``set_gain``;
+:func:`add_tuning` wires it into a closed loop (``build_diagram(..., tuning=True)``
+does it for a scenario).  The caller creates the ``Meshcat``; nothing here opens a
+browser.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 __all__ = ["DEFAULT_PUSH", "TUNABLES", "MeshcatTuning", "Tunable", "add_tuning"]
 
@@ -74,31 +76,29 @@ class MeshcatTuning(LeafSystem):
         output_ports:
         - disturbance
 
-    Every ``1 / rate`` seconds a periodic unrestricted-update event reads the sliders
-    and the two buttons:
+    The run reads the controls every ``1 / rate`` seconds of simulated time, between
+    two ``Simulator.AdvanceTo`` calls (:meth:`advance_to`, which ``simulate(...,
+    tuning=True)`` uses; or :meth:`poll` in a loop of your own):
 
     - A slider whose value changed since the last read sets its gain (see
       :data:`TUNABLES`) to ``value * I`` (a number for the boundary layer, the desired
       speed ``v_d`` and the offsets ``d2_d``, ``d3_d``; a new speed time-warps the
       profile, so ``s_d`` stays continuous, see
-      :class:`~pathfollow_drake.planner.KinematicPlanner`).  A gain
-      given as a matrix keeps its matrix until its slider moves; the slider starts at
-      the mean of its diagonal.  Untouched sliders change nothing.
+      :class:`~pathfollow_drake.planner.KinematicPlanner`), through that system's own
+      ``set_gain`` in its own context.  A gain given as a matrix keeps its matrix until
+      its slider moves; the slider starts at the mean of its diagonal.  Untouched
+      sliders change nothing.
     - "push" (each click): ``disturbance`` becomes the half-sine pulse
       ``push_force * sin(pi (t - t0) / push_duration)`` for ``t0 <= t <= t0 +
       push_duration``, ``t0`` the read that saw the click, and 0 otherwise; so each
       entry is bounded by ``|push_force|`` and lasts ``push_duration`` seconds.  Wire it
       to the plant's ``disturbance`` input (generalized forces in ``z`` coordinates).
-    - "stop": the event returns ``ReachedTermination``, which ends
-      ``Simulator.AdvanceTo`` cleanly at that time.
+    - "stop": the run ends at that read (:meth:`advance_to` returns True).
 
     The last slider values, the click counts and ``t0`` are this system's discrete
-    state.  The gains belong to other systems' contexts, which Drake's event handlers
-    cannot reach, so the root context is given once with :meth:`attach` and the gains
-    are written through the systems' ``set_gain``.  An unrestricted update runs at the
-    start of a step, before anything is integrated or sampled, so a change read at
-    ``t_k`` acts exactly as setting the parameter between ``AdvanceTo(t_k)`` and the
-    next ``AdvanceTo``.
+    state; no event of this system writes another system's context.  A change read at
+    ``t_k`` acts exactly as a ``set_gain`` between ``AdvanceTo(t_k)`` and the next
+    ``AdvanceTo``.
 
     Parameters
     ----------
@@ -116,7 +116,7 @@ class MeshcatTuning(LeafSystem):
     push_duration : float
         The push's length in seconds.
     rate : float
-        Reads per second.
+        Reads per second of simulated time.
     tunables : sequence of Tunable
         The sliders (default :data:`TUNABLES`).
     """
@@ -132,7 +132,6 @@ class MeshcatTuning(LeafSystem):
         self._tunables = [t for t in tunables if systems.get(t.system) is not None
                           and t.name in systems[t.system].parameter_index]
         self._systems = {t.name: systems[t.system] for t in self._tunables}
-        self._root = None
         # controls of an earlier tuned run in this viewer go first
         for name in set(meshcat.GetSliderNames()) & {t.name for t in (*TUNABLES, *tunables)}:
             meshcat.DeleteSlider(name)
@@ -149,10 +148,11 @@ class MeshcatTuning(LeafSystem):
         self.push_duration = float(push_duration)
         self.push_force = None
         n = len(self._tunables)
-        # discrete state: [slider values (n), push clicks, stop clicks, t0 of the push]
+        # discrete state: [slider values (n), push clicks, stop clicks, t0 of the push,
+        # time of the last read]
         self._n = n
         self._memory = self.DeclareDiscreteState(BasicVector(np.array(
-            [*start, 0.0, 0.0, -np.inf])))
+            [*start, 0.0, 0.0, -np.inf, -np.inf])))
         if push_force is not None:
             force = np.asarray(push_force, dtype=float)
             if force.ndim != 1 or not np.all(np.isfinite(force)):
@@ -163,7 +163,6 @@ class MeshcatTuning(LeafSystem):
                 "disturbance", force.size, self._calc_disturbance,
                 prerequisites_of_calc={self.time_ticket(), self.xd_ticket()})
         self.period = 1.0 / rate
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self.period, 0.0, self._read)
 
     @property
     def slider_names(self) -> list:
@@ -171,9 +170,8 @@ class MeshcatTuning(LeafSystem):
         return [t.name for t in self._tunables]
 
     def attach(self, root_context):
-        """Give the root context (e.g. ``simulator.get_mutable_context()``) whose
-        subsystems' gains the sliders set.  Call before simulating."""
-        self._root = root_context
+        """Kept for compatibility; nothing to attach: :meth:`advance_to` and :meth:`poll`
+        take the simulator or the root context."""
 
     def push_profile(self, t, t0) -> np.ndarray:
         """The push's generalized force at times ``t`` for a push read at ``t0``."""
@@ -187,31 +185,64 @@ class MeshcatTuning(LeafSystem):
         t0 = context.get_discrete_state(self._memory).GetAtIndex(self._n + 2)
         output.SetFromVector(self.push_profile(context.get_time(), t0))
 
-    def _read(self, context, state):
-        memory = context.get_discrete_state(self._memory).get_value().copy()
+    def poll(self, root_context) -> bool:
+        """Read the controls once (at the root context's time): changed sliders set their
+        gains, a new click of "push" starts a push now.  Returns True when "stop" was
+        clicked since the last read."""
+        own = self.GetMyMutableContextFromRoot(root_context)
+        memory = own.get_discrete_state(self._memory).get_value().copy()
         meshcat = self._meshcat
         for i, t in enumerate(self._tunables):
             value = meshcat.GetSliderValue(t.name)
             if value != memory[i]:
-                if self._root is None:
-                    raise RuntimeError("MeshcatTuning: call attach(simulator.get_mutable_"
-                                       "context()) before simulating")
                 system = self._systems[t.name]
-                system.set_gain(system.GetMyMutableContextFromRoot(self._root), t.name, value)
+                system.set_gain(system.GetMyMutableContextFromRoot(root_context), t.name, value)
                 memory[i] = value
         n = self._n
         if self.push_force is not None:
             clicks = meshcat.GetButtonClicks(PUSH_BUTTON)
             if clicks > memory[n]:
                 memory[n] = clicks
-                memory[n + 2] = context.get_time()
+                memory[n + 2] = root_context.get_time()
         stop = meshcat.GetButtonClicks(STOP_BUTTON) > memory[n + 1]
         if stop:
             memory[n + 1] = meshcat.GetButtonClicks(STOP_BUTTON)
-        state.get_mutable_discrete_state(self._memory).SetFromVector(memory)
-        if stop:
-            return EventStatus.ReachedTermination(self, "stop pressed in Meshcat")
-        return EventStatus.Succeeded()
+        memory[n + 3] = root_context.get_time()
+        own.SetDiscreteState(int(self._memory), memory)
+        return bool(stop)
+
+    def advance_to(self, simulator, t_final: float) -> bool:
+        """``simulator.AdvanceTo(t_final)`` with a :meth:`poll` at every multiple of the
+        read period on the way: the start time included if it is one not yet read,
+        ``t_final`` excluded (a read there is the next call's first, so controls changed
+        between two calls act at once, as a ``set_gain`` between two ``AdvanceTo``
+        would).  Returns True when "stop" ended the run early (the context's time is then
+        that read's), False otherwise; a monitor's termination also ends it early."""
+        context = simulator.get_mutable_context()
+        while True:
+            t_read = self._next_read(context)
+            if t_read >= t_final - 1e-12:
+                break
+            if t_read > context.get_time():
+                status = simulator.AdvanceTo(t_read)
+                if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+                    return False  # the run's monitor stopped it
+            if self.poll(context):
+                return True
+        if context.get_time() < t_final:
+            simulator.AdvanceTo(t_final)
+        return False
+
+    def _next_read(self, root_context) -> float:
+        """The first multiple of the read period at or after the context's time that has
+        not been read yet."""
+        t = root_context.get_time()
+        last = self.GetMyContextFromRoot(root_context).get_discrete_state(
+            self._memory).GetAtIndex(self._n + 3)
+        k = int(np.ceil(t / self.period - 1e-9))
+        if k * self.period <= last + 1e-12:
+            k += 1
+        return k * self.period
 
 
 def add_tuning(builder, meshcat, controller, plant=None, push_force=None,
@@ -225,8 +256,8 @@ def add_tuning(builder, meshcat, controller, plant=None, push_force=None,
     disturbance into the plant);
     ``push_force`` defaults to :data:`DEFAULT_PUSH` (generalized forces in ``z``
     coordinates; a robot with another ``n_z`` gets no push button unless given one).
-    Returns the system; call its :meth:`~MeshcatTuning.attach` with the simulator's
-    root context before simulating.
+    Returns the system; run the simulation with its :meth:`~MeshcatTuning.advance_to`
+    (``tuning.advance_to(simulator, t)`` in place of ``simulator.AdvanceTo(t)``).
     """
     systems = {"planner": controller.planner, "controller": controller.controller}
     context = controller.CreateDefaultContext()

@@ -315,7 +315,8 @@ def test_stabilised_projection_does_not_drift(integrator, step):
             dataclasses.replace(scenario.controller, projection_gain=gamma)
         scenario = dataclasses.replace(
             scenario, controller=controller, plant=KinematicPlantConfig(),
-            simulator=SimulatorConfig(integration_scheme=integrator, max_step_size=step))
+            simulator=SimulatorConfig(integration_scheme=integrator, max_step_size=step,
+                                      use_error_control=False))
         runs[gamma] = simulate(scenario, duration=3.0, log_rate=100.0)
     today, stabilised = runs[0.0], runs[None]
     late = today.t >= 1.0

@@ -1,6 +1,7 @@
 """Live tuning: Meshcat sliders set the gains of a running loop, the push button drives
 the plant's disturbance, the stop button ends the run."""
 
+import copy
 import dataclasses
 
 import msgpack
@@ -34,7 +35,10 @@ def variant(name="paper", **changes):
     scenario = load_scenario(name)
     for section, fields in changes.items():
         if isinstance(fields, dict):
-            fields = dataclasses.replace(getattr(scenario, section), **fields)
+            section_copy = copy.deepcopy(getattr(scenario, section))
+            for key, value in fields.items():
+                setattr(section_copy, key, value)
+            fields = section_copy
         scenario = dataclasses.replace(scenario, **{section: fields})
     return scenario
 
@@ -87,15 +91,15 @@ def test_kk_slider_sets_the_decay_rate_of_the_kinematic_level(meshcat):
     built, simulator, context = start(variant(**KINEMATIC), meshcat, log_rate=1000.0)
     planner = built.controller.planner
     period = built.tuning.period
-    simulator.AdvanceTo(0.52)
+    built.tuning.advance_to(simulator, 0.52)
     meshcat.SetSliderValue("Kk", 8.0)
-    simulator.AdvanceTo(0.54)  # the next read is at 0.55
+    built.tuning.advance_to(simulator, 0.54)  # the next read is at 0.55
     np.testing.assert_array_equal(planner.get_gain(planner.GetMyContextFromRoot(context),
                                                    "Kk"), 2.0 * np.eye(3))
-    simulator.AdvanceTo(0.56)
+    built.tuning.advance_to(simulator, 0.56)
     np.testing.assert_array_equal(planner.get_gain(planner.GetMyContextFromRoot(context),
                                                    "Kk"), 8.0 * np.eye(3))
-    simulator.AdvanceTo(1.2)
+    built.tuning.advance_to(simulator, 1.2)
     t, e = logs(built, context, "e_xi")
     t_read = 11 * period
     i_read = int(np.argmin(np.abs(t - t_read)))
@@ -125,10 +129,10 @@ def test_live_change_equals_a_change_made_by_other_means(meshcat, case):
         changes = {"Kd": 120.0, "K": 4.0, "Lambda": 2.0, "boundary_layer": 0.01, "Kk": 60.0}
     built, simulator, context = start(scenario, meshcat)
     if t_read > 0:  # a read at t_read is handled at the start of the next step
-        simulator.AdvanceTo(t_read)
+        built.tuning.advance_to(simulator, t_read)
     for name, value in changes.items():
         meshcat.SetSliderValue(name, value)
-    simulator.AdvanceTo(t_end)
+    built.tuning.advance_to(simulator, t_end)
 
     if t_read == 0.0:  # the reference is built with the new gains
         gains = dataclasses.replace(scenario.gains, **{k: [v] * 3 for k, v in changes.items()})
@@ -164,12 +168,12 @@ def test_sliding_mode_gains_live_follow_lyapunov_and_eq35(meshcat):
     scenario = variant("paper-ideal", controller={"boundary_layer": 0.05},
                        simulator={"max_step_size": 2.5e-4})
     built, simulator, context = start(scenario, meshcat, log_rate=4000.0)
-    simulator.AdvanceTo(0.2)
+    built.tuning.advance_to(simulator, 0.2)
     new = {"Kd": 60.0, "K": 20.0, "Lambda": 2.0, "boundary_layer": 0.02}
     for name, value in new.items():
         meshcat.SetSliderValue(name, value)
     smc = built.controller.controller
-    simulator.AdvanceTo(0.3)
+    built.tuning.advance_to(simulator, 0.3)
     smc_context = smc.GetMyContextFromRoot(context)
     e = smc_context.get_continuous_state_vector().CopyToVector()
     x = built.plant.GetOutputPort("state").Eval(built.plant.GetMyContextFromRoot(context))
@@ -178,7 +182,7 @@ def test_sliding_mode_gains_live_follow_lyapunov_and_eq35(meshcat):
     sigma = smc.GetOutputPort("sigma").Eval(smc_context)
     np.testing.assert_allclose(sigma, x[8:] - z_ref + 2.0 * e, rtol=0, atol=1e-12)  # Eq. 35
     assert np.linalg.norm(sigma - (x[8:] - z_ref + 0.1 * e)) > 1.0  # not the old Lambda
-    simulator.AdvanceTo(0.5)
+    built.tuning.advance_to(simulator, 0.5)
 
     model = built.model
     t, state = logs(built, context, "state")
@@ -199,16 +203,16 @@ def test_push_button_disturbs_the_plant_and_the_loop_reconverges(meshcat):
     scenario = load_scenario("paper-ideal")
     built, simulator, context = start(scenario, meshcat)
     tuning = built.tuning
-    simulator.AdvanceTo(0.51)
+    built.tuning.advance_to(simulator, 0.51)
     click(meshcat, "push")
     t_push = 0.55  # the next read
-    simulator.AdvanceTo(0.65)
+    built.tuning.advance_to(simulator, 0.65)
     plant_input = built.plant.GetInputPort("disturbance").Eval(
         built.plant.GetMyContextFromRoot(context))
     peak = np.asarray(DEFAULT_PUSH)
     np.testing.assert_allclose(plant_input, peak * np.sin(np.pi * 0.1 / tuning.push_duration),
                                rtol=1e-12)
-    simulator.AdvanceTo(1.8)
+    built.tuning.advance_to(simulator, 1.8)
     t, d = logs(built, context, "disturbance")
     expected = np.zeros_like(d)
     active = (t >= t_push) & (t <= t_push + tuning.push_duration)
@@ -233,24 +237,30 @@ def test_push_button_disturbs_the_plant_and_the_loop_reconverges(meshcat):
 
 def test_stop_button_ends_the_run(meshcat):
     built, simulator, context = start(variant(**KINEMATIC), meshcat)
-    simulator.AdvanceTo(0.12)
+    assert not built.tuning.advance_to(simulator, 0.12)
     click(meshcat, "stop")
-    status = simulator.AdvanceTo(1.0)
-    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
-    assert "stop pressed" in status.FormatMessage()
+    assert built.tuning.advance_to(simulator, 1.0)  # stopped at the next read
     assert context.get_time() == pytest.approx(0.15, abs=1e-12)
     t, _ = logs(built, context, "e_xi")
     assert t[-1] == pytest.approx(0.15, abs=1e-12)
 
 
-def test_tuning_needs_a_meshcat_and_the_root_context(meshcat):
+def test_tuning_needs_a_meshcat_and_only_the_run_writes_gains(meshcat):
+    """The tuning system's own events write nothing: a slider moved while a plain
+    ``AdvanceTo`` runs changes no gain; the run's reads (``advance_to``) set it."""
     with pytest.raises(ValueError, match="live tuning needs a meshcat"):
         _build(load_scenario("paper"), tuning=True)
     built = _build(variant(**KINEMATIC), meshcat=meshcat, tuning=True)
     simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    planner = built.controller.planner
     meshcat.SetSliderValue("Kk", 5.0)
-    with pytest.raises(RuntimeError, match="attach"):
-        simulator.AdvanceTo(0.1)
+    simulator.AdvanceTo(0.1)
+    np.testing.assert_array_equal(
+        planner.get_gain(planner.GetMyContextFromRoot(context), "Kk"), 2.0 * np.eye(3))
+    built.tuning.advance_to(simulator, 0.2)  # read at 0.1 (not yet read), 0.15, 0.2
+    np.testing.assert_array_equal(
+        planner.get_gain(planner.GetMyContextFromRoot(context), "Kk"), 5.0 * np.eye(3))
 
 
 # ------------------------------------------------------------ the desired speed and offsets
@@ -281,13 +291,13 @@ def test_speed_slider_at_zero_stops_s_d(meshcat, limited):
     planner = built.controller.planner
     planner_context = planner.GetMyContextFromRoot(context)
     assert planner.get_gain(planner_context, "v_d") == scenario.desired.speed
-    simulator.AdvanceTo(0.32)
+    built.tuning.advance_to(simulator, 0.32)
     meshcat.SetSliderValue("v_d", 0.0)
-    simulator.AdvanceTo(0.34)
+    built.tuning.advance_to(simulator, 0.34)
     assert planner.get_gain(planner_context, "v_d") == scenario.desired.speed
-    simulator.AdvanceTo(0.36)  # the read at 0.35 has set it
+    built.tuning.advance_to(simulator, 0.36)  # the read at 0.35 has set it
     assert planner.get_gain(planner_context, "v_d") == 0.0
-    simulator.AdvanceTo(0.8)
+    built.tuning.advance_to(simulator, 0.8)
     t, s_d = s_desired(built, context)
     t_read = 7 * built.tuning.period
     before, after = t <= t_read + 1e-12, t >= t_read - 1e-12
@@ -309,9 +319,9 @@ def test_offset_slider_moves_the_end_effector_with_exp_minus_Kk_t(meshcat):
     d2(t) - d2_d = (d2(t_r) - d2_d) exp(-Kk (t - t_r)) (Theorem 1); s_d is untouched."""
     scenario = variant(**KINEMATIC)
     built, simulator, context = start(scenario, meshcat, log_rate=1000.0)
-    simulator.AdvanceTo(0.52)
+    built.tuning.advance_to(simulator, 0.52)
     meshcat.SetSliderValue("d2_d", 0.05)
-    simulator.AdvanceTo(2.0)
+    built.tuning.advance_to(simulator, 2.0)
     planner = built.controller.planner
     d2_d = planner.get_gain(planner.GetMyContextFromRoot(context), "d2_d")
     assert d2_d == pytest.approx(0.05, abs=1e-12)
@@ -343,10 +353,10 @@ def test_live_speed_change_equals_a_change_made_by_other_means(meshcat, case):
         scenario = dataclasses.replace(variant(**KINEMATIC), **RATE_LIMITED)
         t_read, t_end, changes = 0.3, 0.8, {"v_d": 0.04}  # slower: the limits allow it
     built, simulator, context = start(scenario, meshcat)
-    simulator.AdvanceTo(t_read)
+    built.tuning.advance_to(simulator, t_read)
     for name, value in changes.items():
         meshcat.SetSliderValue(name, value)
-    simulator.AdvanceTo(t_end)
+    built.tuning.advance_to(simulator, t_end)
 
     ref, ref_simulator, ref_context = start(scenario, meshcat, tuning=False,
                                             tunable_profile=True)
@@ -381,9 +391,9 @@ def test_speed_raised_on_a_finite_path_still_stops_at_its_end(meshcat):
     scenario = variant("line-arc-line", plant=KinematicPlantConfig(),
                        gains={"Kk": [5.0, 5.0, 5.0]})
     built, simulator, context = start(scenario, meshcat, log_rate=100.0)
-    simulator.AdvanceTo(0.1)
+    built.tuning.advance_to(simulator, 0.1)
     meshcat.SetSliderValue("v_d", 0.5)
-    simulator.AdvanceTo(2.6)
+    built.tuning.advance_to(simulator, 2.6)
     t, s_d = s_desired(built, context)
     length = built.path.length
     assert np.all(np.diff(s_d) >= -1e-12)
