@@ -567,7 +567,8 @@ class MultibodyRobot(Diagram):
     :class:`~pathfollow_drake.plants.ContactPlantConfig`), ``effort_limits``.
     """
 
-    def __init__(self, model: MobileManipulatorModel, contact, q0=None, effort_limits=None):
+    def __init__(self, model: MobileManipulatorModel, contact, q0=None, effort_limits=None,
+                 position_limits=None):
         Diagram.__init__(self)
         contact = _as_plant_config(contact)
         contact.check()
@@ -601,6 +602,12 @@ class MultibodyRobot(Diagram):
                    for name in [cfg.base_body, *[plant.GetJointByName(j).child_body().name()
                                                  for j in cfg.wheel_joints]]):
             _add_contact_geometry(plant, model, contact)
+        if position_limits is not None:  # the scenario's stops as Drake's joint limits
+            lower, upper = (np.asarray(a, dtype=float) for a in position_limits)
+            for k, name in enumerate(cfg.arm_joints):  # wheels turn freely
+                i = 3 + len(cfg.wheel_joints) + k
+                if np.isfinite(lower[i]) or np.isfinite(upper[i]):
+                    plant.GetJointByName(name).set_position_limits([lower[i]], [upper[i]])
         if plant.num_actuators() == 0:
             for name in [*cfg.wheel_joints, *cfg.arm_joints]:  # the package's order
                 plant.AddJointActuator(f"{name}_actuator", plant.GetJointByName(name))
@@ -689,7 +696,8 @@ class MultibodyRobot(Diagram):
 
 
 def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None,
-                        name: str = "plant", effort_limits=None) -> MultibodyRobot:
+                        name: str = "plant", effort_limits=None,
+                        position_limits=None) -> MultibodyRobot:
     """Add the robot of ``model``'s file as a contact plant to ``builder``.
 
     Parameters
@@ -712,13 +720,18 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         The actuators' limits (``n_z``, ``inf`` where none): ``control`` is clipped to
         them (a ``Saturation``) before it reaches the plant, and ``actuation`` is what
         the plant gets.
+    position_limits : (lower, upper), optional
+        Stops over ``q`` (``inf`` where none): the arm joints' stops become Drake's joint
+        position limits (SAP enforces them as constraints); the file's own limits stay
+        where none is given.
 
     The file's ``<collision>`` elements are used where the wheels or the base have any,
     else wheel cylinders of the model's wheel radius and ``contact.casters``; actuators
     are added in the package's order if the file has none; the ground is a half-space
     with friction ``contact.friction``.
     """
-    robot = MultibodyRobot(model, contact, q0=q0, effort_limits=effort_limits)
+    robot = MultibodyRobot(model, contact, q0=q0, effort_limits=effort_limits,
+                           position_limits=position_limits)
     return builder.AddNamedSystem(name, robot)
 
 

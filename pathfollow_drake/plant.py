@@ -7,6 +7,8 @@ kinematic level (``z = z_ref`` imposed), used for Theorem 1 and fast planning.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, ContinuousStateIndex, LeafSystem
 
@@ -14,7 +16,68 @@ from . import kernels
 from .limits import effort_vector, saturate
 from .robot import MobileManipulatorModel
 
-__all__ = ["KinematicPlant", "MobileManipulatorPlant"]
+__all__ = ["JointStops", "KinematicPlant", "MobileManipulatorPlant"]
+
+
+@dataclass(frozen=True)
+class JointStops:
+    """End stops of the joints whose rates are ``z`` (entry ``i`` is the joint of
+    ``q[3 + i]``: the wheels, then the arm), as the hardware has them.
+
+    ``lower``, ``upper`` (``n_z``; ``-inf``/``inf`` where none); for the dynamic plant a
+    unilateral linear spring-damper at each stop, ``stiffness`` and ``damping``
+    (``n_z``): beyond the upper stop by ``d = q_i - upper_i > 0`` the joint feels
+    ``f_i = -max(0, k_i d + c_i z_i)`` (it pushes, never pulls), at the lower stop the
+    mirror image; for the kinematic plant ``rate`` (1/s): a rate into a stop is clipped
+    to ``rate`` times the distance left, so a step of ``h <= 1 / rate`` of any explicit
+    Runge-Kutta scheme ends at the stop at most.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    stiffness: np.ndarray | None = None
+    damping: np.ndarray | None = None
+    rate: float | None = None
+
+    @classmethod
+    def from_limits(cls, model, limits, step: float, q0=None, frequency: float | None = None,
+                    damping_ratio: float = 1.0) -> "JointStops | None":
+        """The stops of ``limits`` (a :class:`~pathfollow_drake.limits.JointLimits`, or
+        None) for a plant integrated at ``step`` seconds, None when there are none.
+
+        Each stop is a critically damped (``damping_ratio`` 1) oscillator on the joint's
+        own inertia ``m_i = Q*_ii(q0)``: ``k_i = m_i w^2``, ``c_i = 2 zeta m_i w``, with
+        ``w = frequency`` (default ``0.5 / step``: ``w h = 0.5`` keeps explicit steps
+        stable); a force ``F`` then presses the joint ``F / (m_i w^2)`` into its stop.
+        The kinematic plant's ``rate`` is ``1 / step``."""
+        if limits is None:
+            return None
+        lower, upper = limits.lower[3:].copy(), limits.upper[3:].copy()
+        if not (np.any(np.isfinite(lower)) or np.any(np.isfinite(upper))):
+            return None
+        if not (np.isfinite(step) and step > 0):
+            raise ValueError(f"joint stops need a positive step, got {step}")
+        w = 0.5 / step if frequency is None else float(frequency)
+        if not (np.isfinite(w) and w > 0):
+            raise ValueError(f"stop frequency must be positive, got {frequency}")
+        q = np.zeros(model.nq) if q0 is None else np.asarray(q0, dtype=float)
+        m = np.diag(model.Q_star(q)).copy()
+        return cls(lower, upper, m * w**2, 2.0 * damping_ratio * m * w, 1.0 / step)
+
+    def force(self, q, z) -> np.ndarray:
+        """The stops' generalized forces (``n_z``) at ``(q, z)``."""
+        qj = q[3:]
+        above, below = qj - self.upper, self.lower - qj
+        k, c = self.stiffness, self.damping
+        push_down = np.where(above > 0, np.maximum(0.0, k * above + c * z), 0.0)
+        push_up = np.where(below > 0, np.maximum(0.0, k * below - c * z), 0.0)
+        return push_up - push_down
+
+    def clip(self, q, z) -> np.ndarray:
+        """The rates ``z`` with each rate into a stop at most ``rate`` times the distance
+        left to it (so zero at the stop)."""
+        qj = q[3:]
+        return np.clip(z, self.rate * (self.lower - qj), self.rate * (self.upper - qj))
 
 
 def _default_state(model, q0, z0):
@@ -101,7 +164,7 @@ class MobileManipulatorPlant(_RobotOutputs):
     _continuous_z = True
 
     def __init__(self, model: MobileManipulatorModel | None = None, q0=None, z0=None,
-                 effort_limits=None):
+                 effort_limits=None, stops: JointStops | None = None):
         LeafSystem.__init__(self)
         model = model if model is not None else MobileManipulatorModel()
         if not model.is_exact:
@@ -109,6 +172,7 @@ class MobileManipulatorPlant(_RobotOutputs):
         self._model = model
         nz = model.nz
         self._effort = effort_vector(effort_limits, nz)
+        self.stops = stops
         # (q, z) as plain continuous state (z is not q'); default: (q0, z0), else zeros
         self.DeclareContinuousState(BasicVector(np.concatenate(_default_state(model, q0, z0))))
         self._control = self.DeclareVectorInputPort("control", nz)
@@ -130,6 +194,8 @@ class MobileManipulatorPlant(_RobotOutputs):
             tau = saturate(tau, self._effort)  # the actuator, before the disturbance
         if self._disturbance.HasValue(context):
             tau = tau + self._disturbance.Eval(context)
+        if self.stops is not None:
+            tau = tau + self.stops.force(q, z)  # the end stops, as on the robot
         derivatives.SetFromVector(model._state_derivatives(q, z, tau))  # Eqs. 3 and 7
 
     def _calc_actuation(self, context, output):
@@ -167,16 +233,21 @@ class KinematicPlant(_RobotOutputs):
 
     _continuous_z = False
 
-    def __init__(self, model: MobileManipulatorModel | None = None, q0=None):
+    def __init__(self, model: MobileManipulatorModel | None = None, q0=None,
+                 stops: JointStops | None = None):
         LeafSystem.__init__(self)
         model = model if model is not None else MobileManipulatorModel()
         self._model = model
+        self.stops = stops
         self.DeclareContinuousState(BasicVector(_default_state(model, q0, None)[0]))
         self._z = self.DeclareVectorInputPort("z", model.nz)
         self._declare_outputs()
 
     def _q_z(self, context):
-        return self._state_port.Eval(context), self._z.Eval(context)
+        q, z = self._state_port.Eval(context), self._z.Eval(context)
+        if self.stops is not None:
+            z = self.stops.clip(q, z)  # a joint at a stop stays at it
+        return q, z
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         q, z = self._q_z(context)

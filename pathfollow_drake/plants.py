@@ -58,10 +58,20 @@ class DynamicPlantConfig(_ReducedPlant):
     """The reduced model of Eq. 7 (perfect rolling, no lateral slip: the paper's plant),
     driven by the sliding-mode controller; integrated by the scenario's ``simulator``.
 
-    The actuators saturate at the scenario's effort limits (``limits``)."""
+    The actuators saturate at the scenario's effort limits (``limits``).  ``stops``
+    (default true): each joint stop of the limits is an end stop of the plant, a
+    critically damped unilateral spring-damper on the joint's own inertia ``m_i =
+    Q*_ii(q0)`` at ``stop_frequency`` rad/s (0: half the inverse of the simulator's
+    step, ``0.5 / max_step_size``), so a force ``F`` presses a joint ``F / (m_i w^2)``
+    into its stop (:class:`~pathfollow_drake.plant.JointStops`)."""
+
+    stops: bool = True
+    stop_frequency: float = 0.0
 
     def check(self, scenario, model) -> None:
-        """Nothing beyond the scenario's common checks."""
+        """The stop frequency is >= 0."""
+        if not self.stop_frequency >= 0:
+            raise ValueError(f"plant.stop_frequency must be >= 0, got {self.stop_frequency}")
 
     def controller_options(self, scenario) -> dict:
         """The loop has the sliding-mode controller."""
@@ -69,11 +79,16 @@ class DynamicPlantConfig(_ReducedPlant):
 
     def add_to_builder(self, builder, model, scenario, limits):
         """Add :class:`~pathfollow_drake.plant.MobileManipulatorPlant` named ``plant``."""
-        from .plant import MobileManipulatorPlant
+        from .plant import JointStops, MobileManipulatorPlant
 
         effort = limits.effort if limits is not None and limits.has_effort else None
+        stops = None
+        if self.stops:
+            stops = JointStops.from_limits(model, limits, scenario.simulator.max_step_size,
+                                           q0=scenario.q0,
+                                           frequency=self.stop_frequency or None)
         return builder.AddNamedSystem("plant", MobileManipulatorPlant(
-            model, q0=scenario.q0, z0=scenario.z0, effort_limits=effort))
+            model, q0=scenario.q0, z0=scenario.z0, effort_limits=effort, stops=stops))
 
     def connect(self, builder, controller, plant) -> None:
         """The controller's torques drive the plant."""
@@ -83,7 +98,12 @@ class DynamicPlantConfig(_ReducedPlant):
 @dataclass
 class KinematicPlantConfig(_ReducedPlant):
     """A velocity-controlled robot, ``z = z_ref`` (the kinematic level alone: Theorem 1);
-    the loop has no sliding-mode controller and no torques."""
+    the loop has no sliding-mode controller and no torques.  ``stops`` (default true):
+    a rate into a joint stop of the limits is clipped to the distance left over the
+    simulator's step, so no joint passes its stop
+    (:class:`~pathfollow_drake.plant.JointStops`)."""
+
+    stops: bool = True
 
     def check(self, scenario, model) -> None:
         """A disturbance is a force: this plant has none to add it to."""
@@ -97,9 +117,14 @@ class KinematicPlantConfig(_ReducedPlant):
 
     def add_to_builder(self, builder, model, scenario, limits):
         """Add :class:`~pathfollow_drake.plant.KinematicPlant` named ``plant``."""
-        from .plant import KinematicPlant
+        from .plant import JointStops, KinematicPlant
 
-        return builder.AddNamedSystem("plant", KinematicPlant(model, q0=scenario.q0))
+        stops = None
+        if self.stops:
+            stops = JointStops.from_limits(model, limits, scenario.simulator.max_step_size,
+                                           q0=scenario.q0)
+        return builder.AddNamedSystem("plant", KinematicPlant(model, q0=scenario.q0,
+                                                              stops=stops))
 
     def connect(self, builder, controller, plant) -> None:
         """The planned velocities drive the plant."""
@@ -143,7 +168,7 @@ class ContactPlantConfig:
       height, m.
 
     The actuators saturate at the scenario's effort limits (``limits``), as on the
-    reduced plant.  The path source's ``s`` steps with the plant, so the whole loop is
+    reduced plant; its joint stops are Drake's joint position limits.  The path source's ``s`` steps with the plant, so the whole loop is
     discrete.
     """
 
@@ -215,8 +240,10 @@ class ContactPlantConfig:
         from .multibody_plant import add_multibody_robot
 
         effort = limits.effort if limits is not None and limits.has_effort else None
+        stops = (limits.lower, limits.upper) if limits is not None and limits.has_position \
+            else None
         return add_multibody_robot(builder, model, self, q0=scenario.q0,
-                                   effort_limits=effort)
+                                   effort_limits=effort, position_limits=stops)
 
     def connect(self, builder, controller, plant) -> None:
         """The controller's torques drive the plant's actuators."""
