@@ -188,6 +188,9 @@ def load_study(name_or_path, count: int | None = None, duration: float | None = 
 
 
 def _check(study: Study):
+    from .yaml_files import check_name
+
+    check_name(study.name, "study")
     if isinstance(study.count, bool) or not isinstance(study.count, int) or study.count < 0 \
             or (study.count == 0 and study.sampling != "grid"):
         raise ValueError(f"count must be a positive integer, got {study.count!r}")
@@ -516,10 +519,11 @@ def _probe_writable(out: FilePath):
 def _check_items(base: Scenario, items, study: Study):
     """Every item builds (each scenario's own checks, the base's first): an invalid base
     scenario or variation value is refused before any run, with one line."""
-    from .simulation import build_diagram
+    from .simulation import _check_steps, build_diagram
 
     try:
         build_diagram(base)
+        _check_steps(base, study.log_rate)
     except ValueError as err:
         raise ValueError(f"scenario '{study.scenario}': {one_line(err)}") from None
     for item in items:
@@ -698,7 +702,7 @@ def _execute(study, todo, write, client, processes, retries, echo, bar=None):
     from distributed import as_completed
 
     from .console import kernel_cache_is_cold
-    from .simulation import available_cores, dask_client, warm_up
+    from .parallel import available_cores, dask_client, warm_up
 
     if echo is not None and kernel_cache_is_cold():
         echo("compiling the numeric kernels, once, about 20 s")

@@ -7,9 +7,18 @@ from pathlib import Path
 
 from .errors import one_line
 
-__all__ = ["MAX_FILE_BYTES", "check_text_file", "locate_field"]
+__all__ = ["MAX_FILE_BYTES", "check_name", "check_text_file", "locate_field"]
 
 MAX_FILE_BYTES = 1_000_000  # 1 MB: a scenario or a study is a few kB
+
+
+def check_name(name, where: str) -> None:
+    """``ValueError`` unless ``name`` is a plain name: it names an output folder, so no
+    path (no separator, not absolute, not ``.`` or ``..``, not empty)."""
+    if isinstance(name, str) and (not name or name in (".", "..") or "/" in name
+                                  or "\\" in name or "\0" in name):
+        raise ValueError(f"{where}: name '{name}' must be a name, not a path "
+                         "(it names the output folder)")
 
 
 def check_text_file(path: Path, kind: str) -> None:
