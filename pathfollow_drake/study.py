@@ -694,6 +694,19 @@ def _quiet_dask():
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
+def _quiet_workers(dask):
+    """No log lines from the worker processes of a cluster this call starts and stops: a
+    worker's heartbeat fails with a traceback when the scheduler stops first, as after
+    Ctrl-C.  What a run raises comes back as its row, not as a log line."""
+    from distributed import WorkerPlugin
+
+    class QuietLogs(WorkerPlugin):
+        def setup(self, worker):
+            _quiet_dask()
+
+    dask.register_plugin(QuietLogs(), name="pathfollow-drake-quiet-logs")
+
+
 def _execute(study, todo, write, client, processes, retries, echo, bar=None):
     if processes == 1 and client is None:
         for item in todo:
@@ -716,6 +729,8 @@ def _execute(study, todo, write, client, processes, retries, echo, bar=None):
             with _sigint_ignored():
                 dask = stack.enter_context(
                     dask_client(client, workers=workers, dashboard=client is None))
+            if client is None:
+                _quiet_workers(dask)
             if echo is not None:
                 echo(f"Dask dashboard: {dask.dashboard_link}")
             if bar is not None:
