@@ -71,6 +71,11 @@ class LimitsConfig:
     - ``kappa_rate`` (1/s): how fast ``kappa`` follows its bound (:func:`progress_bound`).
     - ``anti_windup``: conditional integration in the sliding-mode controller while an
       actuator saturates.
+    - ``reachability``: before the run, check that the path is within the arm's reach
+      over its stops (:mod:`pathfollow_drake.reachability`): ``refuse`` (default) an
+      unreachable path with one line, ``warn`` and run, or ``off``.
+    - ``stall_time`` (s): stop the run (``SimulationStalled``, with the partial result)
+      when the progress ``kappa`` stays below 1e-3 this long.
     """
 
     enforce: bool = True
@@ -81,6 +86,8 @@ class LimitsConfig:
     velocity_margin: float = 0.95
     kappa_rate: float = 50.0
     anti_windup: bool = True
+    reachability: str = "refuse"
+    stall_time: float = 1.0
 
 
 @dataclass

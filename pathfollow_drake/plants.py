@@ -44,6 +44,11 @@ def _positive(name: str, value) -> None:
 class _ReducedPlant:
     """What the two reduced-model kinds share: the package's own plant systems."""
 
+    def stiffest_rate(self, scenario, model):
+        """``(rate, what)``: the fastest decay rate of the loop the scenario's integrator
+        must step, 1/s, and what it is."""
+        raise NotImplementedError
+
     def log_ports(self, plant) -> dict:
         """Extra signals to log (none beyond the common ones)."""
         return {}
@@ -76,6 +81,15 @@ class DynamicPlantConfig(_ReducedPlant):
     def controller_options(self, scenario) -> dict:
         """The loop has the sliding-mode controller."""
         return {"kinematic": False}
+
+    def stiffest_rate(self, scenario, model):
+        """The largest eigenvalue of ``Q*(q0)^-1 Kd``: on the sliding surface the velocity
+        error obeys ``Q* e_z' = -Kd e_z`` (Eq. 34 with Property 1)."""
+        from .laws import as_gain_matrix
+
+        Kd = as_gain_matrix(scenario.gains.Kd, model.nz, "Kd")
+        Q = model.Q_star(np.asarray(scenario.q0, dtype=float))
+        return float(np.max(np.linalg.eigvals(np.linalg.solve(Q, Kd)).real)), "eig(Q*^-1 Kd)"
 
     def add_to_builder(self, builder, model, scenario, limits):
         """Add :class:`~pathfollow_drake.plant.MobileManipulatorPlant` named ``plant``."""
@@ -114,6 +128,13 @@ class KinematicPlantConfig(_ReducedPlant):
     def controller_options(self, scenario) -> dict:
         """The planner alone, its ``state`` input ``q`` only."""
         return {"kinematic": True}
+
+    def stiffest_rate(self, scenario, model):
+        """The largest eigenvalue of ``Kk``: ``e_xi' = -Kk e_xi`` (Eq. 28)."""
+        from .laws import as_gain_matrix
+
+        Kk = as_gain_matrix(scenario.gains.Kk, 3, "Kk")
+        return float(np.max(np.linalg.eigvals(Kk).real)), "eig(Kk)"
 
     def add_to_builder(self, builder, model, scenario, limits):
         """Add :class:`~pathfollow_drake.plant.KinematicPlant` named ``plant``."""
@@ -229,6 +250,10 @@ class ContactPlantConfig:
             held = rate > 0 and scenario.controller.hold
             check_wheel_loop(model, scenario.gains.Kd, self.time_step,
                              1.0 / rate if held else None)
+
+    def stiffest_rate(self, scenario, model):
+        """None: the plant is discrete (its wheel loop is checked by :meth:`check`)."""
+        return None, ""
 
     def controller_options(self, scenario) -> dict:
         """The sliding-mode controller, and ``s`` stepped at the plant's step (``p`` only

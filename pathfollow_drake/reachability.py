@@ -18,13 +18,22 @@ import numpy as np
 from pydrake.multibody.tree import PrismaticJoint
 from scipy.optimize import minimize
 
-__all__ = ["HeightRange", "ReachabilityReport", "check_path", "height_range"]
+__all__ = ["HeightRange", "PathUnreachable", "ReachabilityReport", "check_path",
+           "height_range"]
 
 #: A prismatic joint without stops is searched over this stroke, m; a height range that
 #: reaches it is unbounded.
 _OPEN_STROKE = 1e3
 #: Default spacing of the samples along the path, m.
 SPACING = 0.01
+
+
+class PathUnreachable(ValueError):
+    """The path leaves the arm's reach over its stops; ``report`` says where and why."""
+
+    def __init__(self, report):
+        super().__init__(report.message)
+        self.report = report
 
 
 @dataclass
@@ -156,12 +165,13 @@ def _bounding_stop(model, lower, upper, heights: HeightRange, z: float):
     return names[best], float(x[best] + gap / grad[best]), float(stop), side, unit
 
 
-def check_path(model, path, lower, upper, s_range, spacing: float = SPACING
-               ) -> ReachabilityReport:
+def check_path(model, path, lower, upper, s_range, spacing: float = SPACING,
+               offsets=(0.0, 0.0)) -> ReachabilityReport:
     """Sample ``path`` every ``spacing`` metres of arc length over ``s_range`` (both ends
     included) and report the first point whose height is out of the arm's
     :func:`height_range` within the stops ``lower``, ``upper`` (over q), with a one-line
-    ``message`` that names the arc length, the point and the bounding stop."""
+    ``message`` that names the arc length, the point and the bounding stop.  The points
+    are ``r + d2 N1 + d3 N2`` with the desired ``offsets = (d2, d3)`` (Eq. 55)."""
     if not (math.isfinite(spacing) and spacing > 0):
         raise ValueError(f"reachability spacing must be positive, got {spacing}")
     a, b = (float(s) for s in s_range)
@@ -170,8 +180,10 @@ def check_path(model, path, lower, upper, s_range, spacing: float = SPACING
     heights = height_range(model, lower, upper)
     report = ReachabilityReport(True, spacing, (a, b), count, (heights.low, heights.high))
     tolerance = 1e-9
+    d2, d3 = (float(d) for d in offsets)
     for s in samples:
-        r = path.frame(float(s)).r
+        frame = path.frame(float(s))
+        r = frame.r + d2 * frame.N1 + d3 * frame.N2
         if heights.low - tolerance <= r[2] <= heights.high + tolerance:
             continue
         report.first_unreachable_s, report.point = float(s), [float(x) for x in r]
@@ -186,4 +198,34 @@ def check_path(model, path, lower, upper, s_range, spacing: float = SPACING
             text += f"; needs {joint} = {needed:.3f} {unit}, {side} stop {stop:.3f} {unit}"
         report.message = text
         break
+    return report
+
+
+def check_scenario(scenario, model, path, limits, s0: float) -> ReachabilityReport:
+    """The reachability check of a run (``limits.reachability``): over the arc length the
+    desired profile covers (``s0`` to the end of a finite path, ``s0 + speed duration``
+    on an endless one), against the run's stops (``limits``, a
+    :class:`~pathfollow_drake.limits.JointLimits`).  Not checked (``checked`` False)
+    with ``off`` or without an arm stop.  Raises :class:`PathUnreachable` for an
+    unreachable path with ``refuse``; warns one line (:class:`~pathfollow_drake.results.RunWarning`)
+    with ``warn``."""
+    mode = scenario.limits.reachability
+    if mode not in ("refuse", "warn", "off"):
+        raise ValueError(f"limits.reachability must be 'refuse', 'warn' or 'off', got '{mode}'")
+    first = 3 + len(model.config.wheel_joints)
+    if mode == "off" or limits is None or not (
+            np.any(np.isfinite(limits.lower[first:])) or np.any(np.isfinite(limits.upper[first:]))):
+        return ReachabilityReport(False)
+    d = scenario.desired
+    end = path.length if path.is_finite else s0 + d.speed * scenario.duration
+    report = check_path(model, path, limits.lower, limits.upper, (s0, max(end, s0)),
+                        offsets=(d.d2, d.d3))
+    if not report.reachable:
+        if mode == "refuse":
+            raise PathUnreachable(report)
+        import warnings
+
+        from .results import RunWarning
+
+        warnings.warn(report.message, RunWarning, stacklevel=3)
     return report

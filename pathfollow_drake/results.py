@@ -8,7 +8,14 @@ from .limits import JointLimits
 from .paths import Path
 from .scenarios import Scenario
 
-__all__ = ["LOG_FIELDS", "Result", "limits_summary", "make_result"]
+__all__ = ["LOG_FIELDS", "Result", "RunWarning", "limits_summary", "make_result",
+           "physical_warnings"]
+
+
+class RunWarning(UserWarning):
+    """Something in a run that is physically meaningless (the end-effector below the
+    floor, a joint beyond its stop) or a path the robot cannot follow whole: one line,
+    once per run."""
 
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1",
               "tau_command", "progress_scale")
@@ -125,3 +132,31 @@ def limits_summary(result: Result, limits: JointLimits) -> dict:
         "min_progress_scale": float(result.progress_scale.min()),
         "min_distance_to_stops": [float(d) if np.isfinite(d) else None for d in distance],
     }
+
+
+def physical_warnings(result: Result, stops=None) -> dict:
+    """Warn one line each (:class:`RunWarning`) for what is physically meaningless in a
+    run, and return the counts for summary.json: log samples with the end-effector below
+    the floor (``z < 0``) and, with ``stops`` (a
+    :class:`~pathfollow_drake.limits.JointLimits` of the file's stops in a run that does
+    not enforce them), samples with a joint beyond its stop."""
+    import warnings
+
+    counts = {}
+    below = result.p[:, 2] < 0.0
+    counts["end_effector_below_floor"] = int(below.sum())
+    if below.any():
+        k = int(np.argmin(result.p[:, 2]))
+        warnings.warn(f"the end-effector went below the floor: z = {result.p[k, 2]:.3f} m at "
+                      f"t = {result.t[k]:.2f} s ({below.sum()} of {below.size} log samples)",
+                      RunWarning, stacklevel=3)
+    if stops is not None:
+        beyond = (result.q < stops.lower - 1e-9) | (result.q > stops.upper + 1e-9)
+        counts["beyond_stops"] = int(beyond.any(axis=1).sum())
+        if beyond.any():
+            names = list(stops.q_names) or [f"q[{i}]" for i in range(beyond.shape[1])]
+            joints = [names[i] for i in np.flatnonzero(beyond.any(axis=0))]
+            warnings.warn(f"joints beyond their stops (limits not enforced): "
+                          f"{', '.join(joints)} ({counts['beyond_stops']} of {beyond.shape[0]}"
+                          " log samples)", RunWarning, stacklevel=3)
+    return counts

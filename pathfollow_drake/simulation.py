@@ -18,12 +18,13 @@ from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogS
 from .controller import SlidingModeController
 from .errors import one_line
 from .limits import JointLimits, resolve_limits
-from .monitor import RunMonitor, SimulationStopped
+from .monitor import RunMonitor, SimulationStalled, SimulationStopped, StepStability
 from .parallel import available_cores, dask_client, simulate_many, warm_up
 from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
-from .results import LOG_FIELDS, Result, limits_summary, make_result
+from .reachability import check_scenario
+from .results import LOG_FIELDS, Result, limits_summary, make_result, physical_warnings
 from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
 
@@ -338,6 +339,15 @@ def _check_steps(scenario: Scenario, log_rate: float) -> None:
                              f"use a step <= {period:g} s or {fix}")
 
 
+def _step_stability(scenario: Scenario, model) -> StepStability | None:
+    """The fixed step against the loop's stiffest mode (None with error control)."""
+    config = scenario.simulator
+    if config.use_error_control:
+        return None
+    rate, what = scenario.plant.stiffest_rate(scenario, model)
+    return StepStability(config.integration_scheme, config.max_step_size, rate, what)
+
+
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
              log_rate: float = 200.0, progress=None, tuning: bool = False,
              realtime_rate: float = 0.0) -> Result:
@@ -364,6 +374,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         raise ValueError(f"realtime rate must be >= 0, got {realtime_rate}")
     _check_steps(scenario, log_rate)
     built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate, tuning=tuning)
+    reach = check_scenario(scenario, built.model, built.path, built.limits, built.s0)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0,
@@ -372,24 +383,45 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     if realtime_rate > 0:
         simulator.set_target_realtime_rate(realtime_rate)
     monitor = RunMonitor(built.diagram, built.controller, context, scenario.simulation,
-                         scenario.plant.monitor(built.plant, context), progress)
+                         scenario.plant.monitor(built.plant, context), progress,
+                         stability=_step_stability(scenario, built.model),
+                         state_port=built.plant.GetOutputPort("state"),
+                         rates=built.model.nz if built.controller.HasOutputPort("control")
+                         else 0, limits=built.limits, stall_time=scenario.limits.stall_time)
     simulator.set_monitor(monitor)
     if meshcat is not None:
         from .visualization import start_recording
 
         start_recording(meshcat)
-    simulator.Initialize()
-    if built.tuning is not None:  # the controls are read between AdvanceTo calls
-        built.tuning.advance_to(simulator, scenario.duration)
-    else:
-        simulator.AdvanceTo(scenario.duration)
+    try:
+        simulator.Initialize()
+        if built.tuning is not None:  # the controls are read between AdvanceTo calls
+            built.tuning.advance_to(simulator, scenario.duration)
+        else:
+            simulator.AdvanceTo(scenario.duration)
+    except (ValueError, RuntimeError) as err:  # e.g. the planner's rank loss
+        raise SimulationStopped(monitor.explain(err, context.get_time())) from None
     wall = monitor.wall_time()
     if meshcat is not None:
         from .visualization import stop_recording
 
         stop_recording(meshcat)
+    result = make_result(built, context, scenario, wall, monitor)
+    result.summary["reachability"] = reach.summary()
+    result.summary["stalled"] = monitor.stalled
+    result.summary["warnings"] = physical_warnings(result, _unenforced_stops(scenario, built))
     if monitor.why:
-        raise SimulationStopped(monitor.why)
+        kind = SimulationStalled if monitor.stalled else SimulationStopped
+        raise kind(monitor.why, result)
     if progress is not None:
         progress(context.get_time(), wall)
-    return make_result(built, context, scenario, wall, monitor)
+    return result
+
+
+def _unenforced_stops(scenario: Scenario, built: _Built):
+    """The file's stops when the scenario does not enforce them (for the warning), else
+    None."""
+    if scenario.limits.enforce:
+        return None
+    stops = resolve_limits(built.model, dataclasses.replace(scenario.limits, enforce=True))
+    return stops if stops is not None and stops.has_position else None

@@ -1,0 +1,118 @@
+"""A run that cannot go on says why: unreachable paths before the run, stalls, blow-ups
+of the state told apart from a rank loss of L, and what is physically meaningless."""
+
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pathfollow_drake import KinematicPlantConfig, load_scenario, simulate
+from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.monitor import SimulationStalled, SimulationStopped, StepStability
+from pathfollow_drake.reachability import PathUnreachable
+from pathfollow_drake.results import RunWarning
+
+DATA = Path(__file__).parent / "data"
+
+
+def unreachable(mode="refuse", plant=None):
+    """The package's robot, q2 stroke 0 to 0.8 m, a straight line 3 m up."""
+    scenario = load_scenario("paper")
+    scenario.duration = 3.0
+    scenario.plant = plant or KinematicPlantConfig()
+    scenario.path.r0 = [1.0, 0.1, 3.0]
+    scenario.limits = LimitsConfig(joints=[JointLimitOverride("q2", lower=0.0, upper=0.8)],
+                                   reachability=mode)
+    return scenario
+
+
+def test_an_unreachable_path_is_refused_before_the_run_naming_the_stop():
+    with pytest.raises(PathUnreachable) as err:
+        simulate(unreachable())
+    message = str(err.value)
+    assert "\n" not in message
+    assert message.startswith("path unreachable from s = ")
+    assert "needs q2 = " in message and "upper stop 0.800 m" in message
+    # the first sample is the start of the profile: s0, the projection of p(q0)
+    assert err.value.report.first_unreachable_s == pytest.approx(
+        err.value.report.s_range[0], abs=1e-12)
+    off = unreachable("off")
+    off.duration = 0.05
+    assert simulate(off, duration=0.05).summary["reachability"]["checked"] is False
+
+
+def test_with_warn_the_run_stops_as_stalled_with_its_partial_result():
+    with pytest.warns(RunWarning, match="path unreachable"):
+        with pytest.raises(SimulationStalled) as err:
+            simulate(unreachable("warn"))
+    message = str(err.value)
+    assert "\n" not in message and "progress stalled at s = " in message
+    assert "q2 at its upper stop 0.800" in message
+    result = err.value.result
+    assert result is not None and result.summary["stalled"] is True
+    assert result.summary["reachability"]["reachable"] is False
+    # stalled after stall_time (1 s) of no progress, long before the scenario's 3 s
+    assert 1.0 <= result.t[-1] < 1.2
+    assert result.q[:, 6].max() <= 0.8 + 1e-9  # the kinematic plant's stop
+    assert np.linalg.norm(result.e_xi[-1]) > 1.5  # the line is 1.85 m above its reach
+
+
+def test_a_step_too_long_for_the_wheel_loop_is_named_not_a_rank_loss():
+    """paper at a fixed 5 ms (the log period, so not capped): RK2 is stable only while
+    h eig(Q*^-1 Kd) < 2; the run stops naming the step and the bound."""
+    scenario = load_scenario("paper")
+    scenario.simulator.max_step_size = 5e-3
+    with pytest.raises(SimulationStopped) as err:
+        simulate(scenario, duration=1.0)
+    message = str(err.value)
+    assert "\n" not in message and "lost rank" not in message
+    assert "the state blew up" in message
+    assert "simulator.max_step_size = 5 ms" in message and "runge_kutta2" in message
+    from pathfollow_drake.simulation import _models, _step_stability
+
+    stability = _step_stability(scenario, _models(scenario)[0])
+    assert stability.unstable and 2.0 / stability.rate < 5e-3
+    assert f"{2.0 / stability.rate * 1e3:.3g} ms" in message
+    # the same step with a gain the step allows: the loop's own closed form
+    fine = StepStability("runge_kutta2", 1e-3, stability.rate, "eig")
+    assert not fine.unstable
+
+
+def test_a_rank_loss_with_a_sound_state_is_still_called_one():
+    """A threshold on sigma_min(L) above what L has: the state is finite and the step
+    stable, so the stop is the rank of L, said as such."""
+    scenario = load_scenario("paper-ideal")
+    scenario.simulation.min_sigma_L = 1e3
+    with pytest.raises(SimulationStopped) as err:
+        simulate(scenario, duration=0.1)
+    message = str(err.value)
+    assert message.startswith("L lost rank (a kinematic singularity")
+    assert "blew up" not in message and err.value.result is not None
+
+
+def test_the_end_effector_below_the_floor_is_warned_once_and_counted():
+    """The paper's own transient dips the end-effector below z = 0."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = simulate("paper", duration=1.0)
+    below = [w for w in caught if issubclass(w.category, RunWarning)]
+    assert len(below) == 1 and "below the floor" in str(below[0].message)
+    count = int((result.p[:, 2] < 0).sum())
+    assert count > 0 and result.summary["warnings"]["end_effector_below_floor"] == count
+
+
+def test_joints_beyond_their_stops_without_enforcement_are_warned():
+    """The vendor-style robot with its file's stops not enforced, its torso started 1 cm
+    below its lower stop (0 m): one warning naming it, the samples counted."""
+    scenario = load_scenario(str(DATA / "vendor_mobile_manipulator.yaml"))
+    scenario.plant = KinematicPlantConfig()
+    scenario.q0[5] = -0.01  # torso_lift_joint
+    scenario.limits = LimitsConfig(enforce=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = simulate(scenario, duration=0.2)
+    beyond = [w for w in caught if "beyond their stops" in str(w.message)]
+    assert len(beyond) == 1 and "torso_lift_joint" in str(beyond[0].message)
+    count = int((result.q[:, 5] < 0.0).sum())
+    assert count > 0 and result.summary["warnings"]["beyond_stops"] >= count
