@@ -14,6 +14,7 @@ SUMMARY_FIELDS = {
     "scenario": str, "duration_s": float, "wall_time_s": float, "realtime_factor": float,
     "s0": float, "final_e_xi": 3, "final_e_z_norm": float, "max_abs_d1": float,
     "max_abs_tau": 5, "min_singularity_margin": float, "min_sigma_L": float,
+    "reachability": dict, "stalled": bool, "warnings": dict,
 }
 LOG_SHAPES = {"t": (), "q": (8,), "z": (5,), "p": (3,), "xi": (3,), "xi_d": (3,),
               "e_xi": (3,), "z_ref": (5,), "e_z": (5,), "sigma": (5,), "tau": (5,), "d1": (),

@@ -206,8 +206,10 @@ def test_inactive_limits_leave_the_loop_bit_identical():
 
 # ------------------------------------------------------------------ closed loops
 def kinematic_paper(**limits):
+    """The paper-ideal loop on the velocity-controlled robot without plant stops: what
+    the planner alone does with the limits."""
     s = load_scenario("paper-ideal")
-    s.plant = KinematicPlantConfig()
+    s.plant = KinematicPlantConfig(stops=False)
     s.limits = LimitsConfig(**limits)
     return s
 
@@ -259,7 +261,7 @@ def test_null_space_term_keeps_a_vendor_joint_inside_its_file_stop():
     joint stays inside with margin, every other stop and rate limit holds, and the path
     error stays at the integrator's level (Theorem 1: the term leaves xi' unchanged)."""
     base = load_scenario(str(DATA / "vendor_mobile_manipulator.yaml"))
-    base.plant = KinematicPlantConfig()
+    base.plant = KinematicPlantConfig(stops=False)  # the planner alone keeps the stops
     base.q0 = [0.0, 0.0, 0.0, 0.0, 0.0, 0.2, 0.0, -1.1, 0.0, 1.1, 0.0, 0.0, 0.0]
     with pytest.warns(ModelFileWarning, match="triangle inequality"):
         vendor = MobileManipulatorModel(base.model_file, config=base.robot)
