@@ -4,18 +4,21 @@ Each function is a numba ``@njit(cache=True)`` kernel at module level, so it is 
 once and loaded from numba's on-disk cache by every later process (the cache sits in
 ``__pycache__`` beside this file; set ``NUMBA_CACHE_DIR`` for a read-only install).
 The kernels take and return plain float64 arrays; the MultibodyPlant calls stay in
-:mod:`.robot`, the Drake systems wire ports to the functions of :mod:`.laws`, which call
-these.
+:mod:`.robot`; the Drake systems wire ports to these kernels (the controller through
+:func:`~pathfollow_drake.laws.sliding_mode_law`, which adds its inverse-dynamics calls).
 
-- Paths: the Bishop frame of a spline or user curve between the nodes of its table
-  (one RK4 step of Eq. 11b-c from the node to the left, Eq. 14 for ``k1, k2``); the
-  path source's one vector per evaluation, the frame and the coordinates of Eq. 15.
+- Paths: the RK4 transport of the normal (Eq. 11b-c) that builds the table of a spline
+  or user curve and gives its frame between the nodes (one step from the node to the
+  left, Eq. 14 for ``k1, k2``); the path source's one vector per evaluation, the frame
+  and the coordinates of Eq. 15, the rate of ``s`` (Eq. 20).
 - Robot: ``d/dt dp/dq`` by the chain walk of the spatial Jacobian, ``J*' `` (Eq. 26),
   ``p' = J* z``, ``Gbar' w``, ``Q* = Gbar^T M Gbar`` and ``D*`` (Eq. 7), Cholesky solves
   of small SPD systems.
-- Laws: Eq. 27 and its exact time derivative, the smallest singular value of ``L``,
-  the sliding surface and the torque of Eq. 34 (one pass before the inverse-dynamics
-  calls of the law, one after).
+- Laws: ``F`` (Eq. 24-25), Eq. 27 with its extensions (weights, a null-space term,
+  progress scaling) and its exact time derivative in one kernel
+  (:func:`kinematic_plan`; ``W = I``, ``z0 = 0``, ``kappa = 1`` is the paper's case), the
+  smallest singular value of ``L``, the sliding surface and the torque of Eq. 34 (one
+  pass before the inverse-dynamics calls of the law, one after).
 
 Frame vectors have the layout of the ``frame`` port: r (3), T (3), N1 (3), N2 (3), k1,
 k2, dk1/ds, dk2/ds.
@@ -33,15 +36,16 @@ __all__ = [
     "ee_velocity",
     "heading_rate_times",
     "j_star_dot",
+    "joint_limit_push",
     "kinematic_plan",
-    "kinematic_rate",
-    "kinematic_terms",
     "line_state",
     "path_coordinates",
     "path_jacobian_rate",
     "path_state",
     "path_state_rate",
     "polarization",
+    "progress_bound",
+    "projection_matrix",
     "reduced_inertia",
     "reduced_terms",
     "reference_forces",
@@ -54,7 +58,12 @@ __all__ = [
     "spline_frame",
     "spline_state",
     "state_derivatives",
+    "transport_normals",
+    "transport_step",
     "transported_frame",
+    "unlimited_table",
+    "weighted_solution",
+    "weighted_solution_rate",
 ]
 
 
@@ -273,21 +282,46 @@ def _cross3(a, b):
 
 
 @njit(cache=True)
-def transported_frame(h, T0, Tp0, N0, dm1, dm2, r, d1, d2, d3, cos_beta, sin_beta):
-    """The frame vector at ``s = s0 + h``: one classical RK4 step of ``N' = -T (T'^T N)``
-    (Eq. 11b-c) from the node ``(T0, dT0/ds, N0)`` at ``s0``, through the midpoint (curve
-    derivatives ``dm1, dm2``) to ``s`` (``r`` and its first three derivatives), projected
-    on the normal plane, normalized, turned by ``beta`` about T; then
-    ``k_i = <dT/ds, N_i>`` (Eq. 14) and ``dk_i/ds = <d2T/ds2, N_i>``."""
-    Tm, Tpm = _tangent(dm1, dm2)
-    T, Tp = _tangent(d1, d2)
+def transport_step(h, T0, Tp0, Tm, Tpm, T1, Tp1, N0):
+    """The unit normal at ``s0 + h``: one classical RK4 step of ``N' = -T (T'^T N)``
+    (Eq. 11b-c) from ``N0`` at ``s0``, with the tangent and its rate at ``s0``, the
+    midpoint and ``s0 + h``; projected on the normal plane of ``T1``, normalized."""
     k1 = _scale(-_dot(Tp0, N0), T0)
     k2 = _scale(-_dot(Tpm, _axpy(0.5 * h, k1, N0)), Tm)
     k3 = _scale(-_dot(Tpm, _axpy(0.5 * h, k2, N0)), Tm)
-    k4 = _scale(-_dot(Tp, _axpy(h, k3, N0)), T)
+    k4 = _scale(-_dot(Tp1, _axpy(h, k3, N0)), T1)
     v = _axpy(h / 6.0, _axpy(1.0, _axpy(2.0, k2, k1), _axpy(2.0, k3, k4)), N0)
-    v = _axpy(-_dot(T, v), T, v)
-    U1 = _scale(1.0 / math.sqrt(_dot(v, v)), v)
+    v = _axpy(-_dot(T1, v), T1, v)
+    return _scale(1.0 / math.sqrt(_dot(v, v)), v)
+
+
+@njit(cache=True)
+def transport_normals(h, T0, Tp0, Tm, Tpm, T1, Tp1, N0, chained):
+    """:func:`transport_step` over rows (arrays (n, 3), ``h`` (n,)): each row from its
+    own ``N0`` row, or, ``chained``, the table of the parallel-transported normal, row
+    ``i`` from the result of row ``i - 1`` (``N0`` (1, 3) the start); (n, 3)."""
+    n = h.shape[0]
+    out = np.empty((n, 3))
+    N = (N0[0, 0], N0[0, 1], N0[0, 2])
+    for i in range(n):
+        if not chained:
+            N = (N0[i, 0], N0[i, 1], N0[i, 2])
+        N = transport_step(h[i], T0[i], Tp0[i], Tm[i], Tpm[i], T1[i], Tp1[i], N)
+        out[i, 0] = N[0]
+        out[i, 1] = N[1]
+        out[i, 2] = N[2]
+    return out
+
+
+@njit(cache=True)
+def transported_frame(h, T0, Tp0, N0, dm1, dm2, r, d1, d2, d3, cos_beta, sin_beta):
+    """The frame vector at ``s = s0 + h``: :func:`transport_step` from the node
+    ``(T0, dT0/ds, N0)`` at ``s0``, through the midpoint (curve derivatives
+    ``dm1, dm2``) to ``s`` (``r`` and its first three derivatives), turned by ``beta``
+    about T; then ``k_i = <dT/ds, N_i>`` (Eq. 14) and ``dk_i/ds = <d2T/ds2, N_i>``."""
+    Tm, Tpm = _tangent(dm1, dm2)
+    T, Tp = _tangent(d1, d2)
+    U1 = transport_step(h, T0, Tp0, Tm, Tpm, T, Tp, N0)
     U2 = _cross3(T, U1)
     N1 = _axpy(cos_beta, U1, _scale(sin_beta, U2))
     N2 = _axpy(-sin_beta, U1, _scale(cos_beta, U2))
@@ -381,7 +415,17 @@ def path_state_rate(state, p_dot, gamma):
 
 @njit(cache=True)
 def s_rate(frame, p_dot, d1, margin, gamma):
-    """``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``: Eq. 20, stabilised by gamma."""
+    """``s' = (T^T p' + gamma d1) / (1 - k1 d2 - k2 d3)``: Eq. 20, stabilised by gamma.
+
+    With ``gamma = 0`` this is Eq. 20.  With ``gamma > 0`` the constraint ``d1 = 0`` of
+    the orthogonal projection (Eq. 16) attracts: its rate ``d1' = T^T p' - margin s'``
+    (Eq. 17 with Eqs. 11a and 18) becomes ``d1' = -gamma d1``, so the integration error
+    of ``s`` decays instead of accumulating, a Baumgarte-type stabilisation of the
+    constraint (J. Baumgarte, "Stabilization of constraints and integrals of motion in
+    dynamical systems", Comput. Methods Appl. Mech. Eng. 1, 1972); on ``d1 = 0`` the rate
+    is exactly Eq. 20.  The path source integrates it (:func:`path_state_rate`) and the
+    planner differentiates Eq. 27 with it (:func:`path_jacobian_rate`).
+    """
     return (_dot(frame[3:6], p_dot) + gamma * d1) / margin
 
 
@@ -505,30 +549,107 @@ def reference_forces(Gbar, Q, w_dot, id_plus, id_minus, D, damping, v):
 
 
 # ---------------------------------------------------------------------- laws
+#: Rows of the ``limits`` table of :func:`kinematic_plan` (one column per entry of z):
+#: the diagonal of ``W^-1``, the lower and upper stops of the joints (``q[3:]``, whose
+#: rates are ``z``), the velocity limits; ``inf`` where there is none.
+LIMIT_W_INV, LIMIT_LOWER, LIMIT_UPPER, LIMIT_VELOCITY = 0, 1, 2, 3
+#: Entries of the ``options`` vector of :func:`kinematic_plan`: the joint-limit cost's
+#: margin and gain, the fraction of the velocity limits the progress scaling keeps, the
+#: rate of ``kappa``.
+OPTION_COST_MARGIN, OPTION_COST_GAIN, OPTION_VELOCITY_MARGIN, OPTION_KAPPA_RATE = 0, 1, 2, 3
+#: Layout of :func:`kinematic_plan`'s vector after ``(z_ref, z_ref')`` (``2 n_z``):
+#: ``e_xi`` (3), ``sigma_min(L)``, ``kappa'``, the scale, ``ok``.
+PLAN_E_XI, PLAN_SIGMA_MIN, PLAN_KAPPA_DOT, PLAN_SCALE, PLAN_OK, PLAN_TAIL = 0, 3, 4, 5, 6, 7
+
+
 @njit(cache=True)
-def kinematic_terms(Js, frame, xi, margin, desired, Kk):
-    """Eq. 27: ``(z_ref, e_xi, L, F, A = L L^T, y = A^-1 w, ok)`` with ``F`` of Eq. 24-25,
-    ``L = F J*`` (Eq. 26), ``w = xi_d' - Kk (xi - xi_d)``."""
+def projection_matrix(frame, margin):
+    """``F = [-T^T / (k1 d2 + k2 d3 - 1); N1^T; N2^T]`` (Eq. 24-25), ``xi' = F p'``."""
     F = np.empty((3, 3))
     F[0] = frame[3:6] / margin
     F[1] = frame[6:9]
     F[2] = frame[9:12]
-    L = _mm(F, Js)
-    e_xi = xi - desired[0:3]
-    A = _mmt(L, L)
-    y, ok = cholesky_solve(A, desired[3:6] - _mv(Kk, e_xi))
-    return _mtv(L, y), e_xi, L, F, A, y, ok
+    return F
+
+
+@njit(cache=True)
+def weighted_solution(L, W_inv, w, z0):
+    """Eq. 27 weighted, with a null-space term: ``(z, A, y, ok)`` with
+    ``z = W^-1 L^T y + z0 = L# w + (I - L# L) z0``, ``y = A^-1 (w - L z0)``,
+    ``A = L W^-1 L^T``, ``L# = W^-1 L^T A^-1``: the solution of ``L z = w`` of least
+    ``(z - z0)^T W (z - z0)``.  ``W^-1`` is diagonal (``W_inv`` its diagonal); an entry 0
+    takes that joint out of the solution (its ``z_i = z0_i``).  ``W = I``, ``z0 = 0`` is
+    Eq. 27, ``z = L^T (L L^T)^-1 w``."""
+    n, m = L.shape
+    A = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            v = 0.0
+            for k in range(m):
+                v += L[i, k] * W_inv[k] * L[j, k]
+            A[i, j] = v
+    y, ok = cholesky_solve(A, w - _mv(L, z0))
+    return W_inv * _mtv(L, y) + z0, A, y, ok
+
+
+@njit(cache=True)
+def weighted_solution_rate(L, W_inv, A, y, z, L_dot, w_dot, z0_dot):
+    """Exact time derivative of :func:`weighted_solution` (``W`` constant):
+    ``z' = W^-1 (L'^T y + L^T y') + z0'``,
+    ``y' = A^-1 (w' - L' z - L (W^-1 L'^T y + z0'))``; ``(z', ok)``."""
+    LdTy = _mtv(L_dot, y)
+    y_dot, ok = cholesky_solve(A, w_dot - _mv(L_dot, z) - _mv(L, W_inv * LdTy + z0_dot))
+    return W_inv * (LdTy + _mtv(L, y_dot)) + z0_dot, ok
+
+
+@njit(cache=True)
+def joint_limit_push(joints, lower, upper, cost_margin, cost_gain):
+    """``z0 = -k grad H`` and its derivative ``dz0/dq`` (diagonal) for the cost
+    ``H(q) = 1/2 sum_i max(0, l_i + m - q_i)^2 + max(0, q_i - u_i + m)^2``, zero farther
+    than the margin ``m`` from the stops ``l_i``, ``u_i``, quadratic inside it
+    (``k = cost_gain``); ``joints`` is ``q[3:]``, whose rates are ``z``."""
+    n = joints.shape[0]
+    z0 = np.empty(n)
+    dz0 = np.empty(n)
+    for i in range(n):
+        below = max(lower[i] + cost_margin - joints[i], 0.0)
+        above = max(joints[i] - upper[i] + cost_margin, 0.0)
+        z0[i] = cost_gain * (below - above)
+        dz0[i] = -cost_gain if (below > 0.0 or above > 0.0) else 0.0
+    return z0, dz0
+
+
+@njit(cache=True)
+def progress_bound(p, c, bound):
+    """``(kappa, feasible)``: the largest ``kappa`` in ``[0, 1]`` with
+    ``|kappa p_i + c_i| <= bound_i`` for every finite ``bound_i``; ``(0, False)`` when no
+    ``kappa`` in ``[0, 1]`` keeps them (``z = kappa p + c`` is affine in the progress
+    scale: ``p`` the feed-forward part per unit ``kappa``, ``c`` the rest)."""
+    lo, hi = 0.0, 1.0
+    for i in range(p.shape[0]):
+        vi = bound[i]
+        if not math.isfinite(vi):
+            continue
+        if abs(p[i]) < 1e-15:
+            if abs(c[i]) > vi:
+                return 0.0, False
+            continue
+        a, b = (-vi - c[i]) / p[i], (vi - c[i]) / p[i]
+        lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+    if lo > hi:
+        return 0.0, False
+    return hi, True
 
 
 @njit(cache=True)
 def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
     """``L' = F' J* + F J*'`` (Eq. 26) and ``xi'`` (Eqs. 20, 22) along ``q' = Gbar z``;
-    ``s'`` stabilised by ``gamma``."""
+    ``s'`` by :func:`s_rate` (stabilised by ``gamma``)."""
     k1, k2 = frame[12], frame[13]
-    rates = _mv(F, _mv(Js, z))  # (T / margin, N1, N2) . p'
-    s_dot = rates[0] + gamma * d1 / margin  # Eq. 20, stabilised
-    d2_dot = rates[1] - k1 * s_dot * d1  # Eq. 22b
-    d3_dot = rates[2] - k2 * s_dot * d1  # Eq. 22c
+    p_dot = _mv(Js, z)
+    s_dot = s_rate(frame, p_dot, d1, margin, gamma)  # Eq. 20, stabilised
+    d2_dot = _dot(frame[6:9], p_dot) - k1 * s_dot * d1  # Eq. 22b
+    d3_dot = _dot(frame[9:12], p_dot) - k2 * s_dot * d1  # Eq. 22c
     xi_dot = np.array([s_dot, d2_dot, d3_dot])
     margin_dot = -(frame[14] * s_dot * xi[1] + k1 * d2_dot + frame[15] * s_dot * xi[2]
                    + k2 * d3_dot)
@@ -544,34 +665,105 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
 
 
 @njit(cache=True)
-def kinematic_rate(L, A, y, z_ref, L_dot, xi_dot, desired, Kk):
-    """``z_ref' = L'^T y + L^T y'``, ``y' = A^-1 (w' - L' z_ref - L L'^T y)``,
-    ``w' = xi_d'' - Kk (xi' - xi_d')`` (time derivative of Eq. 27); ``(z_ref', ok)``."""
-    w_dot = desired[6:9] - _mv(Kk, xi_dot - desired[3:6])
-    LdTy = _mtv(L_dot, y)
-    y_dot, ok = cholesky_solve(A, w_dot - _mv(L_dot, z_ref) - _mv(L, LdTy))
-    return LdTy + _mtv(L, y_dot), ok
+def unlimited_table(nz):
+    """The ``(limits, options)`` of :func:`kinematic_plan` for the paper's Eq. 27:
+    ``W = I``, no stops, no velocity limit, no joint-limit cost, ``kappa`` constant."""
+    limits = np.empty((4, nz))
+    limits[LIMIT_W_INV] = 1.0
+    limits[LIMIT_LOWER] = -np.inf
+    limits[LIMIT_UPPER] = np.inf
+    limits[LIMIT_VELOCITY] = np.inf
+    options = np.array([0.0, 0.0, 1.0, 0.0])
+    return limits, options
 
 
 @njit(cache=True)
-def kinematic_plan(Jw, Jv, Gbar, frame, xi, d1, margin, desired, Kk, z, use_z, gamma):
-    """Eq. 27 and its exact rate in one pass, as one vector
-    ``(z_ref, z_ref', e_xi, sigma_min(L), ok)`` (``2 n_z + 5``); ``z`` is the robot's
-    velocity, or ``z_ref`` itself when ``use_z`` is False (velocity-controlled robot)."""
+def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profile, kappa,
+                   Kk, gamma, limits, options):
+    """Eq. 27 and its extensions, with the exact rate, in one pass; as one vector
+    ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok)`` (``2 n_z + PLAN_TAIL``,
+    layout in ``PLAN_*``).
+
+    The plan, in this order:
+
+    1. the task: ``L = F J*`` (Eqs. 24-26), ``e_xi = xi - xi_d``,
+       ``w = xi_d' - Kk e_xi`` with the profile ``(x, x', x'')`` (9) scaled by the
+       progress ``kappa``: ``xi_d = x``, ``xi_d' = kappa x'``,
+       ``xi_d'' = kappa' x' + kappa^2 x''`` (Eq. 55 extended);
+    2. the null-space term ``z0`` of the joint-limit cost (:func:`joint_limit_push`,
+       ``options``' gain 0 removes it);
+    3. the weighted minimum-norm solution ``z = L# w + (I - L# L) z0``
+       (:func:`weighted_solution`, ``W^-1`` the ``LIMIT_W_INV`` row): ``L z = w`` whatever
+       ``z0`` and ``W``, so ``e_xi' = -Kk e_xi`` (Theorem 1);
+    4. the progress scaling: ``kappa' = r (kappa_max - kappa)``, ``kappa_max`` of
+       :func:`progress_bound` for ``z = kappa p + c`` and the bound
+       ``velocity_margin * v_max``; if even that is exceeded the whole ``z`` is scaled
+       into the velocity limits (``scale < 1``, Theorem 1 suspended meanwhile);
+    5. the exact rate along ``q' = Gbar z`` (``z`` the robot's velocity, or ``z_ref``
+       itself when ``use_z`` is False: a velocity-controlled robot):
+       ``L'`` and ``xi'`` (:func:`path_jacobian_rate`), ``w' = xi_d'' - Kk (xi' - xi_d')``,
+       ``z0' = (dz0/dq) z``, then :func:`weighted_solution_rate`, times the scale (its own
+       rate neglected).
+
+    ``limits`` (4 x n_z, rows ``LIMIT_*``) and ``options`` (4, ``OPTION_*``) carry the
+    limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0`` and no velocity limit,
+    where with ``kappa = 1`` this is the paper's Eq. 27,
+    ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``, and its rate, operation for
+    operation.
+
+    Hard limits by Saturation in the Null Space (Flacco, De Luca, Khatib, IEEE T-RO 31(3),
+    2015) extend step 3-4 in place, without a second solver: saturate the most violating
+    joint ``j`` at its bound (``W^-1_jj = 0`` takes it out of ``L#``, ``z0_j`` becomes
+    the bound), re-solve with :func:`weighted_solution`, repeat while a joint violates;
+    the task scale is ``kappa`` (:func:`progress_bound` on the remaining joints), and
+    the rate of step 5 follows with the final ``W^-1`` and ``z0``.
+    """
     nz = Gbar.shape[1]
+    out = np.zeros(2 * nz + PLAN_TAIL)
     Js = _mm(Jv, Gbar)  # J* (Eq. 26)
-    z_ref, e_xi, L, F, A, y, ok = kinematic_terms(Js, frame, xi, margin, desired, Kk)
-    out = np.zeros(2 * nz + 5)
+    F = projection_matrix(frame, margin)  # Eq. 24-25
+    L = _mm(F, Js)  # Eq. 26
+    e_xi = xi - profile[0:3]
+    rate = kappa * profile[3:6]  # xi_d'
+    W_inv = limits[LIMIT_W_INV]
+    if options[OPTION_COST_GAIN] > 0.0:
+        z0, dz0 = joint_limit_push(joints, limits[LIMIT_LOWER], limits[LIMIT_UPPER],
+                                   options[OPTION_COST_MARGIN], options[OPTION_COST_GAIN])
+    else:
+        z0, dz0 = np.zeros(nz), np.zeros(nz)
+    u, A, y, ok = weighted_solution(L, W_inv, rate - _mv(Kk, e_xi), z0)
     if not ok:
         return out
-    L_dot, xi_dot = path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js,
-                                       z if use_z else z_ref, gamma)
-    z_ref_dot, ok = kinematic_rate(L, A, y, z_ref, L_dot, xi_dot, desired, Kk)
+    velocity = limits[LIMIT_VELOCITY]
+    kappa_max, scale = 1.0, 1.0
+    limited = False
+    for i in range(nz):
+        limited = limited or math.isfinite(velocity[i])
+    if limited:
+        y_p, _ = cholesky_solve(A, profile[3:6])
+        p = W_inv * _mtv(L, y_p)  # z per unit kappa
+        kappa_max, _ = progress_bound(p, u - kappa * p, options[OPTION_VELOCITY_MARGIN]
+                                      * velocity)
+        ratio = 0.0
+        for i in range(nz):
+            ratio = max(ratio, abs(u[i]) / velocity[i])
+        if ratio > 1.0:
+            scale = 1.0 / ratio
+    kappa_dot = options[OPTION_KAPPA_RATE] * (kappa_max - kappa)
+    accel = kappa_dot * profile[3:6] + kappa * kappa * profile[6:9]  # xi_d''
+    z_ref = scale * u
+    zz = z if use_z else z_ref
+    L_dot, xi_dot = path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, zz, gamma)
+    u_dot, ok = weighted_solution_rate(L, W_inv, A, y, u, L_dot,
+                                       accel - _mv(Kk, xi_dot - rate), dz0 * zz)
     out[0:nz] = z_ref
-    out[nz:2 * nz] = z_ref_dot
-    out[2 * nz:2 * nz + 3] = e_xi
-    out[2 * nz + 3] = smallest_singular_value(A)
-    out[2 * nz + 4] = 1.0 if ok else 0.0
+    out[nz:2 * nz] = scale * u_dot
+    tail = 2 * nz
+    out[tail + PLAN_E_XI:tail + PLAN_E_XI + 3] = e_xi
+    out[tail + PLAN_SIGMA_MIN] = smallest_singular_value(_mmt(L, L))
+    out[tail + PLAN_KAPPA_DOT] = kappa_dot
+    out[tail + PLAN_SCALE] = scale
+    out[tail + PLAN_OK] = 1.0 if ok else 0.0
     return out
 
 

@@ -62,7 +62,7 @@ class BishopPathSource(LeafSystem):
         - singularity_margin
         - path_state
 
-    State ``s``, integrated with Eq. 20 stabilised (:func:`~.laws.s_rate`),
+    State ``s``, integrated with Eq. 20 stabilised (:func:`~.kernels.s_rate`),
 
     .. math:: \\dot s = (T^T \\dot p + \\gamma d_1) / (1 - k_1 d_2 - k_2 d_3),
 

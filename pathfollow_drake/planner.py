@@ -9,10 +9,10 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
 from . import kernels
-from .laws import as_gain_matrix, smallest_singular_value
-from .limits import JointLimits, limited_control, limited_control_rate
+from .laws import as_gain_matrix
+from .limits import JointLimits
 from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_D1,
-                          PATH_STATE_MARGIN, PATH_STATE_SIZE, PATH_STATE_XI, frame_from_vector)
+                          PATH_STATE_MARGIN, PATH_STATE_SIZE, PATH_STATE_XI)
 from .robot import MobileManipulatorModel
 
 __all__ = ["KinematicPlanner", "desired_profile"]
@@ -92,9 +92,11 @@ class KinematicPlanner(LeafSystem):
     - ``projection_gain``: the ``gamma`` of the :class:`BishopPathSource` that feeds it,
       so that the rate of ``s`` in ``z_ref_dot`` is the source's stabilised Eq. 20.
 
-    With ``limits`` (a :class:`~pathfollow_drake.limits.JointLimits` with velocity
-    limits or joint stops) the plan is :func:`~pathfollow_drake.limits.limited_control`,
-    Eq. 27 extended: the weighted minimum-norm solution
+    One compiled kernel computes the plan in every mode,
+    :func:`~pathfollow_drake.kernels.kinematic_plan` (Eq. 27 with ``W = I``, ``z0 = 0``,
+    ``kappa = 1`` without limits).  With ``limits`` (a
+    :class:`~pathfollow_drake.limits.JointLimits` with velocity limits or joint stops)
+    the plan is Eq. 27 extended: the weighted minimum-norm solution
     ``z_ref = L# w + (I - L# L) z0``, ``L# = W^-1 L^T (L W^-1 L^T)^-1``, with ``z0`` the
     push away from the stops, and progress scaling of the desired profile (Eq. 55
     extended).  The planner then owns the ``profile`` (a trajectory of
@@ -146,10 +148,13 @@ class KinematicPlanner(LeafSystem):
         self._path_state = self.DeclareVectorInputPort("path_state", PATH_STATE_SIZE)
         self.limits = limits if limits is not None and limits.plans else None
         self.owns_profile = self.limits is not None or profile is not None
+        if self.limits is not None:  # the kernel's tables (kernels.kinematic_plan)
+            self._table = self.limits.plan_table()
+        else:
+            self._table = kernels.unlimited_table(model.nz)
         if not self.owns_profile:
             self._desired = self.DeclareVectorInputPort("desired", 9)
-            calc, tickets = self._calc_plan, {self.all_input_ports_ticket(),
-                                              self.all_parameters_ticket()}
+            tickets = {self.all_input_ports_ticket(), self.all_parameters_ticket()}
         else:
             if profile is None or profile.rows() != 3 or profile.cols() != 1:
                 needs = "with limits needs" if profile is None else "needs"
@@ -159,39 +164,31 @@ class KinematicPlanner(LeafSystem):
             self._declare_profile_parameters(profile, speed)
             if self.limits is None:
                 self.DeclareContinuousState(BasicVector([0.0]))  # tau
-                calc = self._calc_plan
             else:
                 self.DeclareContinuousState(BasicVector([0.0, 1.0]))  # (tau, kappa)
-                calc = self._calc_limited_plan
             tickets = {self.all_input_ports_ticket(), self.all_parameters_ticket(),
                        self.xc_ticket()}
-        # Eq. 27 and its rate in one pass: they share L, J*, (L L^T) and the port reads
+        # Eq. 27 and its rate in one pass: they share L, J*, (L W^-1 L^T) and the port reads
         self._plan = self.DeclareCacheEntry(
             "kinematic_plan",
-            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=calc),
+            ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_plan),
             tickets,
         )
         nz = model.nz
+        tail = 2 * nz
         plan = {self._plan.ticket()}
-        if self.limits is None:
-            # the plan is one vector (z_ref, z_ref', e_xi, sigma_min(L), ok): the ports
-            # copy slices of it
-            self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[:nz]), plan)
-            self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[nz:2 * nz]), plan)
-            self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[2 * nz:2 * nz + 3]), plan)
-            self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
-                0, self._plan.Eval(c)[2 * nz + 3]), plan)
-        else:
-            self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[0].z_ref), plan)
-            self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[1]), plan)
-            self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
-                self._plan.Eval(c)[0].e_xi), plan)
-            self.DeclareVectorOutputPort("sigma_min_L", 1, self._calc_sigma_min_L, plan)
+        # the plan is one vector (z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok):
+        # the ports copy slices of it
+        self.DeclareVectorOutputPort("z_ref", nz, lambda c, o: o.SetFromVector(
+            self._plan.Eval(c)[:nz]), plan)
+        self.DeclareVectorOutputPort("z_ref_dot", nz, lambda c, o: o.SetFromVector(
+            self._plan.Eval(c)[nz:tail]), plan)
+        e_xi = slice(tail + kernels.PLAN_E_XI, tail + kernels.PLAN_E_XI + 3)
+        self.DeclareVectorOutputPort("e_xi", 3, lambda c, o: o.SetFromVector(
+            self._plan.Eval(c)[e_xi]), plan)
+        self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
+            0, self._plan.Eval(c)[tail + kernels.PLAN_SIGMA_MIN]), plan)
+        if self.limits is not None:
             self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
                 0, c.get_continuous_state_vector()[1]), {self.xc_ticket()})
 
@@ -260,44 +257,27 @@ class KinematicPlanner(LeafSystem):
         model = self.model
         x = self._state.Eval(context)
         _, Jw, Jv, Gb = model.kinematics(x[: model.nq])  # shared with the plant
-        desired = (self._owned_profile(context) if self.owns_profile
-                   else self._desired.Eval(context))
+        if self.owns_profile:
+            profile = self._owned_profile(context)
+            kappa = context.get_continuous_state_vector()[1] if self.limits is not None else 1.0
+        else:
+            profile, kappa = self._desired.Eval(context), 1.0
         v = self._path_state.Eval(context)  # frame, d1, xi, margin
-        # Eq. 27 and its exact rate (kernels.kinematic_plan)
+        limits, options = self._table
+        # Eq. 27 (extended with limits) and its exact rate (kernels.kinematic_plan)
         out = kernels.kinematic_plan(
-            Jw, Jv, Gb, v[:FRAME_SIZE], v[PATH_STATE_XI], v[PATH_STATE_D1],
-            v[PATH_STATE_MARGIN], desired, self._Kk(context), x[model.nq:], not self.kinematic,
-            self.projection_gain)
-        if out[-1] == 0.0:
-            raise ValueError("L = F J* lost rank: L L^T is singular (Eq. 27)")
+            Jw, Jv, Gb, x[3:model.nq], x[model.nq:], not self.kinematic, v[:FRAME_SIZE],
+            v[PATH_STATE_XI], v[PATH_STATE_D1], v[PATH_STATE_MARGIN], profile, kappa,
+            self._Kk(context), self.projection_gain, limits, options)
+        if out[2 * model.nz + kernels.PLAN_OK] == 0.0:
+            raise ValueError("L = F J* lost rank: L W^-1 L^T is singular (Eq. 27)")
         value.set_value(out)
-
-    def _calc_limited_plan(self, context, value):
-        model = self.model
-        x = self._state.Eval(context)
-        q = x[: model.nq]
-        kappa = context.get_continuous_state_vector()[1]
-        profile = self._owned_profile(context)
-        v = self._path_state.Eval(context)  # frame, d1, xi, margin
-        frame = frame_from_vector(v[:FRAME_SIZE])
-        xi, d1, margin = v[PATH_STATE_XI], v[PATH_STATE_D1], v[PATH_STATE_MARGIN]
-        Kk = self._Kk(context)
-        terms = limited_control(model, q, frame, xi, margin, profile, kappa, Kk,
-                                self.limits)  # Eq. 27 extended
-        z = terms.z_ref if self.kinematic else x[model.nq:]
-        z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms,
-                                            gamma=self.projection_gain)
-        value.set_value((terms, z_ref_dot))
-
-    def _calc_sigma_min_L(self, context, output):
-        L = self._plan.Eval(context)[0].L
-        output.SetAtIndex(0, smallest_singular_value(L @ L.T))
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.limits is not None:
             kappa = context.get_continuous_state_vector()[1]
             rate, _ = self._warp(context)
-            derivatives.SetFromVector(
-                [kappa * rate, self._plan.Eval(context)[0].kappa_dot])  # tau' = kappa r
+            kappa_dot = self._plan.Eval(context)[2 * self.model.nz + kernels.PLAN_KAPPA_DOT]
+            derivatives.SetFromVector([kappa * rate, kappa_dot])  # tau' = kappa r
         elif self.owns_profile:
             derivatives.get_mutable_vector().SetAtIndex(0, self._warp(context)[0])  # tau' = r

@@ -19,7 +19,7 @@ import sympy as sp
 
 from derivation import ROBOT, gbar, gbar_dot
 from pathfollow_drake import kernels
-from pathfollow_drake.paths import CircularArc, ParametricCurve, SplinePath, StraightLine
+from pathfollow_drake.paths import CircularArc, Helix, ParametricCurve, SplinePath, StraightLine
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -106,26 +106,48 @@ def _eq27(path, q, s, desired, Kk):
     return np.linalg.pinv(L) @ (desired[3:6] - Kk @ (xi - desired[0:3])), xi, d, margin, L
 
 
-def test_kinematic_plan_is_eq27_and_its_exact_rate():
+def _plan(Jw, Jv, Gb, q, z, frame, xi, d1, margin, desired, Kk, gamma):
+    """kernels.kinematic_plan in the paper's case: W = I, no limits, kappa = 1."""
+    limits, options = kernels.unlimited_table(5)
+    return kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, frame, xi, d1, margin,
+                                  desired, 1.0, Kk, gamma, limits, options)
+
+
+# an arc (k1, k2 constant) and a helix (the Bishop curvatures turn: dk1, dk2 != 0) through
+# the reach of the states of _state
+PLAN_PATHS = [
+    pytest.param(lambda: CircularArc(center=[1.0, 0.5, 0.6], radius=0.8, normal=[0.2, 0.1, 1.0],
+                                     sweep=3.0), id="arc"),
+    pytest.param(lambda: Helix(center=[1.1, 0.45, 0.3], radius=0.25, pitch=0.5, turns=1.5),
+                 id="helix"),
+]
+
+
+@pytest.mark.parametrize("make", PLAN_PATHS)
+def test_kinematic_plan_is_eq27_and_its_exact_rate(make):
     """z_ref equals Eq. 27 with a pseudo-inverse; z_ref' equals the central difference of
     Eq. 27 along q' = Gbar z, s' = (T^T p' + gamma d1) / margin (stabilised Eq. 20) and
     the desired profile's own motion; sigma_min is the SVD's."""
-    path = CircularArc(center=[1.0, 0.5, 0.6], radius=0.8, normal=[0.2, 0.1, 1.0], sweep=3.0)
+    path = make()
     Kk, gamma = np.diag([100.0, 80.0, 60.0]), 20.0
     rng = np.random.default_rng(5)
+    tail = 10
     for _ in range(3):
         q, z = _state(rng)
         s = path.project(np.array(P(q), dtype=float).ravel()) + 0.01  # d1 != 0
         desired = np.r_[s - 0.05, 0.02, -0.01, 0.1, 0.0, 0.0, 0.01, 0.0, 0.0]
         z_ref, xi, d, margin, L = _eq27(path, q, s, desired, Kk)
+        assert margin > 0.2
         Gb = gbar(q[2], R, HALF_TRACK, 3)
         Jv, Jw = np.array(JV(q), dtype=float), np.array(JW(q), dtype=float)
-        out = kernels.kinematic_plan(Jw, Jv, Gb, _frame_vector(path, s), xi, d[0], margin,
-                                     desired, Kk, z, True, gamma)
+        out = _plan(Jw, Jv, Gb, q, z, _frame_vector(path, s), xi, d[0], margin, desired, Kk,
+                    gamma)
         np.testing.assert_allclose(out[:5], z_ref, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(out[10:13], xi - desired[:3], rtol=0, atol=1e-15)
-        assert out[13] == pytest.approx(np.linalg.svd(L, compute_uv=False)[-1], rel=1e-10)
-        assert out[14] == 1.0
+        np.testing.assert_allclose(out[tail:tail + 3], xi - desired[:3], rtol=0, atol=1e-15)
+        assert out[tail + kernels.PLAN_SIGMA_MIN] == pytest.approx(
+            np.linalg.svd(L, compute_uv=False)[-1], rel=1e-10)
+        assert out[tail + kernels.PLAN_OK] == 1.0 and out[tail + kernels.PLAN_SCALE] == 1.0
+        assert out[tail + kernels.PLAN_KAPPA_DOT] == 0.0
         # the exact rate against a central difference along the motion
         qdot = Gb @ z
         p_dot = np.array(JV(q), dtype=float) @ qdot
@@ -140,6 +162,38 @@ def test_kinematic_plan_is_eq27_and_its_exact_rate():
         rate = (plan_at(h) - plan_at(-h)) / (2 * h)
         np.testing.assert_allclose(out[5:10], rate, rtol=1e-6,
                                    atol=1e-6 * np.abs(rate).max())
+
+
+def test_path_jacobian_rate_is_the_derivative_of_l_and_xi_on_a_helix():
+    """L' = F' J* + F J*' and xi' (Eqs. 20, 22, 24-26) against central differences of
+    L = F J* and of xi along the motion, on a helix: its Bishop curvatures k1, k2 turn
+    (dk_i/ds != 0), so the margin's rate has its dk terms and F's first row feels them."""
+    path = Helix(center=[1.1, 0.45, 0.3], radius=0.25, pitch=0.5, turns=1.5)
+    rng = np.random.default_rng(8)
+    gamma = 20.0
+    checked_dk = 0.0
+    for _ in range(4):
+        q, z = _state(rng)
+        s = path.project(np.array(P(q), dtype=float).ravel()) + 0.01
+        f = path.frame(s)
+        checked_dk = max(checked_dk, np.hypot(f.dk1, f.dk2))
+        Gb = gbar(q[2], R, HALF_TRACK, 3)
+        qdot = Gb @ z
+        Jv, Jw = np.array(JV(q), dtype=float), np.array(JW(q), dtype=float)
+        _, xi, d, margin, L = _eq27(path, q, s, np.zeros(9), np.eye(3))
+        s_dot = (f.T @ (Jv @ qdot) + gamma * d[0]) / margin
+        frame = _frame_vector(path, s)
+        F = np.array([f.T / margin, f.N1, f.N2])
+        L_dot, xi_dot = kernels.path_jacobian_rate(Jw, Jv, Gb, frame, xi, d[0], margin, F,
+                                                   Jv @ Gb, z, gamma)
+        h = 1e-5
+        moved = [_eq27(path, q + t * qdot, s + t * s_dot, np.zeros(9), np.eye(3))
+                 for t in (h, -h)]
+        np.testing.assert_allclose(L_dot, (moved[0][4] - moved[1][4]) / (2 * h),
+                                   rtol=0, atol=1e-6 * np.abs(L_dot).max())
+        np.testing.assert_allclose(xi_dot, (moved[0][1] - moved[1][1]) / (2 * h),
+                                   rtol=0, atol=1e-7)
+    assert checked_dk > 1.0  # the dk terms are really there
 
 
 def test_sliding_surface_and_torque_are_eqs_31_to_37():

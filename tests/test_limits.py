@@ -11,19 +11,14 @@ import numpy as np
 import pytest
 
 from pathfollow_drake import (KinematicPlanner, MobileManipulatorModel, MobileManipulatorPlant,
-                              SlidingModeController, load_scenario, simulate)
-from pathfollow_drake.laws import kinematic_control, kinematic_control_rate, path_coordinates
+                              SlidingModeController, kernels, load_scenario, simulate)
 from pathfollow_drake.path_source import path_state_vector
 from pathfollow_drake.limits import (
     JointLimitOverride,
     JointLimits,
+    LimitOptions,
     LimitsConfig,
-    joint_limit_push,
-    limited_control,
-    limited_control_rate,
-    progress_bound,
     resolve_limits,
-    weighted_solution,
 )
 from pathfollow_drake.planner import desired_profile
 from pathfollow_drake.robot import ModelFileWarning
@@ -42,52 +37,84 @@ def model():
 
 def unlimited(**options):
     return JointLimits(np.full(8, -np.inf), np.full(8, np.inf), INF5.copy(), INF5.copy(),
-                       **options)
+                       options=LimitOptions(**options))
 
 
 def instant(model, q):
-    """Path quantities of the paper's line at q (s by projection, so d1 = 0)."""
+    """Path quantities of the paper's line at q (s by projection, so d1 = 0), from the
+    frame's fields in numpy (Eq. 15, 20)."""
     path = make_path(load_scenario("paper").path)
     p = model.ee_position(q)
     s = path.project(p)
     frame = path.frame(s)
-    d, margin = path_coordinates(frame, p)
+    d = np.array([frame.T, frame.N1, frame.N2]) @ (p - frame.r)
+    margin = 1.0 - frame.k1 * d[1] - frame.k2 * d[2]
     return path, frame, np.array([s, d[1], d[2]]), margin, float(d[0])
 
 
-# ------------------------------------------------------------------ pure functions
-def test_weighted_solution_solves_the_task_for_any_positive_definite_W():
+def planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits):
+    """The planner's kernel (kernels.kinematic_plan) with these limits:
+    (z_ref, z_ref', kappa', scale)."""
+    _, Jw, Jv, Gb = model.kinematics(q)
+    table, options = limits.plan_table()
+    out = kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, path_state_vector(
+        frame, d1, xi, margin)[:16], xi, d1, margin, profile, kappa, Kk, 0.0, table, options)
+    tail = 2 * model.nz
+    assert out[tail + kernels.PLAN_OK] == 1.0
+    return (out[:5], out[5:10], out[tail + kernels.PLAN_KAPPA_DOT],
+            out[tail + kernels.PLAN_SCALE])
+
+
+def task_matrix(model, q, frame, margin):
+    """L = F J* (Eqs. 24-26) in numpy."""
+    return np.array([frame.T / margin, frame.N1, frame.N2]) @ model.J_star(q)
+
+
+# ------------------------------------------------------------------ the kernels of Eq. 27
+def test_weighted_solution_is_the_least_weighted_norm_and_its_rate_is_exact():
+    """z = L# w + (I - L# L) z0 solves L z = w with the least (z - z0)^T W (z - z0) (the
+    KKT system solved independently); an entry 0 of W^-1 keeps that joint at z0; the rate
+    equals a central difference along L(t), w(t), z0(t)."""
     rng = np.random.default_rng(3)
     for _ in range(20):
         L = rng.normal(size=(3, 5))
-        B = rng.normal(size=(5, 5))
-        W = B @ B.T + 0.1 * np.eye(5)
-        w = rng.normal(size=3)
-        z = weighted_solution(L, np.linalg.inv(W), w)
+        W_inv = rng.uniform(0.1, 3.0, 5)
+        w, z0 = rng.normal(size=3), rng.normal(size=5)
+        z, A, y, ok = kernels.weighted_solution(L, W_inv, w, z0)
+        assert ok
         np.testing.assert_allclose(L @ z, w, atol=1e-10)
-        # the least z^T W z on L z = w: the KKT system solved independently
-        kkt = np.block([[W, L.T], [L, np.zeros((3, 3))]])
-        np.testing.assert_allclose(z, np.linalg.solve(kkt, np.r_[np.zeros(5), w])[:5],
-                                   rtol=1e-8, atol=1e-10)
-    diag = rng.uniform(0.1, 3.0, 5)  # a diagonal W^-1 given as a vector
-    np.testing.assert_allclose(weighted_solution(L, diag, w), weighted_solution(
-        L, np.diag(diag), w), rtol=1e-12)
+        kkt = np.block([[np.diag(1 / W_inv), L.T], [L, np.zeros((3, 3))]])
+        dz = np.linalg.solve(kkt, np.r_[np.zeros(5), w - L @ z0])[:5]
+        np.testing.assert_allclose(z, z0 + dz, rtol=1e-8, atol=1e-10)
+        L_dot, w_dot, z0_dot = rng.normal(size=(3, 5)), rng.normal(size=3), rng.normal(size=5)
+        z_dot, ok = kernels.weighted_solution_rate(L, W_inv, A, y, z, L_dot, w_dot, z0_dot)
+        h = 1e-6
+        ends = [kernels.weighted_solution(L + t * L_dot, W_inv, w + t * w_dot,
+                                          z0 + t * z0_dot)[0] for t in (h, -h)]
+        np.testing.assert_allclose(z_dot, (ends[0] - ends[1]) / (2 * h), rtol=1e-6,
+                                   atol=1e-8)
+    W_inv[1] = 0.0  # joint 1 out of the solution
+    z, *_ = kernels.weighted_solution(L, W_inv, w, z0)
+    assert z[1] == z0[1]
+    np.testing.assert_allclose(L @ z, w, atol=1e-10)
 
 
-def test_identity_weight_without_stops_is_eq27_and_its_rate(model):
+def test_identity_weight_without_stops_is_eq27(model):
+    """Limits that never bind, W = I: the planner's kernel gives Eq. 27 with a
+    pseudo-inverse, kappa stays 1 (kappa' = 0) and nothing is scaled."""
     q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
     z = np.array([0.5, -0.3, 0.2, 0.05, -0.1])
     path, frame, xi, margin, d1 = instant(model, q)
     profile = np.array([xi[0] - 0.01, 0.02, -0.01, 0.1, 0.0, 0.0, 0.003, 0.0, 0.0])
     Kk = np.diag([100.0, 50.0, 20.0])
-    ref = kinematic_control(model, q, frame, xi, margin, profile, Kk)
-    ref_dot, _ = kinematic_control_rate(model, q, z, frame, xi, d1, margin, profile, Kk, ref)
     limits = unlimited(weighting="identity")
-    terms = limited_control(model, q, frame, xi, margin, profile, 1.0, Kk, limits)
-    np.testing.assert_allclose(terms.z_ref, ref.z_ref, rtol=1e-12, atol=1e-14)
-    z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms)
-    np.testing.assert_allclose(z_ref_dot, ref_dot, rtol=1e-10, atol=1e-12)
-    assert terms.kappa_dot == 0.0 and terms.scale == 1.0  # no velocity limit: kappa stays 1
+    limits.velocity[:] = 1e9
+    z_ref, _, kappa_dot, scale = planned(model, q, z, frame, xi, margin, d1, profile, 1.0,
+                                         Kk, limits)
+    L = task_matrix(model, q, frame, margin)
+    expected = np.linalg.pinv(L) @ (profile[3:6] - Kk @ (xi - profile[:3]))
+    np.testing.assert_allclose(z_ref, expected, rtol=1e-12, atol=1e-14)
+    assert kappa_dot == 0.0 and scale == 1.0
 
 
 def test_null_space_term_leaves_the_task_and_its_rate_is_exact(model):
@@ -110,30 +137,44 @@ def test_null_space_term_leaves_the_task_and_its_rate_is_exact(model):
         profile = np.concatenate([profile_traj.value(tau_p)[:, 0],
                                   profile_traj.EvalDerivative(tau_p, 1)[:, 0],
                                   profile_traj.EvalDerivative(tau_p, 2)[:, 0]])
-        return limited_control(model, q, frame, xi, margin, profile, kappa, Kk, limits), (
-            frame, xi, margin, d1)
+        return planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits), (
+            frame, xi, margin, profile)
 
-    terms, (frame, xi, margin, d1) = plan(q, tau_p, kappa)
-    assert np.any(terms.z0 != 0) and terms.scale == 1.0
-    w = terms.desired[3:6] - Kk @ terms.e_xi
-    np.testing.assert_allclose(terms.L @ terms.z_ref, w, atol=1e-10)
-    task = weighted_solution(terms.L, terms.W_inv, w)
-    np.testing.assert_allclose(terms.L @ (terms.z_ref - task), 0.0, atol=1e-10)
-    assert np.linalg.norm(terms.z_ref - task) > 1e-3  # the push is really there
-    z_ref_dot, _ = limited_control_rate(model, q, z, frame, xi, d1, margin, Kk, terms)
+    (z_ref, z_ref_dot, kappa_dot, scale), (frame, xi, margin, profile) = plan(q, tau_p, kappa)
+    assert scale == 1.0 and kappa_dot != 0.0
+    L = task_matrix(model, q, frame, margin)
+    w = kappa * profile[3:6] - Kk @ (xi - profile[:3])
+    np.testing.assert_allclose(L @ z_ref, w, atol=1e-10)
+    W_inv = limits.velocity**2
+    task = W_inv * (L.T @ np.linalg.solve(L @ (W_inv[:, None] * L.T), w))
+    np.testing.assert_allclose(L @ (z_ref - task), 0.0, atol=1e-10)
+    # the push: k (l + m - q) on q2 (index 3 of z), -k (q - u + m) on q3
+    push = np.array([0.0, 0.0, 0.0, 3.0 * (0.3 + 0.2 - q[6]), -3.0 * (q[7] + 1.1 + 0.2)])
+    expected = push + task - W_inv * (L.T @ np.linalg.solve(L @ (W_inv[:, None] * L.T),
+                                                            L @ push))
+    np.testing.assert_allclose(z_ref, expected, rtol=1e-10, atol=1e-12)
+    assert np.linalg.norm(z_ref - task) > 1e-3  # the push is really there
+    # kappa' = r (kappa_max - kappa), kappa_max the largest scale in [0, 1] that keeps
+    # |kappa p + c| within 0.95 v (z_ref = kappa p + c)
+    p_ref = W_inv * (L.T @ np.linalg.solve(L @ (W_inv[:, None] * L.T), profile[3:6]))
+    c_ref = expected - kappa * p_ref
+    ends = np.sort(np.stack([(-0.95 * limits.velocity - c_ref) / p_ref,
+                             (0.95 * limits.velocity - c_ref) / p_ref]), axis=0)
+    kappa_max = min(1.0, ends[1].min())
+    assert max(0.0, ends[0].max()) <= kappa_max  # feasible
+    assert kappa_dot == pytest.approx(7.0 * (kappa_max - kappa), rel=1e-9)
     h = 1e-6
     qdot = model.Gbar(q) @ z
-    plus = plan(q + h * qdot, tau_p + h * kappa, kappa + h * terms.kappa_dot)[0].z_ref
-    minus = plan(q - h * qdot, tau_p - h * kappa, kappa - h * terms.kappa_dot)[0].z_ref
+    plus = plan(q + h * qdot, tau_p + h * kappa, kappa + h * kappa_dot)[0][0]
+    minus = plan(q - h * qdot, tau_p - h * kappa, kappa - h * kappa_dot)[0][0]
     np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
 
 
 def test_joint_limit_push_closed_form():
-    limits = unlimited(cost_gain=4.0, cost_margin=0.1)
-    limits.lower[5:] = [-1.0, 0.0, -2.0]
-    limits.upper[5:] = [1.0, 0.8, 2.0]
-    q = np.array([9.0, 9.0, 9.0, 5.0, -5.0, -0.95, 0.75, 0.0])
-    z0, dz0 = joint_limit_push(q, limits)
+    lower = np.array([-np.inf, -np.inf, -1.0, 0.0, -2.0])
+    upper = np.array([np.inf, np.inf, 1.0, 0.8, 2.0])
+    joints = np.array([5.0, -5.0, -0.95, 0.75, 0.0])
+    z0, dz0 = kernels.joint_limit_push(joints, lower, upper, 0.1, 4.0)
     # q1 0.05 inside its lower margin, q2 0.05 inside its upper one, q3 free, wheels free
     np.testing.assert_allclose(z0, [0.0, 0.0, 4.0 * 0.05, -4.0 * 0.05, 0.0], atol=1e-15)
     np.testing.assert_array_equal(dz0, [0.0, 0.0, -4.0, -4.0, 0.0])
@@ -145,12 +186,33 @@ def test_progress_bound_is_the_largest_feasible_scale():
     for _ in range(50):
         p, c = rng.normal(size=5), 0.3 * rng.normal(size=5)
         v = rng.uniform(0.3, 2.0, 5)
-        kappa, feasible = progress_bound(p, c, v, 0.9)
+        kappa, feasible = kernels.progress_bound(p, c, 0.9 * v)
         ok = np.all(np.abs(np.outer(grid, p) + c) <= 0.9 * v, axis=1)
         assert feasible == ok.any()
         if feasible:
             assert kappa == pytest.approx(grid[ok].max(), abs=1e-4)
             assert np.all(np.abs(kappa * p + c) <= 0.9 * v + 1e-12)
+
+
+def test_limits_config_checks_itself():
+    """Each section checks its own fields, one line naming the field."""
+    for config, message in ((LimitsConfig(weighting="fast"), "limits.weighting must be"),
+                            (LimitsConfig(cost_gain=-1.0), "limits.cost_gain must be >= 0"),
+                            (LimitsConfig(kappa_rate=0.0), "limits.kappa_rate must be positive"),
+                            (LimitsConfig(velocity_margin=1.5), "limits.velocity_margin"),
+                            (LimitsConfig(joints=[JointLimitOverride("q1", velocity=0.0)]),
+                             "q1 velocity must be positive"),
+                            (LimitsConfig(joints=[JointLimitOverride("q2", lower=float("nan"))]),
+                             "q2 lower must be a number")):
+        with pytest.raises(ValueError, match=message) as info:
+            config.check()
+        assert "\n" not in str(info.value)
+    LimitsConfig().check()
+    # the options are one definition: LimitsConfig is a LimitOptions, JointLimits holds one
+    assert {f.name for f in dataclasses.fields(LimitOptions)} < {
+        f.name for f in dataclasses.fields(LimitsConfig)}
+    limits = unlimited(cost_gain=2.0, anti_windup=False)
+    assert limits.cost_gain == 2.0 and limits.anti_windup is False and limits.kappa_rate == 50.0
 
 
 def test_limits_merge_the_model_with_overrides_by_joint_name(model):
@@ -444,13 +506,24 @@ def test_planner_with_limits_carries_tau_and_kappa(model):
     profile_values = np.concatenate([profile.value(0.4)[:, 0],
                                      profile.EvalDerivative(0.4, 1)[:, 0],
                                      profile.EvalDerivative(0.4, 2)[:, 0]])
-    terms = limited_control(model, q, frame, xi, margin, profile_values, 0.7,
-                            np.diag([10.0] * 3), limits)
+    # the reference in numpy: z_ref = kappa p + c (Eq. 27 weighted, W^-1 = v^2, no stops),
+    # kappa' = r (kappa_max - kappa) with kappa_max the largest feasible scale
+    L = task_matrix(model, q, frame, margin)
+    W_inv = limits.velocity**2
+    solve = lambda w: W_inv * (L.T @ np.linalg.solve(L @ (W_inv[:, None] * L.T), w))  # noqa
+    p = solve(profile_values[3:6])
+    c = solve(-10.0 * (xi - profile_values[:3]))
+    bound = 0.95 * limits.velocity
+    ends = np.sort(np.stack([(-bound - c) / p, (bound - c) / p]), axis=0)
+    lo, hi = max(0.0, ends[0].max()), min(1.0, ends[1].min())
+    assert lo > hi  # so tight that no kappa keeps the feedback within them: kappa_max = 0
     derivatives = planner.EvalTimeDerivatives(context).CopyToVector()
-    np.testing.assert_allclose(derivatives, [0.7, terms.kappa_dot], rtol=1e-12)  # tau' = kappa
-    assert terms.kappa_dot < 0
-    np.testing.assert_allclose(planner.GetOutputPort("z_ref").Eval(context), terms.z_ref,
-                               rtol=1e-12)
+    np.testing.assert_allclose(derivatives, [0.7, 50.0 * (0.0 - 0.7)], rtol=1e-10)
+    z_ref = 0.7 * p + c
+    ratio = np.max(np.abs(z_ref) / limits.velocity)
+    assert ratio > 1.0  # and z_ref is scaled into the limits as a whole
+    np.testing.assert_allclose(planner.GetOutputPort("z_ref").Eval(context), z_ref / ratio,
+                               rtol=1e-10)
     assert planner.GetOutputPort("progress_scale").Eval(context)[0] == 0.7
     np.testing.assert_allclose(planner.GetOutputPort("e_xi").Eval(context),
                                xi - profile_values[:3], rtol=1e-12)

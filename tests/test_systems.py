@@ -179,7 +179,7 @@ def test_controller_bad_gains(kwargs, message):
 
 def test_smallest_singular_value_of_L():
     """The closed-form eigenvalue of L L^T against numpy's SVD of L."""
-    from pathfollow_drake.laws import smallest_singular_value
+    from pathfollow_drake.kernels import smallest_singular_value
 
     rng = np.random.default_rng(21)
     for _ in range(200):
@@ -192,8 +192,8 @@ def test_smallest_singular_value_of_L():
 
 
 def test_sliding_mode_law_against_the_matrix_form():
-    """Eq. 34 from Q*, C*, D* matrices; gains as matrices or as their diagonals."""
-    from pathfollow_drake.laws import sliding_mode_control
+    """Eq. 34 from Q*, C*, D* matrices (the law the controller calls)."""
+    from pathfollow_drake.laws import sliding_mode_law
 
     nominal = MobileManipulatorModel().with_options(drop_gravity=True,
                                                     drop_inertia_entries=[[3, 3]])
@@ -205,9 +205,11 @@ def test_sliding_mode_law_against_the_matrix_form():
     z_dyn, z_dyn_dot = z_ref - Lam * e, z_ref_dot - Lam * (z - z_ref)
     expected = (nominal.Q_star(q) @ z_dyn_dot + nominal.C_star(q, nominal.Gbar(q) @ z) @ z_dyn
                 + nominal.D_star(q) - Kd @ sigma - K * np.sign(sigma))
-    for gains in ((K, Lam), (np.diag(K), np.diag(Lam))):
-        tau, sig, e_z = sliding_mode_control(nominal, q, z, z_ref, z_ref_dot, e, Kd, *gains)
-        np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-9)
+    for phi in (0.0, 0.2):
+        tau, sig, e_z = sliding_mode_law(nominal, q, z, z_ref, z_ref_dot, e, Kd, K, Lam, phi)
+        switch = np.sign(sigma) if phi == 0 else np.clip(sigma / phi, -1.0, 1.0)
+        np.testing.assert_allclose(tau, expected + K * (np.sign(sigma) - switch),
+                                   rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(sig, sigma, rtol=0, atol=1e-15)
         np.testing.assert_allclose(e_z, z - z_ref, rtol=0, atol=1e-15)
 
@@ -322,3 +324,4 @@ def test_stabilised_projection_does_not_drift(integrator, step):
     # both converge to the path; the stabilised s is the true foot of the projection
     for r in runs.values():
         assert np.linalg.norm(r.e_xi[-1]) < 1e-6
+

@@ -2,8 +2,9 @@
 parallel-transported over a table.
 
 Arc length by Gauss-Legendre quadrature and a quintic Hermite inverse (both scipy); the
-normals by classical RK4 over the table (Eq. 11b-c); between table nodes the frame is
-one RK4 step from the node to the left, so ``dN_i/ds = -k_i T`` holds everywhere to the
+normals by classical RK4 over the table (Eq. 11b-c, the compiled
+:func:`~pathfollow_drake.kernels.transport_step`); between table nodes the frame is one
+RK4 step from the node to the left, so ``dN_i/ds = -k_i T`` holds everywhere to the
 method's 4th order.
 """
 
@@ -16,25 +17,6 @@ from .. import kernels
 from .frame import BishopFrame, Path, _default_normal, _rows, _scalar
 
 __all__ = ["ParametricCurve", "SplinePath"]
-
-
-def _rk4_transport(h, T0, Tp0, Tm, Tpm, T1, Tp1) -> np.ndarray:
-    """The classical RK4 step of N' = K N, K = -T T'^T (Eq. 11b-c), as 3x3 matrices.
-
-    The ODE is linear, so a step of size ``h`` (shape (n,)) from s to s + h is
-    ``N(s + h) = A N(s)``; ``A`` also projects back onto the normal plane of ``T1``.
-    Arguments are (n, 3) rows at s, s + h/2 and s + h.
-    """
-    h = h[:, None, None]
-    eye = np.eye(3)
-    K0 = -np.einsum("ni,nj->nij", T0, Tp0)
-    Km = -np.einsum("ni,nj->nij", Tm, Tpm)
-    K1 = -np.einsum("ni,nj->nij", T1, Tp1)
-    B2 = Km @ (eye + 0.5 * h * K0)
-    B3 = Km @ (eye + 0.5 * h * B2)
-    B4 = K1 @ (eye + h * B3)
-    A = eye + h / 6.0 * (K0 + 2 * B2 + 2 * B3 + B4)
-    return (eye - np.einsum("ni,nj->nij", T1, T1)) @ A
 
 
 def _quintic_hermite(x, y, dy, ddy) -> BPoly:
@@ -225,14 +207,12 @@ class ParametricCurve(Path):
         self._s_nodes = s
         self._T_nodes, self._Tp_nodes = T, Tp
 
-        # parallel transport of N1 over the table, one RK4 matrix per interval
+        # parallel transport of N1 over the table, one RK4 step per interval
         _, Tm, Tpm = self._geometry(0.5 * (s[:-1] + s[1:]))
-        A = _rk4_transport(np.diff(s), T[:-1], Tp[:-1], Tm, Tpm, T[1:], Tp[1:])
         N = np.empty_like(T)
         N[0] = _default_normal(T[0])
-        for i in range(len(A)):
-            v = A[i] @ N[i]
-            N[i + 1] = v / np.sqrt(v @ v)
+        N[1:] = kernels.transport_normals(np.diff(s), T[:-1], Tp[:-1], Tm, Tpm, T[1:], Tp[1:],
+                                          N[:1], True)
         self._N_nodes = N
 
     def _geometry(self, s):
@@ -250,9 +230,8 @@ class ParametricCurve(Path):
         Tm, Tpm = T_all[:n], Tp_all[:n]
         r, T, Tp = r_all[n:], T_all[n:], Tp_all[n:]
         # one RK4 step from the node to the left: the step that built the table
-        A = _rk4_transport(s - s0, self._T_nodes[i], self._Tp_nodes[i], Tm, Tpm, T, Tp)
-        U1 = np.einsum("nij,nj->ni", A, self._N_nodes[i])
-        U1 /= np.linalg.norm(U1, axis=1)[:, None]
+        U1 = kernels.transport_normals(s - s0, self._T_nodes[i], self._Tp_nodes[i], Tm, Tpm,
+                                       T, Tp, self._N_nodes[i], False)
         return r, T, U1, np.cross(T, U1), Tp
 
     def frame(self, s) -> BishopFrame:
