@@ -1,16 +1,160 @@
-"""Dynamic level: the sliding-mode controller (Eqs. 31-37, 34) as a system."""
+"""Dynamic level: the sliding-mode controller (Eqs. 31-37, 34) as a system, and its
+sampling modes (:class:`ContinuousLaw`, :class:`ZeroOrderHoldLaw`,
+:class:`SampledIntegralLaw`), each owning its state, caches, events and ports."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
+from .errors import one_line
 from .laws import as_gain_matrix, sliding_mode_law
 from .limits import effort_vector
 from .robot import MobileManipulatorModel
 
-__all__ = ["SlidingModeController"]
+__all__ = ["ContinuousLaw", "LawMode", "SampledIntegralLaw", "SlidingModeController",
+           "ZeroOrderHoldLaw", "law_mode"]
+
+
+def _object_entry(system, name, calc, tickets):
+    return system.DeclareCacheEntry(
+        name, ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=calc), tickets)
+
+
+def _check_period(period) -> float:
+    try:
+        value = float(period)
+    except (TypeError, ValueError):
+        value = np.nan
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(one_line(f"sample_period must be positive, got {period}"))
+    return value
+
+
+@dataclass
+class ContinuousLaw:
+    """Continuous time: the integral ``e`` is a continuous state (``e' = e_z``, Eq. 36b)
+    and ``control`` follows its inputs, the state and the gains (one cached evaluation
+    of the law per context)."""
+
+    _law: object = field(default=None, init=False, repr=False, compare=False)
+
+    def declare(self, system: "SlidingModeController") -> None:
+        nz = system.nominal.nz
+        system.DeclareContinuousState(nz)
+        self._law = _object_entry(
+            system, "sliding_mode_law",
+            lambda c, v: v.set_value(system.evaluate(
+                c, c.get_continuous_state_vector().CopyToVector())),
+            {system.all_input_ports_ticket(), system.xc_ticket(),
+             system.all_parameters_ticket()})
+        _law_ports(system, self._law)
+
+    def integral(self, context) -> np.ndarray:
+        return context.get_continuous_state_vector().CopyToVector()
+
+    def time_derivatives(self, context, derivatives) -> None:
+        derivatives.SetFromVector(self._law.Eval(context)[2])  # Eq. 36b
+
+
+@dataclass
+class ZeroOrderHoldLaw:
+    """Sampled with a zero-order hold, as on hardware: every ``period`` seconds the law
+    is evaluated, ``e`` steps by forward Euler, ``e += T e_z``, and ``control`` and
+    ``sigma`` are held until the next sample (discrete state groups ``e``, held ``tau``,
+    held ``sigma``; the outputs are the held groups, no Python callback between
+    samples)."""
+
+    period: float
+    _e: object = field(default=None, init=False, repr=False, compare=False)
+    _tau: object = field(default=None, init=False, repr=False, compare=False)
+    _sigma: object = field(default=None, init=False, repr=False, compare=False)
+
+    def declare(self, system: "SlidingModeController") -> None:
+        self.period = _check_period(self.period)
+        nz = system.nominal.nz
+        self._e = system.DeclareDiscreteState(nz)
+        self._tau = system.DeclareDiscreteState(nz)
+        self._sigma = system.DeclareDiscreteState(nz)
+        system.DeclarePeriodicDiscreteUpdateEvent(
+            self.period, 0.0, lambda c, state: self._sample(system, c, state))
+        system.DeclareStateOutputPort("control", self._tau)
+        system.DeclareStateOutputPort("sigma", self._sigma)
+
+    def integral(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._e).value()
+
+    def time_derivatives(self, context, derivatives) -> None:
+        pass
+
+    def _sample(self, system, context, discrete_state):
+        e = self.integral(context)
+        tau, sigma, e_z = system.evaluate(context, e)
+        discrete_state.set_value(self._e, e + self.period * e_z)  # Eq. 36b, forward Euler
+        discrete_state.set_value(self._tau, tau)
+        discrete_state.set_value(self._sigma, sigma)
+
+
+@dataclass
+class SampledIntegralLaw:
+    """Sampled integral, law not held: ``e`` is a discrete state stepped every ``period``
+    by forward Euler, ``e += T e_z`` (Eq. 36b), and ``control`` is the law at the current
+    inputs, gains and sampled ``e`` whenever it is read.  For a discrete plant stepping
+    at the sample period whose step is a discrete update (the contact plant: a
+    MultibodyPlant with ``use_sampled_output_ports=False``) that is one evaluation per
+    step, shared with the update of ``e``, and the plant's step uses the law at its own
+    state, not one step late."""
+
+    period: float
+    _e: object = field(default=None, init=False, repr=False, compare=False)
+    _law: object = field(default=None, init=False, repr=False, compare=False)
+
+    def declare(self, system: "SlidingModeController") -> None:
+        self.period = _check_period(self.period)
+        self._e = system.DeclareDiscreteState(system.nominal.nz)
+        self._law = _object_entry(
+            system, "sliding_mode_law",
+            lambda c, v: v.set_value(system.evaluate(c, self.integral(c))),
+            {system.all_input_ports_ticket(), system.xd_ticket(),
+             system.all_parameters_ticket()})
+        # a discrete update, as the contact plant's step is: both are computed from the
+        # same context, and share one evaluation of the law
+        system.DeclarePeriodicDiscreteUpdateEvent(
+            self.period, 0.0, lambda c, state: self._sample(system, c, state))
+        _law_ports(system, self._law)
+
+    def integral(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._e).value()
+
+    def time_derivatives(self, context, derivatives) -> None:
+        pass
+
+    def _sample(self, system, context, discrete_state):
+        e_z = self._law.Eval(context)[2]  # Eq. 36b; the evaluation the plant's step reads
+        discrete_state.set_value(self._e, self.integral(context) + self.period * e_z)
+
+
+LawMode = ContinuousLaw | ZeroOrderHoldLaw | SampledIntegralLaw
+
+
+def law_mode(sample_period: float | None = None, hold: bool = True) -> LawMode:
+    """The mode of the constructor's keywords: no period (or 0) :class:`ContinuousLaw`,
+    a period with ``hold`` :class:`ZeroOrderHoldLaw`, without :class:`SampledIntegralLaw`."""
+    if sample_period is None or sample_period == 0:
+        return ContinuousLaw()
+    return ZeroOrderHoldLaw(sample_period) if hold else SampledIntegralLaw(sample_period)
+
+
+def _law_ports(system, law) -> None:
+    """``control`` and ``sigma`` from a cached evaluation ``(tau, sigma, e')``."""
+    nz = system.nominal.nz
+    system.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
+        law.Eval(c)[0]), {law.ticket()})
+    system.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
+        law.Eval(c)[1]), {law.ticket()})
 
 
 class SlidingModeController(LeafSystem):
@@ -47,10 +191,12 @@ class SlidingModeController(LeafSystem):
         0 (default, the paper's law): ``sgn(sigma)``; ``phi > 0``: ``sat(sigma / phi)``,
         which removes chattering at the cost of a band ``|sigma| < phi``.
     sample_period : float, optional
-        None (default): continuous time, the integral ``e`` is a continuous state and
-        ``control`` follows its inputs.  A period ``T > 0``: the law is evaluated every
-        ``T`` seconds and ``control`` held in between (zero-order hold, as on hardware);
-        ``e`` is then integrated by the forward Euler rule ``e += T e_z``.
+        None (default): continuous time (:class:`ContinuousLaw`).  A period ``T > 0``:
+        with ``hold`` (default) :class:`ZeroOrderHoldLaw`, the law evaluated every ``T``
+        seconds and ``control`` held in between; with ``hold=False``
+        :class:`SampledIntegralLaw`, ``e`` sampled and the law evaluated whenever
+        ``control`` is read.  ``e`` is then integrated by the forward Euler rule
+        ``e += T e_z``.
     effort_limits : array, optional
         The actuators' limits (``n_z``, ``inf`` where none).  With them, anti-windup by
         conditional integration (clamping; Astrom & Murray, *Feedback Systems*, 2008,
@@ -61,13 +207,10 @@ class SlidingModeController(LeafSystem):
         stays the commanded ``tau``; the plant saturates it.
 
     hold : bool
-        With a ``sample_period``: True (default) holds ``control`` between samples;
-        False evaluates the law from the current inputs and the sampled ``e`` whenever
-        ``control`` is read.  For a discrete plant stepping at the sample period
-        whose step is a discrete update (the contact plant: a MultibodyPlant with
-        ``use_sampled_output_ports=False``) that is one evaluation per step, shared
-        with the update of ``e``, and the plant's step uses the law at its own state,
-        not one step late.
+        With a ``sample_period``: hold ``control`` between samples (see above).
+    mode : ContinuousLaw, ZeroOrderHoldLaw or SampledIntegralLaw, optional
+        The sampling mode as a type, instead of ``sample_period`` and ``hold``
+        (:func:`law_mode` maps those onto it); ``mode`` is this system's copy.
 
     Notes
     -----
@@ -81,7 +224,7 @@ class SlidingModeController(LeafSystem):
 
     def __init__(self, nominal: MobileManipulatorModel, Kd=200.0, K=10.0, Lambda=0.1,
                  boundary_layer: float = 0.0, sample_period: float | None = None,
-                 effort_limits=None, hold: bool = True):
+                 effort_limits=None, hold: bool = True, mode: LawMode | None = None):
         LeafSystem.__init__(self)
         self.nominal = nominal
         nz = nominal.nz
@@ -95,55 +238,27 @@ class SlidingModeController(LeafSystem):
             for name, value in (("Kd", self.Kd), ("K", self.K), ("Lambda", self.Lambda),
                                 ("boundary_layer", self.boundary_layer))}
         # the gains as the law takes them, recomputed only when a parameter changes
-        self._gains = self.DeclareCacheEntry(
-            "gains", ValueProducer(allocate=AbstractValue.Make(object()).Clone,
-                                   calc=self._calc_gains),
-            {self.all_parameters_ticket()})
+        self._gains = _object_entry(self, "gains", self._calc_gains,
+                                    {self.all_parameters_ticket()})
         self._effort = effort_vector(effort_limits, nz)
         self._state = self.DeclareVectorInputPort("state", nominal.nq + nominal.nz)
         self._z_ref = self.DeclareVectorInputPort("z_ref", nz)
         self._z_ref_dot = self.DeclareVectorInputPort("z_ref_dot", nz)
-        self.sample_period = None if sample_period in (None, 0, 0.0) else float(sample_period)
-        if self.sample_period is None:
-            self.DeclareContinuousState(nz)
-            self._law = self.DeclareCacheEntry(
-                "sliding_mode_law",
-                ValueProducer(allocate=AbstractValue.Make(object()).Clone, calc=self._calc_law),
-                {self.all_input_ports_ticket(), self.xc_ticket(),
-                 self.all_parameters_ticket()},
-            )
-            self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
-                self._law.Eval(c)[0]), {self._law.ticket()})
-            self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
-                self._law.Eval(c)[1]), {self._law.ticket()})
-        elif not hold:
-            if not (np.isfinite(self.sample_period) and self.sample_period > 0):
-                raise ValueError(f"sample_period must be positive, got {sample_period}")
-            self._e = self.DeclareDiscreteState(nz)
-            self._law = self.DeclareCacheEntry(
-                "sliding_mode_law",
-                ValueProducer(allocate=AbstractValue.Make(object()).Clone,
-                              calc=self._calc_law_sampled_e),
-                {self.all_input_ports_ticket(), self.xd_ticket()},
-            )
-            # a discrete update, as the contact plant's step is: both are computed from the
-            # same context, and share one evaluation of the law
-            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample_e)
-            self.DeclareVectorOutputPort("control", nz, lambda c, o: o.SetFromVector(
-                self._law.Eval(c)[0]), {self._law.ticket()})
-            self.DeclareVectorOutputPort("sigma", nz, lambda c, o: o.SetFromVector(
-                self._law.Eval(c)[1]), {self._law.ticket()})
-        else:
-            if not (np.isfinite(self.sample_period) and self.sample_period > 0):
-                raise ValueError(f"sample_period must be positive, got {sample_period}")
-            # discrete state groups: e, the held tau and the held sigma; the outputs are
-            # the held groups themselves (no Python callback between samples)
-            self._e = self.DeclareDiscreteState(nz)
-            self._held_tau = self.DeclareDiscreteState(nz)
-            self._held_sigma = self.DeclareDiscreteState(nz)
-            self.DeclarePeriodicDiscreteUpdateEvent(self.sample_period, 0.0, self._sample)
-            self.DeclareStateOutputPort("control", self._held_tau)
-            self.DeclareStateOutputPort("sigma", self._held_sigma)
+        if mode is None:
+            mode = law_mode(sample_period, hold)
+        elif sample_period is not None or not hold:
+            raise ValueError("give the sampling either as mode or as sample_period and "
+                             "hold, not both")
+        if not isinstance(mode, (ContinuousLaw, ZeroOrderHoldLaw, SampledIntegralLaw)):
+            raise ValueError(f"mode must be a ContinuousLaw, ZeroOrderHoldLaw or "
+                             f"SampledIntegralLaw, got {type(mode).__name__}")
+        self.mode = replace(mode)  # this system's own copy: it holds the declared handles
+        self.mode.declare(self)
+
+    @property
+    def sample_period(self) -> float | None:
+        """The mode's period (None in continuous time)."""
+        return getattr(self.mode, "period", None)
 
     def _gain_vector(self, name, value) -> np.ndarray:
         """A gain as its parameter vector, checked as the constructor checks it."""
@@ -185,7 +300,9 @@ class SlidingModeController(LeafSystem):
             context.get_numeric_parameter(index["Lambda"]).value().copy(),
             float(context.get_numeric_parameter(index["boundary_layer"]).GetAtIndex(0))))
 
-    def _evaluate(self, context, e):
+    def evaluate(self, context, e):
+        """The law (Eq. 34) at the context's inputs and gains and the integral ``e``:
+        ``(tau, sigma, e')``, ``e'`` the integral's rate (Eq. 36b, with anti-windup)."""
         nominal = self.nominal
         x = self._state.Eval(context)
         nq = nominal.nq
@@ -200,25 +317,5 @@ class SlidingModeController(LeafSystem):
         winding = (np.abs(tau) >= self._effort) & (tau * e_z < 0)
         return tau, sigma, np.where(winding, 0.0, e_z)
 
-    def _calc_law(self, context, value):
-        e = context.get_continuous_state_vector().CopyToVector()
-        value.set_value(self._evaluate(context, e))
-
-    def _calc_law_sampled_e(self, context, value):
-        value.set_value(self._evaluate(context, context.get_discrete_state(self._e).value()))
-
-    def _sample_e(self, context, discrete_state):
-        e = context.get_discrete_state(self._e).value()
-        e_z = self._law.Eval(context)[2]  # Eq. 36b; the evaluation the plant's step reads
-        discrete_state.set_value(self._e, e + self.sample_period * e_z)
-
     def DoCalcTimeDerivatives(self, context, derivatives):
-        if self.sample_period is None:
-            derivatives.SetFromVector(self._law.Eval(context)[2])  # Eq. 36b
-
-    def _sample(self, context, discrete_state):
-        e = context.get_discrete_state(self._e).value()
-        tau, sigma, e_z = self._evaluate(context, e)
-        discrete_state.set_value(self._e, e + self.sample_period * e_z)
-        discrete_state.set_value(self._held_tau, tau)
-        discrete_state.set_value(self._held_sigma, sigma)
+        self.mode.time_derivatives(context, derivatives)

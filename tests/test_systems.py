@@ -325,3 +325,152 @@ def test_stabilised_projection_does_not_drift(integrator, step):
     for r in runs.values():
         assert np.linalg.norm(r.e_xi[-1]) < 1e-6
 
+
+# ------------------------------------------------------------------ sampling modes, live gains
+LAW_MODES = [pytest.param(dict(), id="continuous"),
+             pytest.param(dict(sample_period=0.01), id="sampled_hold"),
+             pytest.param(dict(sample_period=0.01, hold=False), id="sampled_no_hold")]
+
+NEW_GAINS = {"Kd": np.diag([150.0, 120.0, 90.0, 60.0, 30.0]), "K": [3.0, 4.0, 5.0, 6.0, 7.0],
+             "Lambda": [0.5, 0.4, 0.3, 0.2, 0.1], "boundary_layer": 0.3}
+
+
+def _controller_inputs(system, context, model):
+    q, z, *_ = closed_loop_point(model)
+    system.GetInputPort("state").FixValue(context, np.r_[q, z])
+    system.GetInputPort("z_ref").FixValue(context, z - np.array([0.2, -0.1, 0.3, -0.2, 0.1]))
+    system.GetInputPort("z_ref_dot").FixValue(context, np.array([0.5, 0.1, -0.2, 0.3, 0.0]))
+    return q, z
+
+
+@pytest.mark.parametrize("options", LAW_MODES)
+def test_live_gain_change_acts_at_the_next_evaluation(options):
+    """set_gain on a running context: the next evaluation of the law uses the new gain,
+    equal to the law of a controller built with it (continuous and no-hold: the next read
+    of control; hold: the next sample), one gain after the other."""
+    model = MobileManipulatorModel()
+    controller = SlidingModeController(model, **options)
+    context = controller.CreateDefaultContext()
+    _controller_inputs(controller, context, model)
+    held = options.get("hold", True) and "sample_period" in options
+
+    def law(system, ctx):
+        if held:  # the sample's update: (e, held tau, held sigma)
+            return system.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(1).CopyToVector()
+        return system.GetOutputPort("control").Eval(ctx).copy()
+
+    before = law(controller, context)
+    gains = {}
+    for name, value in NEW_GAINS.items():
+        controller.set_gain(context, name, value)
+        gains[name] = value
+        after = law(controller, context)
+        reference = SlidingModeController(model, **gains, **options)
+        ref_context = reference.CreateDefaultContext()
+        _controller_inputs(reference, ref_context, model)
+        np.testing.assert_array_equal(after, law(reference, ref_context), name)
+        assert not np.allclose(after, before), name  # the gain really acted
+        before = after
+
+
+def test_no_hold_law_sees_a_gain_change_without_an_input_change():
+    """The no-hold law's cached evaluation depends on the gains: after control was read,
+    set_gain("Kd") changes control at once, by -(Kd_new - Kd_old) sigma (Eq. 34)."""
+    model = MobileManipulatorModel()
+    controller = SlidingModeController(model, Kd=200.0, sample_period=1e-3, hold=False)
+    context = controller.CreateDefaultContext()
+    _controller_inputs(controller, context, model)
+    tau = controller.GetOutputPort("control").Eval(context).copy()
+    sigma = controller.GetOutputPort("sigma").Eval(context).copy()
+    controller.set_gain(context, "Kd", 250.0)
+    np.testing.assert_allclose(controller.GetOutputPort("control").Eval(context),
+                               tau - 50.0 * sigma, rtol=1e-12, atol=1e-9)
+
+
+def test_no_hold_integral_steps_by_the_full_period():
+    """The no-hold law's discrete update is e+ = e + h e_z (Eq. 36b, forward Euler), with
+    e_z = z - z_ref of the inputs: checked against that closed form for a given e."""
+    model = MobileManipulatorModel()
+    h = 2e-3
+    controller = SlidingModeController(model, sample_period=h, hold=False)
+    context = controller.CreateDefaultContext()
+    q, z = _controller_inputs(controller, context, model)
+    e = np.array([0.01, -0.02, 0.03, -0.04, 0.05])
+    context.SetDiscreteState(0, e)
+    e_z = np.array([0.2, -0.1, 0.3, -0.2, 0.1])
+    update = controller.EvalUniquePeriodicDiscreteUpdate(context).get_vector(0).CopyToVector()
+    np.testing.assert_allclose(update, e + h * e_z, rtol=0, atol=1e-15)
+    # and the law reads the sampled e: sigma = e_z + Lambda e (Eq. 35)
+    np.testing.assert_allclose(controller.GetOutputPort("sigma").Eval(context),
+                               e_z + 0.1 * e, rtol=0, atol=1e-15)
+
+
+def test_law_modes_as_types():
+    """The constructor's keywords map onto the mode types; a mode given as a type gives
+    the same system; sampling given twice is refused."""
+    from pathfollow_drake.controller import (ContinuousLaw, SampledIntegralLaw,
+                                             ZeroOrderHoldLaw)
+
+    model = MobileManipulatorModel()
+    for options, kind in ((dict(), ContinuousLaw), (dict(sample_period=0.0), ContinuousLaw),
+                          (dict(sample_period=0.01), ZeroOrderHoldLaw),
+                          (dict(sample_period=0.01, hold=False), SampledIntegralLaw)):
+        by_keywords = SlidingModeController(model, **options)
+        assert type(by_keywords.mode) is kind
+        mode = kind(0.01) if kind is not ContinuousLaw else kind()
+        by_type = SlidingModeController(model, mode=mode)
+        assert by_type.mode is not mode and by_type.sample_period == by_keywords.sample_period
+        for system in (by_keywords, by_type):
+            context = system.CreateDefaultContext()
+            assert (context.num_continuous_states(), context.num_discrete_state_groups()) == {
+                ContinuousLaw: (5, 0), ZeroOrderHoldLaw: (0, 3),
+                SampledIntegralLaw: (0, 1)}[kind]
+    with pytest.raises(ValueError, match="either as mode or as sample_period"):
+        SlidingModeController(model, sample_period=0.01, mode=ContinuousLaw())
+    with pytest.raises(ValueError, match="sample_period must be positive"):
+        SlidingModeController(model, mode=SampledIntegralLaw(-1.0))
+
+
+def test_live_planner_gains_act_at_the_next_evaluation():
+    """Kk and the live profile's v_d, d2_d, d3_d set on a running context act at the next
+    evaluation of z_ref: equal to a planner with that Kk fed the warped profile
+    (x(tau) + o, r x'(tau), r^2 x''(tau)) on its desired port; with and without limits
+    (limits that never bind, W = I)."""
+    from pathfollow_drake.limits import JointLimits, LimitOptions
+    from pathfollow_drake.planner import desired_profile
+
+    model = MobileManipulatorModel()
+    q, z, line, f, xi = closed_loop_point(model)
+    profile = desired_profile(xi[0] - 0.05, speed=0.1, d2=xi[1] + 0.01, d3=xi[2] - 0.02)
+    loose = JointLimits(np.full(8, -np.inf), np.full(8, np.inf), np.full(5, 1e9),
+                        np.full(5, np.inf), options=LimitOptions(weighting="identity"))
+    tau = 0.4
+    path_state = path_state_vector(f, 0.0, xi, 1.0)
+    for limits in (None, loose):
+        planner = KinematicPlanner(model, Kk=10.0, profile=profile, limits=limits)
+        context = planner.CreateDefaultContext()
+        context.SetContinuousState([tau] if limits is None else [tau, 1.0])
+        planner.GetInputPort("state").FixValue(context, np.r_[q, z])
+        planner.GetInputPort("path_state").FixValue(context, path_state)
+        before = planner.GetOutputPort("z_ref").Eval(context).copy()
+        values = {"Kk": 10.0, "v_d": 0.1, "d2_d": xi[1] + 0.01, "d3_d": xi[2] - 0.02}
+        for name, value in (("Kk", 30.0), ("v_d", 0.25), ("d2_d", xi[1] + 0.03),
+                            ("d3_d", xi[2] - 0.05)):
+            planner.set_gain(context, name, value)
+            values[name] = value
+            after = planner.GetOutputPort("z_ref").Eval(context).copy()
+            r = values["v_d"] / 0.1
+            offsets = np.array([0.0, values["d2_d"] - (xi[1] + 0.01),
+                                values["d3_d"] - (xi[2] - 0.02)])
+            warped = np.r_[profile.value(tau)[:, 0] + offsets,
+                           r * profile.EvalDerivative(tau, 1)[:, 0],
+                           r**2 * profile.EvalDerivative(tau, 2)[:, 0]]
+            reference = KinematicPlanner(model, Kk=values["Kk"])
+            ref_context = reference.CreateDefaultContext()
+            reference.GetInputPort("state").FixValue(ref_context, np.r_[q, z])
+            reference.GetInputPort("path_state").FixValue(ref_context, path_state)
+            reference.GetInputPort("desired").FixValue(ref_context, warped)
+            np.testing.assert_allclose(after, reference.GetOutputPort("z_ref").Eval(ref_context),
+                                       rtol=1e-12, atol=1e-13, err_msg=name)
+            assert not np.allclose(after, before), name
+            before = after
