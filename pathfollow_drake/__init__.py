@@ -17,8 +17,9 @@ from .paths import (
     SplinePath,
     StraightLine,
 )
-from .controller import SlidingModeController
-from .limits import JointLimitOverride, JointLimits, LimitsConfig
+from .controller import ContinuousLaw, SampledIntegralLaw, SlidingModeController, ZeroOrderHoldLaw
+from .limits import JointLimitOverride, JointLimits, LimitOptions, LimitsConfig
+from .path_following import ControllerGains, ProjectionOptions, VelocityCommand
 from .path_source import BishopPathSource
 from .planner import KinematicPlanner, desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
@@ -73,6 +74,13 @@ __all__ = [
     "JointLimits",
     "LimitsConfig",
     "ContactConfig",
+    "ContinuousLaw",
+    "ControllerGains",
+    "LimitOptions",
+    "ProjectionOptions",
+    "SampledIntegralLaw",
+    "VelocityCommand",
+    "ZeroOrderHoldLaw",
     "MultibodyRobot",
     "add_multibody_robot",
     "Study",

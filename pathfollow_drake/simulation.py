@@ -16,6 +16,7 @@ from .controller import SlidingModeController
 from .errors import one_line
 from .laws import as_gain_matrix
 from .limits import JointLimits, resolve_limits, saturate
+from .path_following import PathFollowingController
 from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_MARGIN, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
@@ -28,121 +29,6 @@ __all__ = ["PathFollowingController", "Result", "build_diagram", "configure_inte
 
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1",
               "tau_command", "progress_scale")
-
-
-class PathFollowingController(Diagram):
-    """The whole controller as one diagram: path source, desired profile, kinematic
-    planner and (unless ``kinematic``) the sliding-mode controller.
-
-    .. pydrake_system::
-
-        name: PathFollowingController
-        input_ports:
-        - state
-        - ee_position
-        - ee_velocity
-        output_ports:
-        - control
-        - z_ref
-        - z_ref_dot
-        - sigma
-        - xi
-        - e_xi
-        - d1
-        - singularity_margin
-        - sigma_min_L
-        - frame
-        - progress_scale (with limits)
-
-    Connect ``state``, ``ee_position`` and ``ee_velocity`` from any robot with the ports
-    of :class:`MobileManipulatorPlant` and ``control`` back to its generalized forces.
-    With ``kinematic=True`` there is no ``control``/``sigma``; ``state`` is ``q`` only
-    and ``z_ref`` is the velocity command (as for :class:`KinematicPlant`).
-
-    Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
-    ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
-    ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``), the
-    sliding-mode options of :class:`SlidingModeController` (``boundary_layer``,
-    ``sample_period``, ``hold``) and the ``projection_gain`` of
-    :class:`BishopPathSource` (the planner is told the same).  ``limits``
-    (:class:`~pathfollow_drake.limits.JointLimits`, optional): the planner respects the
-    velocity limits and joint stops (then it evaluates the desired profile itself, with
-    progress scaling), the controller's integral stops winding up at the effort limits
-    (with ``anti_windup``); ``control`` stays the commanded torque.
-    ``path_sample_period``: the path source's ``s`` steps as a discrete state at this
-    period (:class:`BishopPathSource` ``sample_period``), for a discrete plant: with the
-    contact plant's step and ``sample_period`` with ``hold=False`` the whole loop steps
-    together, with nothing left to integrate.
-    ``tunable_profile=True``: the planner evaluates the desired profile itself too
-    (without limits as well), so its speed and offsets ``v_d``, ``d2_d``, ``d3_d`` are
-    live parameters of the planner (:class:`KinematicPlanner`, ``set_gain``); otherwise,
-    without limits, the profile is a ``TrajectorySource`` named ``desired``.
-    """
-
-    def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
-                 Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
-                 sample_period=None, kinematic=False,
-                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None,
-                 hold=True, tunable_profile: bool = False, path_sample_period=None):
-        Diagram.__init__(self)
-        builder = DiagramBuilder()
-        if desired is None:
-            desired = desired_profile(s0, length=path.length)
-        if desired.rows() != 3 or desired.cols() != 1:
-            raise ValueError("desired trajectory must be a 3-vector (s_d, d2_d, d3_d)")
-        self.path = path
-        self.s0 = float(s0)
-        self.desired = desired
-        self.limits = limits
-        source = builder.AddNamedSystem("path_source", BishopPathSource(
-            path, s0=s0, projection_gain=projection_gain, sample_period=path_sample_period))
-        gamma = source.projection_gain
-        if limits is not None and limits.plans:  # the planner scales the profile itself
-            planner = builder.AddNamedSystem("planner", KinematicPlanner(
-                nominal, Kk=Kk, kinematic=kinematic, limits=limits, profile=desired,
-                projection_gain=gamma))
-        elif tunable_profile:  # the planner owns the profile, with its live speed and offsets
-            planner = builder.AddNamedSystem("planner", KinematicPlanner(
-                nominal, Kk=Kk, kinematic=kinematic, profile=desired, projection_gain=gamma))
-        else:
-            profile = builder.AddNamedSystem(
-                "desired", TrajectorySource(desired, output_derivative_order=2))
-            planner = builder.AddNamedSystem(
-                "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic,
-                                            projection_gain=gamma))
-            builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
-        builder.Connect(source.GetOutputPort("path_state"), planner.GetInputPort("path_state"))
-        builder.ExportInput(planner.GetInputPort("state"), "state")
-        builder.ExportInput(source.GetInputPort("ee_position"), "ee_position")
-        builder.ExportInput(source.GetInputPort("ee_velocity"), "ee_velocity")
-        self.path_source, self.planner, self.controller = source, planner, None
-        if not kinematic:
-            effort = None
-            if limits is not None and limits.has_effort and limits.anti_windup:
-                effort = limits.effort
-            controller = builder.AddNamedSystem("controller", SlidingModeController(
-                nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
-                sample_period=sample_period, effort_limits=effort, hold=hold))
-            builder.ConnectInput("state", controller.GetInputPort("state"))
-            builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
-            builder.Connect(planner.GetOutputPort("z_ref_dot"),
-                            controller.GetInputPort("z_ref_dot"))
-            builder.ExportOutput(controller.GetOutputPort("control"), "control")
-            self.controller = controller
-        for name in ("z_ref", "z_ref_dot"):
-            builder.ExportOutput(planner.GetOutputPort(name), name)
-        if not kinematic:
-            builder.ExportOutput(self.controller.GetOutputPort("sigma"), "sigma")
-        builder.ExportOutput(source.GetOutputPort("xi"), "xi")
-        builder.ExportOutput(planner.GetOutputPort("e_xi"), "e_xi")
-        builder.ExportOutput(source.GetOutputPort("d1"), "d1")
-        builder.ExportOutput(source.GetOutputPort("singularity_margin"), "singularity_margin")
-        builder.ExportOutput(planner.GetOutputPort("sigma_min_L"), "sigma_min_L")
-        builder.ExportOutput(source.GetOutputPort("frame"), "frame")
-        if limits is not None and limits.plans:
-            builder.ExportOutput(planner.GetOutputPort("progress_scale"), "progress_scale")
-        builder.BuildInto(self)
-        self.set_name("path_following_controller")
 
 
 @dataclass
