@@ -10,16 +10,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus
-from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Adder, Sine, VectorLogSink
 
-from .controller import SlidingModeController
 from .errors import one_line
 from .laws import as_gain_matrix
 from .limits import JointLimits, resolve_limits, saturate
 from .path_following import PathFollowingController
-from .path_source import DEFAULT_PROJECTION_GAIN, PATH_STATE_MARGIN, BishopPathSource
+from .path_source import PATH_STATE_MARGIN
 from .paths import Path
-from .planner import KinematicPlanner, desired_profile
+from .planner import desired_profile
 from .plant import KinematicPlant, MobileManipulatorPlant
 from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
