@@ -366,6 +366,7 @@ class Scenario:
         self.gains.check(model.nz)
         self.controller.check()
         self.simulation.check()
+        self.limits.check()
         self.disturbance.check(model.nz)
         check_simulator_config(self.simulator)
         self.plant.check(self, model)
