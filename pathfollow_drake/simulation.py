@@ -13,137 +13,22 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Adder, Sine, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Adder, Sine, VectorLogSink
 
-from .controller import SlidingModeController
 from .errors import one_line
 from .limits import JointLimits, resolve_limits
-from .monitor import RunMonitor, SimulationStopped
+from .monitor import RunMonitor, SimulationStalled, SimulationStopped, StepStability
 from .parallel import available_cores, dask_client, simulate_many, warm_up
-from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
+from .path_following import PathFollowingController
 from .paths import Path
-from .planner import KinematicPlanner, desired_profile
-from .results import LOG_FIELDS, Result, limits_summary, make_result
+from .planner import desired_profile
+from .reachability import check_scenario
+from .results import LOG_FIELDS, Result, limits_summary, make_result, physical_warnings
 from .robot import MobileManipulatorModel
 from .scenarios import Scenario, load_scenario, make_path
 
 __all__ = ["PathFollowingController", "Result", "SimulationStopped", "build_diagram",
            "configure_integrator", "simulate", "simulate_many", "dask_client"]
-
-
-class PathFollowingController(Diagram):
-    """The whole controller as one diagram: path source, desired profile, kinematic
-    planner and (unless ``kinematic``) the sliding-mode controller.
-
-    .. pydrake_system::
-
-        name: PathFollowingController
-        input_ports:
-        - state
-        - ee_position
-        - ee_velocity
-        output_ports:
-        - control
-        - z_ref
-        - z_ref_dot
-        - sigma
-        - xi
-        - e_xi
-        - d1
-        - singularity_margin
-        - sigma_min_L
-        - frame
-        - progress_scale (with limits)
-
-    Connect ``state``, ``ee_position`` and ``ee_velocity`` from any robot with the ports
-    of :class:`MobileManipulatorPlant` and ``control`` back to its generalized forces.
-    With ``kinematic=True`` there is no ``control``/``sigma``; ``state`` is ``q`` only
-    and ``z_ref`` is the velocity command (as for :class:`KinematicPlant`).
-
-    Parameters: the controller's ``nominal`` model, the ``path``, its starting arc length
-    ``s0`` (``path.project(p(q0))``), the gains, the desired profile (a trajectory of
-    ``(s_d, d2_d, d3_d)``; default :func:`desired_profile` from ``s0``), the
-    sliding-mode options of :class:`SlidingModeController` (``boundary_layer``,
-    ``sample_period``, ``hold``) and the ``projection_gain`` of
-    :class:`BishopPathSource` (the planner is told the same).  ``limits``
-    (:class:`~pathfollow_drake.limits.JointLimits`, optional): the planner respects the
-    velocity limits and joint stops (then it evaluates the desired profile itself, with
-    progress scaling), the controller's integral stops winding up at the effort limits
-    (with ``anti_windup``); ``control`` stays the commanded torque.
-    ``path_sample_period``: the path source's ``s`` steps as a discrete state at this
-    period (:class:`BishopPathSource` ``sample_period``), for a discrete plant: with the
-    contact plant's step and ``sample_period`` with ``hold=False`` the whole loop steps
-    together, with nothing left to integrate.
-    ``tunable_profile=True``: the planner evaluates the desired profile itself too
-    (without limits as well), so its speed and offsets ``v_d``, ``d2_d``, ``d3_d`` are
-    live parameters of the planner (:class:`KinematicPlanner`, ``set_gain``); otherwise,
-    without limits, the profile is a ``TrajectorySource`` named ``desired``.
-    """
-
-    def __init__(self, nominal: MobileManipulatorModel, path: Path, s0: float, Kk=100.0,
-                 Kd=200.0, K=10.0, Lambda=0.1, desired=None, boundary_layer=0.0,
-                 sample_period=None, kinematic=False,
-                 projection_gain=DEFAULT_PROJECTION_GAIN, limits: JointLimits | None = None,
-                 hold=True, tunable_profile: bool = False, path_sample_period=None):
-        Diagram.__init__(self)
-        builder = DiagramBuilder()
-        if desired is None:
-            desired = desired_profile(s0, length=path.length)
-        if desired.rows() != 3 or desired.cols() != 1:
-            raise ValueError("desired trajectory must be a 3-vector (s_d, d2_d, d3_d)")
-        self.path = path
-        self.s0 = float(s0)
-        self.desired = desired
-        self.limits = limits
-        source = builder.AddNamedSystem("path_source", BishopPathSource(
-            path, s0=s0, projection_gain=projection_gain, sample_period=path_sample_period))
-        gamma = source.projection_gain
-        if limits is not None and limits.plans:  # the planner scales the profile itself
-            planner = builder.AddNamedSystem("planner", KinematicPlanner(
-                nominal, Kk=Kk, kinematic=kinematic, limits=limits, profile=desired,
-                projection_gain=gamma))
-        elif tunable_profile:  # the planner owns the profile, with its live speed and offsets
-            planner = builder.AddNamedSystem("planner", KinematicPlanner(
-                nominal, Kk=Kk, kinematic=kinematic, profile=desired, projection_gain=gamma))
-        else:
-            profile = builder.AddNamedSystem(
-                "desired", TrajectorySource(desired, output_derivative_order=2))
-            planner = builder.AddNamedSystem(
-                "planner", KinematicPlanner(nominal, Kk=Kk, kinematic=kinematic,
-                                            projection_gain=gamma))
-            builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
-        builder.Connect(source.GetOutputPort("path_state"), planner.GetInputPort("path_state"))
-        builder.ExportInput(planner.GetInputPort("state"), "state")
-        builder.ExportInput(source.GetInputPort("ee_position"), "ee_position")
-        builder.ExportInput(source.GetInputPort("ee_velocity"), "ee_velocity")
-        self.path_source, self.planner, self.controller = source, planner, None
-        if not kinematic:
-            effort = None
-            if limits is not None and limits.has_effort and limits.anti_windup:
-                effort = limits.effort
-            controller = builder.AddNamedSystem("controller", SlidingModeController(
-                nominal, Kd=Kd, K=K, Lambda=Lambda, boundary_layer=boundary_layer,
-                sample_period=sample_period, effort_limits=effort, hold=hold))
-            builder.ConnectInput("state", controller.GetInputPort("state"))
-            builder.Connect(planner.GetOutputPort("z_ref"), controller.GetInputPort("z_ref"))
-            builder.Connect(planner.GetOutputPort("z_ref_dot"),
-                            controller.GetInputPort("z_ref_dot"))
-            builder.ExportOutput(controller.GetOutputPort("control"), "control")
-            self.controller = controller
-        for name in ("z_ref", "z_ref_dot"):
-            builder.ExportOutput(planner.GetOutputPort(name), name)
-        if not kinematic:
-            builder.ExportOutput(self.controller.GetOutputPort("sigma"), "sigma")
-        builder.ExportOutput(source.GetOutputPort("xi"), "xi")
-        builder.ExportOutput(planner.GetOutputPort("e_xi"), "e_xi")
-        builder.ExportOutput(source.GetOutputPort("d1"), "d1")
-        builder.ExportOutput(source.GetOutputPort("singularity_margin"), "singularity_margin")
-        builder.ExportOutput(planner.GetOutputPort("sigma_min_L"), "sigma_min_L")
-        builder.ExportOutput(source.GetOutputPort("frame"), "frame")
-        if limits is not None and limits.plans:
-            builder.ExportOutput(planner.GetOutputPort("progress_scale"), "progress_scale")
-        builder.BuildInto(self)
-        self.set_name("path_following_controller")
 
 
 @dataclass
@@ -338,6 +223,15 @@ def _check_steps(scenario: Scenario, log_rate: float) -> None:
                              f"use a step <= {period:g} s or {fix}")
 
 
+def _step_stability(scenario: Scenario, model) -> StepStability | None:
+    """The fixed step against the loop's stiffest mode (None with error control)."""
+    config = scenario.simulator
+    if config.use_error_control:
+        return None
+    rate, what = scenario.plant.stiffest_rate(scenario, model)
+    return StepStability(config.integration_scheme, config.max_step_size, rate, what)
+
+
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
              log_rate: float = 200.0, progress=None, tuning: bool = False,
              realtime_rate: float = 0.0) -> Result:
@@ -364,6 +258,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         raise ValueError(f"realtime rate must be >= 0, got {realtime_rate}")
     _check_steps(scenario, log_rate)
     built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate, tuning=tuning)
+    reach = check_scenario(scenario, built.model, built.path, built.limits, built.s0)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0,
@@ -372,24 +267,45 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
     if realtime_rate > 0:
         simulator.set_target_realtime_rate(realtime_rate)
     monitor = RunMonitor(built.diagram, built.controller, context, scenario.simulation,
-                         scenario.plant.monitor(built.plant, context), progress)
+                         scenario.plant.monitor(built.plant, context), progress,
+                         stability=_step_stability(scenario, built.model),
+                         state_port=built.plant.GetOutputPort("state"),
+                         rates=built.model.nz if built.controller.HasOutputPort("control")
+                         else 0, limits=built.limits, stall_time=scenario.limits.stall_time)
     simulator.set_monitor(monitor)
     if meshcat is not None:
         from .visualization import start_recording
 
         start_recording(meshcat)
-    simulator.Initialize()
-    if built.tuning is not None:  # the controls are read between AdvanceTo calls
-        built.tuning.advance_to(simulator, scenario.duration)
-    else:
-        simulator.AdvanceTo(scenario.duration)
+    try:
+        simulator.Initialize()
+        if built.tuning is not None:  # the controls are read between AdvanceTo calls
+            built.tuning.advance_to(simulator, scenario.duration)
+        else:
+            simulator.AdvanceTo(scenario.duration)
+    except (ValueError, RuntimeError) as err:  # e.g. the planner's rank loss
+        raise SimulationStopped(monitor.explain(err, context.get_time())) from None
     wall = monitor.wall_time()
     if meshcat is not None:
         from .visualization import stop_recording
 
         stop_recording(meshcat)
+    result = make_result(built, context, scenario, wall, monitor)
+    result.summary["reachability"] = reach.summary()
+    result.summary["stalled"] = monitor.stalled
+    result.summary["warnings"] = physical_warnings(result, _unenforced_stops(scenario, built))
     if monitor.why:
-        raise SimulationStopped(monitor.why)
+        kind = SimulationStalled if monitor.stalled else SimulationStopped
+        raise kind(monitor.why, result)
     if progress is not None:
         progress(context.get_time(), wall)
-    return make_result(built, context, scenario, wall, monitor)
+    return result
+
+
+def _unenforced_stops(scenario: Scenario, built: _Built):
+    """The file's stops when the scenario does not enforce them (for the warning), else
+    None."""
+    if scenario.limits.enforce:
+        return None
+    stops = resolve_limits(built.model, dataclasses.replace(scenario.limits, enforce=True))
+    return stops if stops is not None and stops.has_position else None
