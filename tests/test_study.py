@@ -356,7 +356,7 @@ def test_error_row_is_retried_and_replaced(tmp_path, monkeypatch):
 
     from pathfollow_drake import simulation
 
-    study = short_study(count=3, duration=0.3)
+    study = short_study(count=3, duration=0.1)
     ids = [i.id for i in study_items(study)]
     real = simulation.simulate
 
