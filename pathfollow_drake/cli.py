@@ -99,12 +99,10 @@ def _interrupted(err: KeyboardInterrupt, what: str) -> int:
 
 
 def _format_warning(message, category, filename, lineno, line=None):
-    """A robot file's repaired defect as one line (the file and the problem); other
-    warnings as Python shows them."""
-    from .robot import ModelFileWarning
-
-    if issubclass(category, ModelFileWarning):
-        return f"{category.__name__}: {message}\n"
+    """The package's warnings (a robot file's repaired defect, a run's warning, a
+    deprecated form) as one line each; other warnings as Python shows them."""
+    if category.__module__.split(".")[0] == __package__:
+        return f"{category.__name__}: {one_line(message)}\n"
     return _PYTHON_FORMAT(message, category, filename, lineno, line)
 
 

@@ -265,7 +265,7 @@ def _check_values(where, v: Variation, values, model):
 
 
 _RESERVED = ("id", "index", "converged", "final_e_xi", "max_e_xi_after_transient",
-             "max_abs_tau", "wall_time_s", "error")
+             "max_abs_tau", "wall_time_s", "error", "warnings")
 
 
 def _grid_axis(v: Variation) -> list[float]:
@@ -412,16 +412,22 @@ def run_item(item: StudyItem, convergence: ConvergenceConfig, log_rate: float) -
     Row: ``id``, ``index``, the varied values, ``converged`` (the run finished and
     ``max |e_xi|`` after the transient is below the threshold), ``final_e_xi`` and
     ``max_e_xi_after_transient`` (norms, m), ``max_abs_tau`` (largest ``|tau_i|`` of the
-    run), ``wall_time_s`` and ``error`` ("" for a run that finished).
+    run), ``wall_time_s``, ``error`` ("" for a run that finished) and ``warnings`` (what
+    the run warned, one message per line; "" for none), so that a worker prints nothing.
     """
+    import warnings
+
     from .simulation import simulate
 
     row = {"id": item.id, "index": item.index, **item.values}
     t0 = time.perf_counter()
-    try:
-        result = simulate(item.scenario, log_rate=log_rate)
-    except Exception as err:  # noqa: BLE001 - any failure of one run is a row
-        return _error_row(item, err, time.perf_counter() - t0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result = simulate(item.scenario, log_rate=log_rate)
+        except Exception as err:  # noqa: BLE001 - any failure of one run is a row
+            return _error_row(item, err, time.perf_counter() - t0, caught)
+    row["warnings"] = _warning_lines(caught)
     norm = np.linalg.norm(result.e_xi, axis=1)
     after = result.t >= convergence.transient * item.scenario.duration
     late = float(np.max(norm[after]))
@@ -434,11 +440,17 @@ def run_item(item: StudyItem, convergence: ConvergenceConfig, log_rate: float) -
     return row
 
 
-def _error_row(item: StudyItem, err, wall) -> dict:
+def _warning_lines(caught) -> str:
+    lines = dict.fromkeys(f"{w.category.__name__}: {one_line(w.message)}" for w in caught)
+    return "\n".join(lines)
+
+
+def _error_row(item: StudyItem, err, wall, caught=()) -> dict:
     return {"id": item.id, "index": item.index, **item.values, "converged": False,
             "final_e_xi": math.nan, "max_e_xi_after_transient": math.nan,
             "max_abs_tau": math.nan, "wall_time_s": wall,
-            "error": f"{type(err).__name__}: {one_line(err)}"}
+            "error": f"{type(err).__name__}: {one_line(err)}",
+            "warnings": _warning_lines(caught)}
 
 
 def _schema(study: Study):
@@ -449,7 +461,7 @@ def _schema(study: Study):
     fields += [pa.field("converged", pa.bool_()), pa.field("final_e_xi", pa.float64()),
                pa.field("max_e_xi_after_transient", pa.float64()),
                pa.field("max_abs_tau", pa.float64()), pa.field("wall_time_s", pa.float64()),
-               pa.field("error", pa.string())]
+               pa.field("error", pa.string()), pa.field("warnings", pa.string())]
     return pa.schema(fields)
 
 

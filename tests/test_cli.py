@@ -278,13 +278,13 @@ def test_run_into_a_read_only_folder_is_refused_before_simulating(tmp_path):
 
 
 def test_a_failing_run_creates_no_folders(tmp_path):
-    """A run that fails while it runs (Kd = 1e7: L loses rank at once) with --out in
-    folders that do not exist yet leaves no folder behind."""
+    """A run that fails while it runs (Kd = 1e7: the state blows up at once) with --out
+    in folders that do not exist yet leaves no folder behind."""
     scenario = bad_yaml(tmp_path, "name: stiff\ngains: {Kd: 10000000.0}\n", "stiff.yaml")
     proc = cli("run", "--scenario", scenario, "--duration", "0.2", "--out",
                str(tmp_path / "new" / "p2" / "X"))
     assert proc.returncode == 1
-    assert "lost rank" in proc.stderr and "Traceback" not in proc.stderr
+    assert "the state blew up" in proc.stderr and "Traceback" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["stiff.yaml"]
 
 

@@ -186,8 +186,8 @@ def test_interrupted_study_resumes_with_only_the_missing_ids(client, tmp_path):
 
 
 def test_failing_item_is_a_row_and_the_study_completes(tmp_path):
-    """A run that fails while it runs (Kd = 1e7: L loses rank at once) is a row with its
-    message; the other items complete."""
+    """A run that fails while it runs (Kd = 1e7: the state blows up at once) is a row with
+    its message; the other items complete."""
     study = Study(name="fails", scenario="paper", sampling="grid", count=0, duration=0.2,
                   variations=[Variation(name="Kd", parameter="gain", gain="Kd",
                                         values=[200.0, 1e7, 300.0])])
@@ -195,7 +195,9 @@ def test_failing_item_is_a_row_and_the_study_completes(tmp_path):
     table = read_table(tmp_path)
     assert list(table["Kd"]) == [200.0, 1e7, 300.0]
     assert list(table["error"] == "") == [True, False, True]
-    assert "lost rank" in table["error"][1] and "ValueError" in table["error"][1]
+    assert "SimulationStopped: the state blew up" in table["error"][1]
+    # what a run warned is in its row, not on a worker's stderr
+    assert table["warnings"][0].startswith("RunWarning: the end-effector went below")
     assert not table["converged"][1] and math.isnan(table["final_e_xi"][1])
     assert summary["failed"] == 1 and summary["rows"] == 3
 
