@@ -557,9 +557,17 @@ LIMIT_W_INV, LIMIT_LOWER, LIMIT_UPPER, LIMIT_VELOCITY = 0, 1, 2, 3
 #: margin and gain, the fraction of the velocity limits the progress scaling keeps, the
 #: rate of ``kappa``.
 OPTION_COST_MARGIN, OPTION_COST_GAIN, OPTION_VELOCITY_MARGIN, OPTION_KAPPA_RATE = 0, 1, 2, 3
+#: ... the braking time of the stops (s): a joint's rate towards a stop is at most its
+#: distance to the stop over this time (:func:`rate_bounds`); and 1 when the stops are
+#: hard bounds of the plan, 0 when only the joint-limit cost keeps the joints from them.
+OPTION_BRAKE_TIME, OPTION_HARD_STOPS = 4, 5
+#: What bounds a saturated joint in :func:`saturate_in_null_space`.
+SATURATED_NONE, SATURATED_VELOCITY, SATURATED_STOP = 0, 1, 2
 #: Layout of :func:`kinematic_plan`'s vector after ``(z_ref, z_ref')`` (``2 n_z``):
-#: ``e_xi`` (3), ``sigma_min(L)``, ``kappa'``, the scale, ``ok``.
-PLAN_E_XI, PLAN_SIGMA_MIN, PLAN_KAPPA_DOT, PLAN_SCALE, PLAN_OK, PLAN_TAIL = 0, 3, 4, 5, 6, 7
+#: ``e_xi`` (3), ``sigma_min(L)``, ``kappa'``, the scale, ``ok``, the progress the plan
+#: uses (``min(kappa, kappa_max)``), the number of saturated joints.
+PLAN_E_XI, PLAN_SIGMA_MIN, PLAN_KAPPA_DOT, PLAN_SCALE, PLAN_OK = 0, 3, 4, 5, 6
+PLAN_PROGRESS, PLAN_SATURATED, PLAN_TAIL = 7, 8, 9
 
 
 @njit(cache=True)
@@ -665,6 +673,142 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
 
 
 @njit(cache=True)
+def rate_bounds(joints, lower, upper, velocity, fraction, brake_time):
+    """``(lo, hi, kind_lo, kind_hi)``: the hard bounds of each rate ``z_i`` (the joint of
+    ``q[3 + i]``), ``max(-f v_i, (l_i - q_i) / T) <= z_i <= min(f v_i, (u_i - q_i) / T)``
+    with ``f = fraction``, ``T = brake_time``: the velocity limit, and a position stop
+    as a rate bound that falls linearly to zero at the stop (braking over the last
+    ``f v_i T`` before it, an exponential approach that never passes it), and zero for a
+    joint past its stop (so that resting is always within the bounds); ``kind_*`` say
+    which one bounds (``SATURATED_VELOCITY`` or ``SATURATED_STOP``)."""
+    n = joints.shape[0]
+    lo, hi = np.empty(n), np.empty(n)
+    kind_lo, kind_hi = np.empty(n, np.int64), np.empty(n, np.int64)
+    for i in range(n):
+        v = fraction * velocity[i]
+        # a joint past its stop (a dynamic plant presses into it) may rest, not return
+        stop_hi = max((upper[i] - joints[i]) / brake_time, 0.0)
+        stop_lo = min((lower[i] - joints[i]) / brake_time, 0.0)
+        if stop_hi < v:
+            hi[i], kind_hi[i] = stop_hi, SATURATED_STOP
+        else:
+            hi[i], kind_hi[i] = v, SATURATED_VELOCITY
+        if stop_lo > -v:
+            lo[i], kind_lo[i] = stop_lo, SATURATED_STOP
+        else:
+            lo[i], kind_lo[i] = -v, SATURATED_VELOCITY
+    return lo, hi, kind_lo, kind_hi
+
+
+@njit(cache=True)
+def _largest_scale(a, b, lo, hi, saturated, cap):
+    """The largest ``s`` in ``[0, cap]`` with ``lo_i <= s a_i + b_i <= hi_i`` for every
+    joint not ``saturated``, the joint that bounds it and the side (+1 upper, -1 lower);
+    ``s = -1`` when a joint is out of its bounds already at ``s = 0`` (then that joint,
+    the most violating one)."""
+    tol = 1e-12
+    worst, j, side = 0.0, -1, 0
+    for i in range(a.shape[0]):
+        if saturated[i]:
+            continue
+        if b[i] > hi[i] + tol and b[i] - hi[i] > worst:
+            worst, j, side = b[i] - hi[i], i, 1
+        elif b[i] < lo[i] - tol and lo[i] - b[i] > worst:
+            worst, j, side = lo[i] - b[i], i, -1
+    if j >= 0:
+        return -1.0, j, side
+    s, j, side = cap, -1, 0
+    for i in range(a.shape[0]):
+        if saturated[i] or abs(a[i]) < 1e-15:
+            continue
+        if a[i] > 0.0:
+            bound, sign = (hi[i] - b[i]) / a[i], 1
+        else:
+            bound, sign = (lo[i] - b[i]) / a[i], -1
+        if bound < s:
+            s, j, side = max(bound, 0.0), i, sign
+    return s, j, side
+
+
+@njit(cache=True)
+def _full_rank(A):
+    """Whether the SPD ``A`` has full rank to working precision: every Cholesky pivot
+    above ``1e-12`` of its diagonal entry."""
+    n = A.shape[0]
+    Lc = np.zeros((n, n))
+    for j in range(n):
+        d = A[j, j]
+        for k in range(j):
+            d -= Lc[j, k] * Lc[j, k]
+        if not d > 1e-12 * A[j, j]:
+            return False
+        Lc[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            v = A[i, j]
+            for k in range(j):
+                v -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = v / Lc[j, j]
+    return True
+
+
+@njit(cache=True)
+def saturate_in_null_space(L, W_inv, x_rate, feedback, z0, lo, hi, kind_lo, kind_hi, cap):
+    """Saturation in the Null Space (Flacco, De Luca, Khatib, IEEE T-RO 31(3), 2015,
+    Alg. 1 with the optimal task scale) for ``L z = s x' + f``: the task scale ``s``
+    (the progress) multiplies the feed-forward ``x'`` of the task, not its feedback
+    ``f``.
+
+    Start with every joint in the weighted minimum-norm solution
+    (:func:`weighted_solution`, null-space term ``z0``); on each pass take the largest
+    scale ``s <= cap`` that keeps every joint of the solution within ``[lo, hi]``
+    (``z = s a + b`` is affine in ``s``); if it is below ``cap``, saturate the joint that
+    bounds it at that bound (``W^-1_jj = 0`` takes it out of ``L#``, its rate fixed at
+    the bound through ``z0_j``) and solve again, keeping the best scale met; stop when
+    ``cap`` is feasible or ``L W^-1 L^T`` loses rank.  A joint out of its bounds at
+    ``s = 0`` (the feedback alone exceeds them) is saturated first.
+
+    Returns ``(s, W^-1, z0, kinds, ok)``: the scale (``-1`` when no pass was feasible
+    even at ``s = 0``: then the last active set whose ``L W^-1 L^T`` has full rank),
+    the weights and null-space term of the active set that reaches it, what bounds each
+    joint (``SATURATED_*``), and ``ok`` False only when ``L`` itself has lost rank.
+    Away from every bound it is one pass with ``s = cap``: the weighted solution of
+    Eq. 27 itself."""
+    n = W_inv.shape[0]
+    W, zs = W_inv.copy(), z0.copy()
+    saturated = np.zeros(n, np.bool_)
+    kinds = np.zeros(n, np.int64)
+    best_s = -1.0
+    best_W, best_zs, best_kinds = W.copy(), zs.copy(), kinds.copy()
+    solved = False  # whether some pass had L W^-1 L^T of full rank
+    active = n
+    for _ in range(n + 1):
+        b, A, _, ok = weighted_solution(L, W, feedback, zs)  # z at s = 0
+        if not ok or not _full_rank(A):
+            break
+        solved = True
+        last_W, last_zs, last_kinds = W.copy(), zs.copy(), kinds.copy()
+        y_a, _ = cholesky_solve(A, x_rate)
+        a = W * _mtv(L, y_a)  # dz/ds
+        s, j, side = _largest_scale(a, b, lo, hi, saturated, cap)
+        if s > best_s:
+            best_s, best_W, best_zs, best_kinds = s, W.copy(), zs.copy(), kinds.copy()
+        if s >= cap or j < 0 or active - 1 < L.shape[0]:
+            break  # feasible, or saturating one more would leave the task rank-deficient
+        active -= 1
+        saturated[j] = True
+        W[j] = 0.0
+        if side > 0:
+            zs[j], kinds[j] = hi[j], kind_hi[j]
+        else:
+            zs[j], kinds[j] = lo[j], kind_lo[j]
+    if not solved:  # L itself has lost rank
+        return -1.0, W, zs, kinds, False
+    if best_s < 0.0:  # never feasible: the last solvable active set, at s = 0
+        return -1.0, last_W, last_zs, last_kinds, True
+    return best_s, best_W, best_zs, best_kinds, True
+
+
+@njit(cache=True)
 def unlimited_table(nz):
     """The ``(limits, options)`` of :func:`kinematic_plan` for the paper's Eq. 27:
     ``W = I``, no stops, no velocity limit, no joint-limit cost, ``kappa`` constant."""
@@ -673,7 +817,7 @@ def unlimited_table(nz):
     limits[LIMIT_LOWER] = -np.inf
     limits[LIMIT_UPPER] = np.inf
     limits[LIMIT_VELOCITY] = np.inf
-    options = np.array([0.0, 0.0, 1.0, 0.0])
+    options = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 1.0])
     return limits, options
 
 
@@ -681,42 +825,47 @@ def unlimited_table(nz):
 def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profile, kappa,
                    Kk, gamma, limits, options):
     """Eq. 27 and its extensions, with the exact rate, in one pass; as one vector
-    ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok)`` (``2 n_z + PLAN_TAIL``,
-    layout in ``PLAN_*``).
+    ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok, progress, saturated)``
+    (``2 n_z + PLAN_TAIL``, layout in ``PLAN_*``).
 
     The plan, in this order:
 
     1. the task: ``L = F J*`` (Eqs. 24-26), ``e_xi = xi - xi_d``,
        ``w = xi_d' - Kk e_xi`` with the profile ``(x, x', x'')`` (9) scaled by the
-       progress ``kappa``: ``xi_d = x``, ``xi_d' = kappa x'``,
-       ``xi_d'' = kappa' x' + kappa^2 x''`` (Eq. 55 extended);
+       progress: ``xi_d = x``, ``xi_d' = kappa x'``, ``xi_d'' = kappa' x' + kappa^2 x''``
+       (Eq. 55 extended);
     2. the null-space term ``z0`` of the joint-limit cost (:func:`joint_limit_push`,
        ``options``' gain 0 removes it);
     3. the weighted minimum-norm solution ``z = L# w + (I - L# L) z0``
        (:func:`weighted_solution`, ``W^-1`` the ``LIMIT_W_INV`` row): ``L z = w`` whatever
        ``z0`` and ``W``, so ``e_xi' = -Kk e_xi`` (Theorem 1);
-    4. the progress scaling: ``kappa' = r (kappa_max - kappa)``, ``kappa_max`` of
-       :func:`progress_bound` for ``z = kappa p + c`` and the bound
-       ``velocity_margin * v_max``; if even that is exceeded the whole ``z`` is scaled
-       into the velocity limits (``scale < 1``, Theorem 1 suspended meanwhile);
+    4. with limits, the hard bounds of every rate (:func:`rate_bounds`: velocity limits,
+       and stops as rate bounds that reach zero at the stop, braking time
+       ``OPTION_BRAKE_TIME``) by Saturation in the Null Space
+       (:func:`saturate_in_null_space`, Flacco, De Luca, Khatib 2015): a joint whose rate
+       would pass a bound is taken out of the solution at that bound and the rest solve
+       the task; the task scale is the progress: ``kappa_max``, the largest progress the
+       bounds (at ``velocity_margin`` of the velocity limits) allow, drives
+       ``kappa' = r (kappa_max - kappa)``, and the plan uses ``min(kappa, kappa_max)``
+       (``progress``) within the full limits, so ``L z_ref = w`` holds whenever the
+       bounds leave a solution; only when even zero progress leaves none (the feedback
+       alone exceeds them) is the whole ``z`` scaled into them (``scale < 1``, Theorem 1
+       suspended meanwhile);
     5. the exact rate along ``q' = Gbar z`` (``z`` the robot's velocity, or ``z_ref``
        itself when ``use_z`` is False: a velocity-controlled robot):
        ``L'`` and ``xi'`` (:func:`path_jacobian_rate`), ``w' = xi_d'' - Kk (xi' - xi_d')``,
-       ``z0' = (dz0/dq) z``, then :func:`weighted_solution_rate`, times the scale (its own
-       rate neglected).
+       ``z0' = (dz0/dq) z`` for the joints in the solution and the rates of their bounds
+       for the saturated ones (``-z_i / T`` at a stop, 0 at a velocity limit), then
+       :func:`weighted_solution_rate` with the active set held (the rate is one-sided
+       where the set changes), with ``w'`` times the scale.  The rates of ``kappa_max``
+       (while ``progress = kappa_max < kappa``) and of the scale are left out (one-sided
+       too).
 
-    ``limits`` (4 x n_z, rows ``LIMIT_*``) and ``options`` (4, ``OPTION_*``) carry the
-    limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0`` and no velocity limit,
-    where with ``kappa = 1`` this is the paper's Eq. 27,
+    ``limits`` (4 x n_z, rows ``LIMIT_*``) and ``options`` (6, ``OPTION_*``) carry the
+    limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0`` and no bound, where with
+    ``kappa = 1`` this is the paper's Eq. 27,
     ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``, and its rate, operation for
-    operation.
-
-    Hard limits by Saturation in the Null Space (Flacco, De Luca, Khatib, IEEE T-RO 31(3),
-    2015) extend step 3-4 in place, without a second solver: saturate the most violating
-    joint ``j`` at its bound (``W^-1_jj = 0`` takes it out of ``L#``, ``z0_j`` becomes
-    the bound), re-solve with :func:`weighted_solution`, repeat while a joint violates;
-    the task scale is ``kappa`` (:func:`progress_bound` on the remaining joints), and
-    the rate of step 5 follows with the final ``W^-1`` and ``z0``.
+    operation; away from every bound the limited plan is step 3 alone.
     """
     nz = Gbar.shape[1]
     out = np.zeros(2 * nz + PLAN_TAIL)
@@ -724,46 +873,85 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     F = projection_matrix(frame, margin)  # Eq. 24-25
     L = _mm(F, Js)  # Eq. 26
     e_xi = xi - profile[0:3]
-    rate = kappa * profile[3:6]  # xi_d'
     W_inv = limits[LIMIT_W_INV]
+    lower, upper, velocity = limits[LIMIT_LOWER], limits[LIMIT_UPPER], limits[LIMIT_VELOCITY]
     if options[OPTION_COST_GAIN] > 0.0:
-        z0, dz0 = joint_limit_push(joints, limits[LIMIT_LOWER], limits[LIMIT_UPPER],
-                                   options[OPTION_COST_MARGIN], options[OPTION_COST_GAIN])
+        z0, dz0 = joint_limit_push(joints, lower, upper, options[OPTION_COST_MARGIN],
+                                   options[OPTION_COST_GAIN])
     else:
         z0, dz0 = np.zeros(nz), np.zeros(nz)
-    u, A, y, ok = weighted_solution(L, W_inv, rate - _mv(Kk, e_xi), z0)
+    if options[OPTION_HARD_STOPS] == 0.0:  # the stops only through the cost z0
+        lower, upper = np.full(nz, -np.inf), np.full(nz, np.inf)
+    bounded = False
+    for i in range(nz):
+        bounded = bounded or math.isfinite(velocity[i]) or math.isfinite(lower[i]) \
+            or math.isfinite(upper[i])
+    W, zs = W_inv, z0
+    kinds = np.zeros(nz, np.int64)
+    kappa_max, progress, scale = 1.0, kappa, 1.0
+    brake = options[OPTION_BRAKE_TIME]
+    if bounded:
+        feedback = -_mv(Kk, e_xi)
+        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity,
+                                               options[OPTION_VELOCITY_MARGIN], brake)
+        s_max, _, _, _, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0, lo,
+                                                    hi, kind_lo, kind_hi, 1.0)
+        if not ok:
+            return out
+        kappa_max = max(s_max, 0.0)
+        progress = min(kappa, kappa_max)
+        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity, 1.0, brake)
+        s, W, zs, kinds, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0,
+                                                     lo, hi, kind_lo, kind_hi, progress)
+        if not ok:
+            return out
+        if s < 0.0:  # even no progress breaks a bound: scale the whole task (SNS again)
+            progress = 0.0
+            scale, W, zs, kinds, ok = saturate_in_null_space(
+                L, W_inv, feedback, np.zeros(3), z0, lo, hi, kind_lo, kind_hi, 1.0)
+            if not ok:
+                return out
+            if scale < 0.0:  # no plan keeps the bounds: hold still (the run says why)
+                tail = 2 * nz
+                out[tail + PLAN_E_XI:tail + PLAN_E_XI + 3] = e_xi
+                out[tail + PLAN_SIGMA_MIN] = smallest_singular_value(_mmt(L, L))
+                out[tail + PLAN_KAPPA_DOT] = options[OPTION_KAPPA_RATE] * (kappa_max - kappa)
+                out[tail + PLAN_OK] = 1.0
+                out[tail + PLAN_SATURATED] = nz
+                return out
+        else:
+            progress = min(s, progress)
+    rate = progress * profile[3:6]  # xi_d'
+    u, A, y, ok = weighted_solution(L, W, scale * (rate - _mv(Kk, e_xi)), zs)
     if not ok:
         return out
-    velocity = limits[LIMIT_VELOCITY]
-    kappa_max, scale = 1.0, 1.0
-    limited = False
-    for i in range(nz):
-        limited = limited or math.isfinite(velocity[i])
-    if limited:
-        y_p, _ = cholesky_solve(A, profile[3:6])
-        p = W_inv * _mtv(L, y_p)  # z per unit kappa
-        kappa_max, _ = progress_bound(p, u - kappa * p, options[OPTION_VELOCITY_MARGIN]
-                                      * velocity)
-        ratio = 0.0
-        for i in range(nz):
-            ratio = max(ratio, abs(u[i]) / velocity[i])
-        if ratio > 1.0:
-            scale = 1.0 / ratio
     kappa_dot = options[OPTION_KAPPA_RATE] * (kappa_max - kappa)
-    accel = kappa_dot * profile[3:6] + kappa * kappa * profile[6:9]  # xi_d''
-    z_ref = scale * u
+    progress_dot = kappa_dot if progress == kappa else 0.0
+    accel = progress_dot * profile[3:6] + progress * progress * profile[6:9]  # xi_d''
+    z_ref = u
     zz = z if use_z else z_ref
     L_dot, xi_dot = path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, zz, gamma)
-    u_dot, ok = weighted_solution_rate(L, W_inv, A, y, u, L_dot,
-                                       accel - _mv(Kk, xi_dot - rate), dz0 * zz)
+    z0_dot = dz0 * zz
+    saturated = 0
+    for i in range(nz):
+        if kinds[i] == SATURATED_STOP:
+            z0_dot[i] = -zz[i] / brake  # d/dt (stop - q_i) / T
+            saturated += 1
+        elif kinds[i] == SATURATED_VELOCITY:
+            z0_dot[i] = 0.0
+            saturated += 1
+    u_dot, ok = weighted_solution_rate(L, W, A, y, u, L_dot,
+                                       scale * (accel - _mv(Kk, xi_dot - rate)), z0_dot)
     out[0:nz] = z_ref
-    out[nz:2 * nz] = scale * u_dot
+    out[nz:2 * nz] = u_dot
     tail = 2 * nz
     out[tail + PLAN_E_XI:tail + PLAN_E_XI + 3] = e_xi
     out[tail + PLAN_SIGMA_MIN] = smallest_singular_value(_mmt(L, L))
     out[tail + PLAN_KAPPA_DOT] = kappa_dot
     out[tail + PLAN_SCALE] = scale
     out[tail + PLAN_OK] = 1.0 if ok else 0.0
+    out[tail + PLAN_PROGRESS] = progress
+    out[tail + PLAN_SATURATED] = saturated
     return out
 
 

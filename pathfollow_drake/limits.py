@@ -89,6 +89,10 @@ class LimitOptions:
       unreachable path with one line, ``warn`` and run, or ``off``.
     - ``stall_time`` (s): stop the run (``SimulationStalled``, with the partial result)
       when the progress ``kappa`` stays below 1e-3 this long.
+    - ``brake_time`` (s): the planner's hard bound on a joint's rate towards a stop is
+      its distance to the stop over this time (it brakes over the last
+      ``v_max brake_time`` before the stop and never passes it); ``hard_stops: false``
+      leaves the stops to the joint-limit cost alone (soft: a joint can pass them).
     """
 
     weighting: str = "velocity"
@@ -99,6 +103,8 @@ class LimitOptions:
     anti_windup: bool = True
     reachability: str = "refuse"
     stall_time: float = 1.0
+    brake_time: float = 0.1
+    hard_stops: bool = True
 
     def check(self) -> None:
         """``ValueError`` (one line) naming the first option out of its range."""
@@ -118,12 +124,15 @@ class LimitOptions:
                            f"'{self.reachability}'")
         if not self.stall_time > 0:
             raise _invalid(f"limits.stall_time must be positive, got {self.stall_time}")
+        if not self.brake_time > 0:
+            raise _invalid(f"limits.brake_time must be positive, got {self.brake_time}")
 
     def limit_options(self) -> "LimitOptions":
         """These options alone, as a :class:`LimitOptions` (numbers as floats)."""
         return LimitOptions(self.weighting, float(self.cost_gain), float(self.cost_margin),
                             float(self.velocity_margin), float(self.kappa_rate),
-                            bool(self.anti_windup), self.reachability, float(self.stall_time))
+                            bool(self.anti_windup), self.reachability, float(self.stall_time),
+                            float(self.brake_time), bool(self.hard_stops))
 
 
 @dataclass
@@ -176,6 +185,10 @@ class JointLimits:
     velocity_margin = _option("velocity_margin")
     kappa_rate = _option("kappa_rate")
     anti_windup = _option("anti_windup")
+    reachability = _option("reachability")
+    stall_time = _option("stall_time")
+    brake_time = _option("brake_time")
+    hard_stops = _option("hard_stops")
 
     @property
     def has_effort(self) -> bool:
@@ -222,7 +235,9 @@ class JointLimits:
         table[kernels.LIMIT_LOWER] = self.lower[3:]
         table[kernels.LIMIT_UPPER] = self.upper[3:]
         table[kernels.LIMIT_VELOCITY] = self.velocity
-        options = np.empty(4)
+        options = np.empty(6)
+        options[kernels.OPTION_BRAKE_TIME] = self.brake_time
+        options[kernels.OPTION_HARD_STOPS] = 1.0 if self.hard_stops else 0.0
         options[kernels.OPTION_COST_MARGIN] = self.cost_margin
         options[kernels.OPTION_COST_GAIN] = self.cost_gain if self.has_position else 0.0
         options[kernels.OPTION_VELOCITY_MARGIN] = self.velocity_margin

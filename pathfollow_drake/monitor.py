@@ -112,6 +112,7 @@ class RunMonitor:
         self._kappa = (controller.GetOutputPort("progress_scale")
                        if controller.HasOutputPort("progress_scale") else None)
         self._e_xi = controller.GetOutputPort("e_xi")
+        self._z_ref = controller.GetOutputPort("z_ref")
         self._watch_stall = math.isfinite(stall_time) and (
             self._kappa is not None or (limits is not None and limits.has_position))
         self._stalled_since, self._errors = None, []
@@ -152,13 +153,25 @@ class RunMonitor:
         elif self._plant_check is not None:
             self.why = self._plant_check(t)
         if not self.why and self._watch_stall:
-            self.why = self._stall(t)
+            self.why = self._plan_blow_up(t) or self._stall(t)
         if self.why:
             return EventStatus.ReachedTermination(self._diagram, self.why)
         if self._progress is not None and time.perf_counter() >= self._next:
             self._progress(t, time.perf_counter() - self._t_wall0)
             self._next = time.perf_counter() + 1.0
         return EventStatus.Succeeded()
+
+    def _plan_blow_up(self, t: float) -> str | None:
+        """With limits, the joints the bounds leave free can be driven ever faster near a
+        singular pose: planned rates beyond :data:`BLOW_UP_RATE` end the run."""
+        rate = float(np.max(np.abs(self._z_ref.Eval(self._ctrl_context))))
+        if rate <= BLOW_UP_RATE:
+            return None
+        if self.stability is not None and self.stability.unstable:
+            return self.stability.message(t, f"a planned rate of {rate:.3g}")
+        return (f"the planned rates blew up at t = {t:.3f} s (|z_ref| = {rate:.3g}): the "
+                f"joints the limits leave free cannot follow the path there ({self.at_stops()}); "
+                "give them velocity limits (limits.joints) or a path within reach")
 
     def _stall(self, t: float) -> str | None:
         """Stalled: for ``stall_time`` the progress stayed below :data:`STALLED_KAPPA`, or

@@ -188,9 +188,9 @@ class KinematicPlanner(LeafSystem):
             self._plan.Eval(c)[e_xi]), plan)
         self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
             0, self._plan.Eval(c)[tail + kernels.PLAN_SIGMA_MIN]), plan)
-        if self.limits is not None:
+        if self.limits is not None:  # the progress the plan uses: min(kappa, kappa_max)
             self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
-                0, c.get_continuous_state_vector()[1]), {self.xc_ticket()})
+                0, self._plan.Eval(c)[tail + kernels.PLAN_PROGRESS]), plan)
 
     def _declare_profile_parameters(self, profile, speed):
         """The live profile's parameters ``v_d``, ``d2_d``, ``d3_d`` and their defaults."""
@@ -275,9 +275,11 @@ class KinematicPlanner(LeafSystem):
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self.limits is not None:
-            kappa = context.get_continuous_state_vector()[1]
             rate, _ = self._warp(context)
-            kappa_dot = self._plan.Eval(context)[2 * self.model.nz + kernels.PLAN_KAPPA_DOT]
-            derivatives.SetFromVector([kappa * rate, kappa_dot])  # tau' = kappa r
+            plan = self._plan.Eval(context)
+            tail = 2 * self.model.nz
+            # tau' = progress r: the profile's own time advances with the progress used
+            derivatives.SetFromVector([plan[tail + kernels.PLAN_PROGRESS] * rate,
+                                       plan[tail + kernels.PLAN_KAPPA_DOT]])
         elif self.owns_profile:
             derivatives.get_mutable_vector().SetAtIndex(0, self._warp(context)[0])  # tau' = r

@@ -45,23 +45,36 @@ class JointStops:
         """The stops of ``limits`` (a :class:`~pathfollow_drake.limits.JointLimits`, or
         None) for a plant integrated at ``step`` seconds, None when there are none.
 
-        Each stop is a critically damped (``damping_ratio`` 1) oscillator on the joint's
-        own inertia ``m_i = Q*_ii(q0)``: ``k_i = m_i w^2``, ``c_i = 2 zeta m_i w``, with
-        ``w = frequency`` (default ``0.5 / step``: ``w h = 0.5`` keeps explicit steps
-        stable); a force ``F`` then presses the joint ``F / (m_i w^2)`` into its stop.
-        The kinematic plant's ``rate`` is ``1 / step``."""
+        Each stop is a critically damped (``damping_ratio`` 1) oscillator on the inertia
+        the joint feels with every other joint free, ``m_i = 1 / (Q*(q0)^-1)_ii``:
+        ``k_i = m_i w^2``, ``c_i = 2 zeta m_i w``.  Joints that press their stops together
+        couple: with ``rho`` the largest eigenvalue of ``Q*^-1 diag(m)`` over the joints
+        that have stops (1 for one joint, up to their number for serial joints along one
+        axis), their modes reach ``w sqrt(rho)`` and their damping rates
+        ``2 zeta w rho``, so the default ``w = min(0.5 / (h sqrt(rho)), 1 / (2 zeta h
+        rho))`` keeps both inside an explicit Runge-Kutta step's stability (``h`` the
+        ``step``; ``frequency`` overrides it).  A force ``F`` then presses the joint
+        ``F / (m_i w^2)`` into its stop, and a joint that hits it at speed ``v`` goes at
+        most ``v / (e w)`` past it.  The kinematic plant's ``rate`` is ``1 / step``."""
         if limits is None:
             return None
         lower, upper = limits.lower[3:].copy(), limits.upper[3:].copy()
-        if not (np.any(np.isfinite(lower)) or np.any(np.isfinite(upper))):
+        stopped = np.isfinite(lower) | np.isfinite(upper)
+        if not stopped.any():
             return None
         if not (np.isfinite(step) and step > 0):
             raise ValueError(f"joint stops need a positive step, got {step}")
-        w = 0.5 / step if frequency is None else float(frequency)
+        q = np.zeros(model.nq) if q0 is None else np.asarray(q0, dtype=float)
+        Q_inv = np.linalg.inv(model.Q_star(q))
+        m = 1.0 / np.diag(Q_inv)
+        sub = Q_inv[np.ix_(stopped, stopped)] * np.sqrt(np.outer(m[stopped], m[stopped]))
+        rho = max(float(np.max(np.linalg.eigvalsh(sub))), 1.0)
+        if frequency is None:
+            w = min(0.5 / (step * np.sqrt(rho)), 1.0 / (2.0 * damping_ratio * step * rho))
+        else:
+            w = float(frequency)
         if not (np.isfinite(w) and w > 0):
             raise ValueError(f"stop frequency must be positive, got {frequency}")
-        q = np.zeros(model.nq) if q0 is None else np.asarray(q0, dtype=float)
-        m = np.diag(model.Q_star(q)).copy()
         return cls(lower, upper, m * w**2, 2.0 * damping_ratio * m * w, 1.0 / step)
 
     def force(self, q, z) -> np.ndarray:

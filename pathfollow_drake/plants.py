@@ -65,10 +65,11 @@ class DynamicPlantConfig(_ReducedPlant):
 
     The actuators saturate at the scenario's effort limits (``limits``).  ``stops``
     (default true): each joint stop of the limits is an end stop of the plant, a
-    critically damped unilateral spring-damper on the joint's own inertia ``m_i =
-    Q*_ii(q0)`` at ``stop_frequency`` rad/s (0: half the inverse of the simulator's
-    step, ``0.5 / max_step_size``), so a force ``F`` presses a joint ``F / (m_i w^2)``
-    into its stop (:class:`~pathfollow_drake.plant.JointStops`)."""
+    critically damped unilateral spring-damper on the inertia the joint feels with every
+    other joint free, ``m_i = 1 / (Q*(q0)^-1)_ii``, at ``stop_frequency`` rad/s (0: as
+    stiff as the simulator's step allows, ``0.5 / max_step_size`` for a joint alone,
+    less for joints that press their stops together), so a force ``F`` presses a joint
+    ``F / (m_i w^2)`` into its stop (:class:`~pathfollow_drake.plant.JointStops`)."""
 
     stops: bool = True
     stop_frequency: float = 0.0

@@ -284,7 +284,12 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         else:
             simulator.AdvanceTo(scenario.duration)
     except (ValueError, RuntimeError) as err:  # e.g. the planner's rank loss
-        raise SimulationStopped(monitor.explain(err, context.get_time())) from None
+        why = monitor.explain(err, context.get_time())
+        try:
+            partial = make_result(built, context, scenario, monitor.wall_time(), monitor)
+        except Exception:  # noqa: BLE001 - no log sample yet
+            partial = None
+        raise SimulationStopped(why, partial) from None
     wall = monitor.wall_time()
     if meshcat is not None:
         from .visualization import stop_recording

@@ -305,10 +305,13 @@ def test_null_space_term_keeps_a_joint_inside_its_stop():
     path."""
     runs = {}
     for gain in (0.0, 100.0):
-        s = kinematic_paper(cost_gain=gain, cost_margin=0.2,
+        s = kinematic_paper(cost_gain=gain, cost_margin=0.2, hard_stops=False,
                             joints=[JointLimitOverride("q3", lower=-3.0, upper=-0.8)])
         runs[gain] = simulate(s, duration=3.0)
     assert runs[0.0].q[:, 7].max() > -0.8 + 0.2  # through the stop without the term
+    hard = simulate(kinematic_paper(cost_gain=0.0, joints=[
+        JointLimitOverride("q3", lower=-3.0, upper=-0.8)]), duration=3.0)
+    assert hard.q[:, 7].max() <= -0.8 + 1e-9  # the planner's hard bound alone keeps it
     with_term = runs[100.0]
     assert with_term.q[:, 7].max() < -0.8 - 0.05
     assert with_term.summary["min_distance_to_stops"][7] > 0.05
@@ -336,7 +339,8 @@ def test_null_space_term_keeps_a_vendor_joint_inside_its_file_stop():
     base.desired.speed = 0.15
     runs = {}
     for gain in (0.0, 10.0):
-        s = dataclasses.replace(base, limits=LimitsConfig(cost_gain=gain, cost_margin=0.1))
+        s = dataclasses.replace(base, limits=LimitsConfig(cost_gain=gain, cost_margin=0.1,
+                                                          hard_stops=False))
         with pytest.warns(ModelFileWarning, match="triangle inequality"):
             runs[gain] = simulate(s, duration=3.0)
     assert runs[0.0].q[:, shoulder].min() < lower - 0.05  # through the stop without it
@@ -380,17 +384,22 @@ def check_every_limit(r, settle):
 
 
 # A robot with limits in its model file is one more (scenario, duration, settle) entry.
-LIMITED = [("paper-limited", 3.0, 2.0),
-           pytest.param(str(DATA / "vendor_mobile_manipulator_helix.yaml"), 5.0, 1.0,
+# paper-limited's feedback alone asks more than the limits at its start (the progress
+# stops); the vendor helix starts with its torso at a stop, which the plan saturates
+# while the progress goes on.
+LIMITED = [("paper-limited", 3.0, 2.0, True),
+           pytest.param(str(DATA / "vendor_mobile_manipulator_helix.yaml"), 5.0, 1.0, False,
                         id="vendor-helix", marks=pytest.mark.filterwarnings(VENDOR_WARNING))]
 
 
-@pytest.mark.parametrize("scenario, duration, settle", LIMITED)
-def test_limited_scenario_keeps_every_limit_and_converges(scenario, duration, settle):
+@pytest.mark.parametrize("scenario, duration, settle, slows", LIMITED)
+def test_limited_scenario_keeps_every_limit_and_converges(scenario, duration, settle, slows):
     r = simulate(scenario, duration=duration)
     check_every_limit(r, settle)
     s = r.summary
-    assert s["min_progress_scale"] < 1.0
+    assert (s["min_progress_scale"] < 1e-3) == slows
+    lim = r.limits
+    assert np.all(r.q >= lim.lower - 1e-3) and np.all(r.q <= lim.upper + 1e-3)
     lower, upper = r.limits.lower, r.limits.upper
     for i, distance in enumerate(s["min_distance_to_stops"]):
         if np.isfinite(lower[i]) or np.isfinite(upper[i]):
@@ -509,24 +518,39 @@ def test_planner_with_limits_carries_tau_and_kappa(model):
     profile_values = np.concatenate([profile.value(0.4)[:, 0],
                                      profile.EvalDerivative(0.4, 1)[:, 0],
                                      profile.EvalDerivative(0.4, 2)[:, 0]])
-    # the reference in numpy: z_ref = kappa p + c (Eq. 27 weighted, W^-1 = v^2, no stops),
-    # kappa' = r (kappa_max - kappa) with kappa_max the largest feasible scale
+    # the reference in numpy: z = kappa p + c (Eq. 27 weighted, W^-1 = v^2, no stops),
+    # kappa' = r (kappa_max - kappa) with kappa_max the largest feasible progress
     L = task_matrix(model, q, frame, margin)
     W_inv = limits.velocity**2
     solve = lambda w: W_inv * (L.T @ np.linalg.solve(L @ (W_inv[:, None] * L.T), w))  # noqa
     p = solve(profile_values[3:6])
-    c = solve(-10.0 * (xi - profile_values[:3]))
+    feedback = -10.0 * (xi - profile_values[:3])
+    c = solve(feedback)
     bound = 0.95 * limits.velocity
     ends = np.sort(np.stack([(-bound - c) / p, (bound - c) / p]), axis=0)
     lo, hi = max(0.0, ends[0].max()), min(1.0, ends[1].min())
-    assert lo > hi  # so tight that no kappa keeps the feedback within them: kappa_max = 0
+    assert lo > hi  # so tight that even zero progress leaves no solution: kappa_max = 0
     derivatives = planner.EvalTimeDerivatives(context).CopyToVector()
-    np.testing.assert_allclose(derivatives, [0.7, 50.0 * (0.0 - 0.7)], rtol=1e-10)
-    z_ref = 0.7 * p + c
-    ratio = np.max(np.abs(z_ref) / limits.velocity)
-    assert ratio > 1.0  # and z_ref is scaled into the limits as a whole
-    np.testing.assert_allclose(planner.GetOutputPort("z_ref").Eval(context), z_ref / ratio,
-                               rtol=1e-10)
-    assert planner.GetOutputPort("progress_scale").Eval(context)[0] == 0.7
+    # the profile's time stands still (the plan uses no progress), kappa falls to 0
+    np.testing.assert_allclose(derivatives, [0.0, 50.0 * (0.0 - 0.7)], rtol=1e-10, atol=0)
+    # the whole task is scaled: L z_ref = a feedback within the rate limits; the largest
+    # such a is a linear program (scipy's, the reference).  Saturation in the Null Space
+    # saturates one joint at a time and reaches that optimum only when the joints it
+    # saturates are the optimum's (Flacco et al. 2015, Sec. IV); here it stops at 87 %
+    # of it, a feasible scale
+    from scipy.optimize import linprog
+
+    nz = 5
+    lp = linprog(np.r_[np.zeros(nz), -1.0],
+                 A_eq=np.c_[L, -feedback], b_eq=np.zeros(3),
+                 bounds=[(-v, v) for v in limits.velocity] + [(0.0, 1.0)], method="highs")
+    assert lp.success
+    z_ref = planner.GetOutputPort("z_ref").Eval(context)
+    assert np.all(np.abs(z_ref) <= limits.velocity + 1e-12)
+    a = np.linalg.lstsq(feedback[:, None], L @ z_ref, rcond=None)[0][0]
+    np.testing.assert_allclose(L @ z_ref, a * feedback, rtol=0, atol=1e-12)
+    assert 0.85 * lp.x[-1] < a <= lp.x[-1] + 1e-12
+    assert planner.GetOutputPort("progress_scale").Eval(context)[0] == 0.0
+
     np.testing.assert_allclose(planner.GetOutputPort("e_xi").Eval(context),
                                xi - profile_values[:3], rtol=1e-12)

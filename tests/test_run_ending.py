@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake import KinematicPlantConfig, load_scenario, simulate
+from pathfollow_drake import (DynamicPlantConfig, KinematicPlantConfig, load_scenario,
+                              simulate)
 from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
 from pathfollow_drake.monitor import SimulationStalled, SimulationStopped, StepStability
 from pathfollow_drake.reachability import PathUnreachable
@@ -17,13 +18,19 @@ DATA = Path(__file__).parent / "data"
 
 
 def unreachable(mode="refuse", plant=None):
-    """The package's robot, q2 stroke 0 to 0.8 m, a straight line 3 m up."""
-    scenario = load_scenario("paper")
+    """The package's robot with plausible rate limits (those of paper-limited) and a
+    lift stroke of 0 to 0.8 m, a straight line 3 m up; the exact model in the controller
+    (with the paper's, which has no gravity, the lift sags onto its lower stop)."""
+    scenario = load_scenario("paper-ideal")
     scenario.duration = 3.0
     scenario.plant = plant or KinematicPlantConfig()
     scenario.path.r0 = [1.0, 0.1, 3.0]
-    scenario.limits = LimitsConfig(joints=[JointLimitOverride("q2", lower=0.0, upper=0.8)],
-                                   reachability=mode)
+    scenario.limits = LimitsConfig(joints=[
+        JointLimitOverride("wheel_right_joint", velocity=17.4),
+        JointLimitOverride("wheel_left_joint", velocity=17.4),
+        JointLimitOverride("q1", velocity=2.0),
+        JointLimitOverride("q2", lower=0.0, upper=0.8, velocity=0.5),
+        JointLimitOverride("q3", velocity=2.0)], reachability=mode)
     return scenario
 
 
@@ -42,10 +49,14 @@ def test_an_unreachable_path_is_refused_before_the_run_naming_the_stop():
     assert simulate(off, duration=0.05).summary["reachability"]["checked"] is False
 
 
-def test_with_warn_the_run_stops_as_stalled_with_its_partial_result():
+@pytest.mark.parametrize("plant, past", [(KinematicPlantConfig(), 1e-9),
+                                         (DynamicPlantConfig(), 1e-3)])
+def test_with_warn_the_run_stops_as_stalled_with_its_partial_result(plant, past):
+    """The planner holds the lift at its stop (kinematic plant: exactly; dynamic: within
+    1 mm), the progress stops, and after stall_time the run ends, naming why."""
     with pytest.warns(RunWarning, match="path unreachable"):
         with pytest.raises(SimulationStalled) as err:
-            simulate(unreachable("warn"))
+            simulate(unreachable("warn", plant))
     message = str(err.value)
     assert "\n" not in message and "progress stalled at s = " in message
     assert "q2 at its upper stop 0.800" in message
@@ -54,7 +65,8 @@ def test_with_warn_the_run_stops_as_stalled_with_its_partial_result():
     assert result.summary["reachability"]["reachable"] is False
     # stalled after stall_time (1 s) of no progress, long before the scenario's 3 s
     assert 1.0 <= result.t[-1] < 1.2
-    assert result.q[:, 6].max() <= 0.8 + 1e-9  # the kinematic plant's stop
+    assert result.q[:, 6].max() <= 0.8 + past
+    assert result.q[:, 6].max() > 0.8 - 1e-3  # it went up to the stop
     assert np.linalg.norm(result.e_xi[-1]) > 1.5  # the line is 1.85 m above its reach
 
 

@@ -45,8 +45,8 @@ def test_dynamic_plant_holds_a_lift_pushed_into_its_stop():
     upper stop and rests there, pressed in by the net force over the stop's stiffness
     (the static closed form), never more than 1 mm past it."""
     stops = JointStops.from_limits(MODEL, lift_limits(), 1e-3, q0=Q0)
-    m = MODEL.Q_star(Q0)[3, 3]
-    np.testing.assert_allclose(m, 40.0, rtol=1e-12)  # q2 carries links 2 and 3
+    m = 1.0 / np.linalg.inv(MODEL.Q_star(Q0))[3, 3]
+    np.testing.assert_allclose(m, 40.0, rtol=1e-9)  # q2 carries links 2 and 3
     np.testing.assert_allclose(stops.stiffness[3], m * 500.0**2, rtol=1e-12)  # w = 0.5 / h
     tau = np.array([0.0, 0.0, 0.0, 800.0, 0.0])
     q2 = run(MobileManipulatorPlant(MODEL, q0=Q0, stops=stops), "control", tau, 1.5)
