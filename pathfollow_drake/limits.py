@@ -32,6 +32,10 @@ __all__ = [
 ]
 
 
+#: The base speed (m/s) that weights wheels without a velocity limit: ``BASE_SPEED / R``.
+BASE_SPEED = 1.0
+
+
 def _invalid(message: str) -> ValueError:
     return ValueError(one_line(message))
 
@@ -178,6 +182,9 @@ class JointLimits:
     options: LimitOptions = field(default_factory=LimitOptions)
     q_names: list[str] = field(default_factory=list)
     joint_names: list[str] = field(default_factory=list)
+    #: the rates that weight joints without a velocity limit (``n_z``, ``nan`` where a
+    #: joint has one or none is derived): see :meth:`W_inverse`
+    weight_rates: np.ndarray | None = None
 
     weighting = _option("weighting")
     cost_gain = _option("cost_gain")
@@ -216,14 +223,20 @@ class JointLimits:
         return self.has_effort or self.plans
 
     def W_inverse(self) -> np.ndarray:
-        """Diagonal of ``W^-1`` (Eq. 27 weighted): ``v_max^2``; a joint without a limit
-        counts as fast as the fastest limited one; ones without any limit or with
-        ``weighting: identity``."""
+        """Diagonal of ``W^-1`` (Eq. 27 weighted): ``v_max^2``.  A joint without a limit
+        is weighted by its rate in ``weight_rates`` (the wheels: a base speed of
+        :data:`BASE_SPEED` over the wheel radius, see :func:`resolve_limits`), else as
+        fast as the fastest limited joint; ones without any limit or with ``weighting:
+        identity``."""
         v = self.velocity
         finite = np.isfinite(v)
         if self.weighting == "identity" or not finite.any():
             return np.ones(v.size)
-        return np.where(finite, v, v[finite].max()) ** 2
+        rates = np.where(finite, v, v[finite].max())
+        if self.weight_rates is not None:
+            derived = ~finite & np.isfinite(self.weight_rates)
+            rates = np.where(derived, self.weight_rates, rates)
+        return rates ** 2
 
     def plan_table(self) -> tuple[np.ndarray, np.ndarray]:
         """``(limits, options)`` as :func:`~pathfollow_drake.kernels.kinematic_plan` takes
@@ -279,10 +292,26 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
         if not lower[iq] < upper[iq]:
             raise _invalid(f"limits: {item.joint} lower {lower[iq]} must be below upper "
                            f"{upper[iq]}")
+    names = [*model.config.wheel_joints, *model.config.arm_joints]
+    # wheels without a rate limit weigh as the rate of a base driving at BASE_SPEED
+    weight_rates = np.full(velocity.size, np.nan)
+    wheels = [k for k in range(len(model.config.wheel_joints)) if not np.isfinite(velocity[k])]
+    weight_rates[wheels] = BASE_SPEED / model.wheel_radius
     limits = JointLimits(lower, upper, velocity, effort, options=config.limit_options(),
-                         q_names=list(model.q_names),
-                         joint_names=[*model.config.wheel_joints, *model.config.arm_joints])
-    return limits if limits.any else None
+                         q_names=list(model.q_names), joint_names=names,
+                         weight_rates=weight_rates)
+    if not limits.any:
+        return None
+    if wheels and limits.has_velocity and limits.weighting == "velocity":
+        import warnings
+
+        from .results import RunWarning
+
+        warnings.warn(f"no velocity limit for {', '.join(names[k] for k in wheels)}: weighted "
+                      f"as {BASE_SPEED / model.wheel_radius:.3g} rad/s, a base speed of "
+                      f"{BASE_SPEED:g} m/s (give limits.joints a velocity to change it)",
+                      RunWarning, stacklevel=3)
+    return limits
 
 
 def effort_vector(effort_limits, nz: int) -> np.ndarray | None:

@@ -1,7 +1,8 @@
 # The telescoping-arm test robot (telescoping_mm.urdf) on a plain straight line at
 # 0.1 m/s: forward and slowly away from the base, sideways at the arm's height.  The arm
-# points along the base's -y; the line drifts 0.3 m sideways per metre, so the planner
-# covers the drift by extending the four 0.13 m segments (and turning the base).
+# points along the base's -y; the line drifts 0.3 m sideways per metre.  The base is
+# slow (wheels 2 rad/s: 0.1 m/s), so the planner covers the drift by extending the four
+# 0.13 m segments until their stops, then by turning the base.
 name: telescoping-line
 duration: 6.0
 model_file: telescoping_mm.urdf
@@ -20,3 +21,7 @@ plant: !KinematicPlantConfig {}
 gains: {Kk: 5, Kd: [4.4, 4.3, 250, 100, 80, 60, 40, 0.2, 0.055, 0.0025],
         K: [0.4, 0.4, 25, 10, 8, 6, 4, 0.02, 0.005, 0.0002], Lambda: 5}
 nominal: {}
+limits:
+  joints:
+    - {joint: right_wheel_joint, velocity: 2.0}
+    - {joint: left_wheel_joint, velocity: 2.0}
