@@ -11,7 +11,10 @@ structure (paper Sec. 2, conventions of the package):
   ``(x, y, phi)`` are always P's pose;
 - the wheels are two revolute joints on the base body on one axle line parallel to its y
   axis (a wheel turning about -y is re-added about +y, so a positive wheel angle always
-  rolls forward);
+  rolls forward); an axis within ``ANGLE_TOLERANCE`` (1e-4 rad) of y, as angles written
+  with four or five digits give, is re-added exactly about y, and wheel centres or an axle
+  midpoint within ``LENGTH_TOLERANCE`` (1e-4 m) of where they belong are taken as there,
+  each with one :class:`ModelFileWarning` naming the joint and the rounding;
 - every other joint that is neither a wheel nor an arm joint is welded at its locked
   position (``RemoveJoint`` + ``WeldFrames``), so its body stays in the dynamics;
 - position, velocity and effort limits are read from the file, in the package's
@@ -42,6 +45,8 @@ from pydrake.multibody.tree import (
 from ..errors import one_line
 
 __all__ = [
+    "ANGLE_TOLERANCE",
+    "LENGTH_TOLERANCE",
     "LoadedRobot",
     "ModelFileWarning",
     "RobotConfig",
@@ -50,7 +55,14 @@ __all__ = [
 ]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
-_AXIS_TOL = 1e-9  # wheel axes parallel to y, wheels on one axle line
+#: The loader's geometric tolerances: a wheel axis within ``ANGLE_TOLERANCE`` rad of the
+#: base's y axis is taken as parallel to it (angles written with four or five digits,
+#: such as ``-1.5708``, are 3.7e-6 rad off), wheel centres within ``LENGTH_TOLERANCE``
+#: m of one axle line are on it, and so is the axle midpoint above a planar joint's
+#: origin; each such rounding beyond ``_EXACT`` is one :class:`ModelFileWarning`.
+ANGLE_TOLERANCE = 1e-4
+LENGTH_TOLERANCE = 1e-4
+_EXACT = 1e-9  # below this a geometric check holds exactly (to the file's precision)
 
 
 def default_model_file() -> Path:
@@ -210,9 +222,47 @@ def _locked_pose(joint, position) -> RigidTransform:
     return RigidTransform(position * joint.translation_axis())
 
 
-def _wheels(plant, base, cfg):
-    """The two wheel joints (a wheel about -y re-added about +y), the axle midpoint in the
-    base frame and the half track."""
+def wheel_axis_angle(axis_B) -> float:
+    """The angle between a wheel axis (in the base frame) and the base's y axis (either
+    sense), rad."""
+    axis_B = np.asarray(axis_B, dtype=float)
+    return float(math.atan2(np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])),
+                            abs(axis_B[1])))
+
+
+def align_wheel_axis(plant, joint, X_BF):
+    """The revolute wheel ``joint`` (before Finalize) re-added about the axis of its frame
+    F that is exactly parallel to the base's y axis (``X_BF``: F in the base frame), with
+    its limits, damping and actuator; the joint turns the same way."""
+    axis_B = X_BF.rotation().multiply(joint.revolute_axis())
+    axis_F = X_BF.rotation().inverse().multiply([0.0, math.copysign(1.0, axis_B[1]), 0.0])
+    actuators = [plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices()
+                 if plant.get_joint_actuator(a).joint().index() == joint.index()]
+    kept = [(a.name(), a.effort_limit()) for a in actuators]
+    for actuator in actuators:
+        plant.RemoveJointActuator(actuator)
+    replacement = RevoluteJoint(
+        joint.name(), joint.frame_on_parent(), joint.frame_on_child(), axis_F,
+        joint.position_lower_limits()[0], joint.position_upper_limits()[0],
+        joint.default_damping())
+    replacement.set_velocity_limits(joint.velocity_lower_limits(),
+                                    joint.velocity_upper_limits())
+    plant.RemoveJoint(joint)
+    joint = plant.AddJoint(replacement)
+    for name, effort in kept:
+        plant.AddJointActuator(name, joint, effort)
+    return joint
+
+
+def _note(notes, message):
+    """A geometric rounding the loader accepted: one line for the file's warnings."""
+    notes.append(message)
+
+
+def _wheels(plant, base, cfg, notes):
+    """The two wheel joints (a wheel within ``ANGLE_TOLERANCE`` of the y axis re-added
+    exactly about it, one about -y re-added about +y), the axle midpoint in the base frame
+    and the half track; each rounding accepted is a line added to ``notes``."""
     wheels, centres = [], []
     for n in cfg.wheel_joints:
         joint = plant.GetJointByName(n)
@@ -222,17 +272,29 @@ def _wheels(plant, base, cfg):
             raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
         X_BF = _pose_in_body(joint.frame_on_parent())
         axis_B = X_BF.rotation().multiply(joint.revolute_axis())
-        if np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])) > _AXIS_TOL:
+        angle = wheel_axis_angle(axis_B)
+        if angle > ANGLE_TOLERANCE:
             raise ValueError(f"wheel joint '{n}' must turn about an axis parallel to the y axis"
-                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)})")
+                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)},"
+                             f" {angle:.3g} rad off, beyond {ANGLE_TOLERANCE:g} rad)")
+        if angle > _EXACT:
+            _note(notes, f"wheel joint '{n}' turns {angle:.3g} rad off the y axis of "
+                         f"'{cfg.base_body}': taken as parallel to it (within "
+                         f"{ANGLE_TOLERANCE:g} rad)")
+            joint = align_wheel_axis(plant, joint, X_BF)
         if axis_B[1] < 0:  # re-add about +y: a positive angle rolls forward
             joint = _flipped(plant, joint)
         wheels.append(joint)
         centres.append(X_BF.translation())
     right, left = centres
-    if abs(right[0] - left[0]) > _AXIS_TOL or abs(right[2] - left[2]) > _AXIS_TOL:
+    offset = max(abs(right[0] - left[0]), abs(right[2] - left[2]))
+    if offset > LENGTH_TOLERANCE:
         raise ValueError(f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' "
                          f"must lie on one axle line parallel to y (centres {right}, {left})")
+    if offset > _EXACT:
+        _note(notes, f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' are "
+                     f"{offset:.3g} m off one axle line parallel to y: taken as on it (within "
+                     f"{LENGTH_TOLERANCE:g} m)")
     if not right[1] < left[1]:
         raise ValueError(f"the right wheel '{cfg.wheel_joints[0]}' must be at negative y of "
                          f"the left one '{cfg.wheel_joints[1]}'")
@@ -277,7 +339,7 @@ def _wheel_radius(plant, scene_graph, wheels, midpoint, cfg):
     return float(radius), source
 
 
-def _base_joint(plant, base, base_joint, midpoint, radius, cfg):
+def _base_joint(plant, base, base_joint, midpoint, radius, cfg, notes):
     """The planar joint of P: the file's, or one added at the floor under the axle
     midpoint (a FixedOffsetFrame on the base, the base's axes)."""
     if base_joint is None:
@@ -295,10 +357,15 @@ def _base_joint(plant, base, base_joint, midpoint, radius, cfg):
                          f"'{cfg.base_body}' must come from the world")
     # the file's planar joint: its child frame is P, the axle midpoint on its z axis
     p_P = _pose_in_body(base_joint.frame_on_child()).inverse().multiply(midpoint)
-    if abs(p_P[0]) > _AXIS_TOL or abs(p_P[1]) > _AXIS_TOL:
+    offset = max(abs(p_P[0]), abs(p_P[1]))
+    if offset > LENGTH_TOLERANCE:
         raise ValueError(f"the wheel-axle midpoint must lie above the origin of the planar "
                          f"joint '{base_joint.name()}' (it is at x = {p_P[0]:.6g}, "
                          f"y = {p_P[1]:.6g})")
+    if offset > _EXACT:
+        _note(notes, f"the wheel-axle midpoint is {offset:.3g} m off the vertical through the "
+                     f"origin of the planar joint '{base_joint.name()}': taken as on it "
+                     f"(within {LENGTH_TOLERANCE:g} m)")
     return base_joint, False
 
 
@@ -423,11 +490,16 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
         if n in cfg.wheel_joints or n in cfg.arm_joints:
             raise ValueError(f"locked_joints: '{n}' is a wheel or arm joint and cannot be locked")
 
-    wheels, midpoint, half_track = _wheels(plant, base, cfg)
+    notes = []
+    wheels, midpoint, half_track = _wheels(plant, base, cfg, notes)
     inboard = _inboard_joints(plant)  # after _wheels, which may re-add a wheel joint
     radius, source = _wheel_radius(plant, scene_graph, wheels, midpoint, cfg)
     base_joint, added = _base_joint(plant, base, inboard.get(base.index()), midpoint, radius,
-                                    cfg)
+                                    cfg, notes)
+    if warn:
+        for message in notes:
+            warnings.warn(f"{model_file}: {message}", ModelFileWarning, stacklevel=3)
+    messages = [*messages, *notes]
     _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg)
     locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints}, cfg)
     plant.Finalize()

@@ -1,0 +1,133 @@
+"""Published-style robot files as they are: rounded angles, joint friction attributes,
+Gazebo-only friction, unlimited damped wheels, a telescoping arm (tests/data)."""
+
+import math
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pathfollow_drake.robot import MobileManipulatorModel, ModelFileWarning, RobotConfig
+from pathfollow_drake.robot.loading import ANGLE_TOLERANCE, LENGTH_TOLERANCE, default_model_file
+
+DATA = Path(__file__).parent / "data"
+TELESCOPING = DATA / "vendor_telescoping_arm.urdf"
+SEGMENTS = ["joint_arm_l3", "joint_arm_l2", "joint_arm_l1", "joint_arm_l0"]
+TELESCOPING_ARM = ["joint_lift", *SEGMENTS, "joint_wrist_yaw", "joint_wrist_pitch",
+                   "joint_wrist_roll"]
+TELESCOPING_CONFIG = RobotConfig(
+    base_body="base_link", wheel_joints=["joint_right_wheel", "joint_left_wheel"],
+    arm_joints=TELESCOPING_ARM, end_effector_frame="link_grasp_center")
+#: the tilt of a wheel axis written rpy="-1.5708 0 0" about z: |pi/2 - 1.5708|
+ROUNDING = abs(math.pi / 2 - 1.5708)
+
+
+def load_quietly(path, config=TELESCOPING_CONFIG, **options):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        return MobileManipulatorModel(path, config=config, **options)
+
+
+def loading_warnings(path, config=TELESCOPING_CONFIG):
+    with warnings.catch_warnings(record=True) as record:
+        warnings.simplefilter("always")
+        model = MobileManipulatorModel(path, config=config)
+    return model, [str(w.message) for w in record if issubclass(w.category, ModelFileWarning)]
+
+
+def telescoping_variant(tmp_path, old, new, count=None, source=TELESCOPING):
+    text = Path(source).read_text()
+    if count is not None:
+        assert text.count(old) == count, old
+    else:
+        assert old in text, old
+    path = tmp_path / Path(source).name
+    path.write_text(text.replace(old, new))
+    return path
+
+
+# ------------------------------------------------------------------ near-parallel wheel axes
+def test_rounded_wheel_angle_is_taken_as_parallel(tmp_path):
+    """rpy="-1.5708 0 0" tilts the wheel axis by |pi/2 - 1.5708| = 3.67e-6 rad: the file
+    loads with one warning per wheel naming the joint and that angle, the wheel joint turns
+    exactly about the base's y axis, and Q* and p equal those of the file written with pi/2
+    to 17 digits (which gives no wheel warning) to the size of the rounding."""
+    model, messages = loading_warnings(TELESCOPING)
+    for wheel in ("joint_right_wheel", "joint_left_wheel"):
+        lines = [m for m in messages if f"wheel joint '{wheel}'" in m]
+        assert len(lines) == 1, messages
+        angle = float(re.search(r"turns ([0-9.e+-]+) rad off", lines[0]).group(1))
+        assert angle == pytest.approx(ROUNDING, rel=1e-3)
+        joint = model.plant.GetJointByName(wheel)
+        axis_B = joint.frame_on_parent().GetFixedPoseInBodyFrame().rotation().multiply(
+            joint.revolute_axis())
+        np.testing.assert_allclose(axis_B, [0.0, 1.0, 0.0], atol=1e-15)
+    exact = telescoping_variant(tmp_path, 'rpy="-1.5708 0 0"/>\n    <parent link="base_link"/>',
+                                'rpy="-1.5707963267948966 0 0"/>\n    <parent link="base_link"/>',
+                                count=2)
+    reference, reference_messages = loading_warnings(exact)
+    assert not [m for m in reference_messages if "wheel joint" in m]
+    q = np.r_[0.2, -0.1, 0.4, 0.3, -0.2, 0.5, 0.05, 0.06, 0.07, 0.08, 0.3, -0.4, 0.5]
+    np.testing.assert_allclose(model.Q_star(q), reference.Q_star(q), atol=10 * ROUNDING * 1e-3)
+    np.testing.assert_allclose(model.ee_position(q), reference.ee_position(q), atol=1e-12)
+
+
+@pytest.mark.parametrize("tilt, accepted", [(0.5 * ANGLE_TOLERANCE, True),
+                                            (2.0 * ANGLE_TOLERANCE, False), (1e-2, False)])
+def test_wheel_tilt_tolerance(tmp_path, tilt, accepted):
+    """A wheel axis within ANGLE_TOLERANCE of y loads with the warning; beyond it (and a
+    1e-2 rad tilt) the one-line error naming the joint."""
+    path = telescoping_variant(
+        tmp_path, '<origin xyz="-0.0035 0.17 0.0508" rpy="-1.5708 0 0"/>',
+        f'<origin xyz="-0.0035 0.17 0.0508" rpy="{-(math.pi / 2 - tilt)!r} 0 0"/>', count=1)
+    if accepted:
+        _, messages = loading_warnings(path)
+        line, = [m for m in messages if "wheel joint 'joint_left_wheel'" in m]
+        assert float(re.search(r"turns ([0-9.e+-]+) rad", line).group(1)) == pytest.approx(
+            tilt, rel=1e-3)
+    else:
+        with pytest.raises(ValueError, match="wheel joint 'joint_left_wheel' must turn about "
+                                             "an axis parallel to the y axis") as err:
+            load_quietly(path)
+        assert "\n" not in str(err.value)
+        assert f"{tilt:.3g} rad off" in str(err.value)
+
+
+@pytest.mark.parametrize("offset, accepted", [(0.5 * LENGTH_TOLERANCE, True),
+                                              (2.0 * LENGTH_TOLERANCE, False)])
+def test_axle_line_tolerance(tmp_path, offset, accepted):
+    """Wheel centres LENGTH_TOLERANCE apart along x are on one axle line (one warning with
+    the offset), beyond it the one-line error."""
+    path = telescoping_variant(tmp_path, '<origin xyz="-0.0035 0.17 0.0508"',
+                               f'<origin xyz="{-0.0035 + offset!r} 0.17 0.0508"', count=1)
+    if accepted:
+        model, messages = loading_warnings(path)
+        line, = [m for m in messages if "off one axle line" in m]
+        assert float(re.search(r"are ([0-9.e+-]+) m off", line).group(1)) == pytest.approx(
+            offset, rel=1e-3)
+        assert model.P_in_base[0] == pytest.approx(-0.0035 + 0.5 * offset, abs=1e-12)
+    else:
+        with pytest.raises(ValueError, match="must lie on one axle line") as err:
+            load_quietly(path)
+        assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("offset, accepted", [(0.5 * LENGTH_TOLERANCE, True),
+                                              (2.0 * LENGTH_TOLERANCE, False)])
+def test_planar_joint_origin_tolerance(tmp_path, offset, accepted):
+    """The package robot's axle midpoint moved along x off its planar joint's origin:
+    within LENGTH_TOLERANCE one warning, beyond it the one-line error."""
+    path = telescoping_variant(tmp_path, 'xyz="0 -0.3 0.075"', f'xyz="{offset!r} -0.3 0.075"',
+                               count=1, source=default_model_file())
+    path = telescoping_variant(tmp_path, 'xyz="0 0.3 0.075"', f'xyz="{offset!r} 0.3 0.075"',
+                               count=1, source=path)
+    if accepted:
+        _, messages = loading_warnings(path, RobotConfig())
+        line, = [m for m in messages if "planar joint 'platform_planar'" in m]
+        assert float(re.search(r"is ([0-9.e+-]+) m off", line).group(1)) == pytest.approx(
+            offset, rel=1e-3)
+    else:
+        with pytest.raises(ValueError, match="must lie above the origin of the planar joint"):
+            load_quietly(path, RobotConfig())
