@@ -131,3 +131,53 @@ def test_planar_joint_origin_tolerance(tmp_path, offset, accepted):
     else:
         with pytest.raises(ValueError, match="must lie above the origin of the planar joint"):
             load_quietly(path, RobotConfig())
+
+
+# ------------------------------------------------------------------ the telescoping-arm robot
+def test_telescoping_robot_loads_as_published():
+    """The file as written: one warning per joint with a non-zero 'friction' attribute
+    (counted in the XML) and one per rounded wheel, nothing else (its inertias are
+    physical); the head and the fingers locked; wheels without limits; the wheel's spin
+    inertia that of a uniform disc, m R^2 / 2; the base origin 3.5 mm ahead of the axle."""
+    import xml.etree.ElementTree as ET
+
+    model, messages = loading_warnings(TELESCOPING)
+    root = ET.parse(TELESCOPING).getroot()
+    with_friction = [j for j in root.findall("joint") if j.find("dynamics") is not None
+                     and float(j.find("dynamics").get("friction", 0)) != 0]
+    assert len(with_friction) == 8
+    assert sum("'friction' attribute" in m for m in messages) == len(with_friction)
+    assert sum("wheel joint" in m for m in messages) == 2
+    assert len(messages) == len(with_friction) + 2, messages
+    assert sorted(model.locked_joints) == sorted(
+        ["joint_head_pan", "joint_head_tilt", "joint_gripper_finger_left",
+         "joint_gripper_finger_right"])
+    assert np.all(np.isinf(model.velocity_limits[:2])) and np.all(
+        np.isinf(model.effort_limits[:2]))
+    np.testing.assert_allclose(model.damping[3:5], 21.75)
+    from pathfollow_drake.multibody_plant import wheel_spin_inertia
+
+    assert wheel_spin_inertia(model) == pytest.approx(0.5 * 0.0395 * 0.0508 ** 2, rel=1e-3)
+    np.testing.assert_allclose(model.P_in_base, [-0.0035, 0.0, 0.0], atol=1e-12)
+    assert model.wheel_radius == 0.0508 and model.half_track == pytest.approx(0.17)
+
+
+def test_telescoping_line_on_the_reduced_model():
+    """Its line scenario, loaded without edit, on Eq. 7 for 1.5 s: the path error falls
+    below 0.5 mm after the first second, every joint within its file limits."""
+    from pathfollow_drake import load_scenario, simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        scenario = load_scenario(str(DATA / "vendor_telescoping_arm.yaml"))
+        result = simulate(scenario, duration=1.5)
+    model = load_quietly(TELESCOPING)
+    lower, upper = model.position_limits
+    assert np.all(result.q >= lower - 1e-9) and np.all(result.q <= upper + 1e-9)
+    after = result.t >= 1.0
+    assert np.linalg.norm(result.e_xi[after], axis=1).max() < 5e-4
+    # it starts off the line by the distance of p(q0) from it
+    d = np.asarray(scenario.path.direction) / np.linalg.norm(scenario.path.direction)
+    offset = model.ee_position(scenario.q0) - np.asarray(scenario.path.r0)
+    assert np.linalg.norm(result.e_xi[0]) == pytest.approx(np.linalg.norm(np.cross(offset, d)),
+                                                           rel=1e-6)
