@@ -21,24 +21,41 @@ import math
 import numpy as np
 from numba import njit
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import AddContactMaterial, Cylinder, HalfSpace, ProximityProperties, Sphere
+from pydrake.geometry import (
+    AddContactMaterial,
+    Box,
+    Capsule,
+    CollisionFilterDeclaration,
+    Cylinder,
+    Ellipsoid,
+    GeometrySet,
+    HalfSpace,
+    ProximityProperties,
+    RoleAssign,
+    Sphere,
+)
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     ContactResults,
     CoulombFriction,
 )
-from pydrake.multibody.tree import PrismaticJoint, RevoluteJoint, RpyFloatingJoint, WeldJoint
+from pydrake.multibody.tree import (
+    BodyIndex,
+    PrismaticJoint,
+    RevoluteJoint,
+    RpyFloatingJoint,
+    WeldJoint,
+)
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough, Saturation
 
-from .errors import one_line
 from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
 from .plants import ContactPlantConfig
 from .limits import effort_vector
 from .robot import MobileManipulatorModel
+from .robot.loading import align_wheel_axes, parse_model_file, weld_joint
 
 __all__ = [
     "FloatingBaseAdapter",
@@ -104,9 +121,11 @@ def _axis_rotation(a, angle, X):
 
 
 @njit(cache=True)
-def _adapter_kinematics(x, state_idx, state_sign, rpy, w, radius, X, axis, kind, iq, iv):
+def _adapter_kinematics(x, state_idx, state_sign, rpy, w, p_BA, X, axis, kind, iq, iv):
     """``(q, z, p_WE, v_WE)`` at the plant state ``x``, as one vector; ``(q, z)`` is
-    ``state_sign * x[state_idx]`` (-1 for a wheel whose joint turns about -y).
+    ``state_sign * x[state_idx]`` (-1 for a wheel whose joint turns about -y), with
+    ``(x, y)`` those of the wheel-axle midpoint A, ``p_BA`` in the base frame (P on the
+    floor below it: ``p_BA = P_in_base + (0, 0, R)``).
 
     The chain joint ``j`` (base side first) has ``X[j, 0]`` = X_PF (its frame on the
     parent body, a weld's X_FM folded in) and ``X[j, 1]`` = X_MC (the child body in its
@@ -117,12 +136,12 @@ def _adapter_kinematics(x, state_idx, state_sign, rpy, w, radius, X, axis, kind,
     R = _base_rotation(x, rpy)
     p = x[rpy + 3:rpy + 6].copy()
     p_WBo = p.copy()
-    # P on the floor below the axle midpoint A = X_WB (0, 0, R)
+    # P on the floor below the axle midpoint A = X_WB p_BA
     m = state_idx.shape[0]
     out = np.empty(m + 6)
     out[:m] = state_sign * x[state_idx]
-    out[0] = p[0] + radius * R[0, 2]
-    out[1] = p[1] + radius * R[1, 2]
+    out[0] = p[0] + R[0, 0] * p_BA[0] + R[0, 1] * p_BA[1] + R[0, 2] * p_BA[2]
+    out[1] = p[1] + R[1, 0] * p_BA[0] + R[1, 1] * p_BA[1] + R[1, 2] * p_BA[2]
     n = kind.shape[0]
     a_W = np.empty((n, 3))  # joint axes and the origins of their frames F, in W
     o_W = np.empty((n, 3))
@@ -345,6 +364,8 @@ class FloatingBaseAdapter(LeafSystem):
         for k, j in enumerate(joints):
             self.actuation_matrix[actuator_of[j.index()], k] = self.joint_signs[k]
         self._R = model.wheel_radius
+        #: the axle midpoint A in the base frame (P, on the floor below it, anywhere in it)
+        self._p_BA = np.asarray(model.P_in_base, dtype=float) + [0.0, 0.0, self._R]
         self._chain = self._ee_chain(plant, plant.GetFrameByName(cfg.end_effector_frame))
         self._axles = np.array([(p_BA, self.joint_signs[k] * a_B)
                                 for k, (p_BA, a_B) in enumerate(axles)])
@@ -447,7 +468,7 @@ class FloatingBaseAdapter(LeafSystem):
         every step."""
         output.SetFromVector(_adapter_kinematics(
             self._mb_state.Eval(context), self._state_idx, self._state_sign, self._rpy,
-            self._w, self._R, *self._chain))
+            self._w, self._p_BA, *self._chain))
 
     def _calc_state(self, context, output):
         output.SetFromVector(self._kinematics.Eval(context)[: self._n_state])
@@ -503,35 +524,114 @@ class FloatingBaseAdapter(LeafSystem):
         output.SetFromVector(f)
 
 
-def _check_structure(model: MobileManipulatorModel) -> None:
-    """The contact plant takes the file as it is: its base origin is P and every joint
-    is a wheel or arm joint (locked joints and an offset base are not rebuilt here)."""
-    if model.locked_joints:
-        raise ValueError("the contact plant cannot lock joints yet: "
-                         f"{', '.join(model.locked_joints)} would move freely")
-    if not np.allclose(model.P_in_base, 0.0, atol=1e-12):
-        raise ValueError(f"the contact plant needs the base origin of '{model.config.base_body}'"
-                         " on the floor under the axle midpoint")
+#: A non-wheel collision geometry whose lowest point is at most this high above the floor
+#: at ``q0`` is one of the file's casters, m.
+CASTER_CONTACT = 1e-3
 
 
-def _add_contact_geometry(plant, model, contact):
-    """Wheel cylinders from the model's wheel radius and the scenario's casters, for a
-    robot file without ``<collision>`` elements."""
+def _lowest_point(shape, X_WG) -> float | None:
+    """The lowest height of a primitive shape at pose ``X_WG``, or None (meshes, ...)."""
+    R, p = X_WG.rotation().matrix(), X_WG.translation()
+    n = R[2]  # the world's z axis in the geometry frame
+    if isinstance(shape, Sphere):
+        return float(p[2] - shape.radius())
+    if isinstance(shape, Box):
+        return float(p[2] - 0.5 * (abs(n[0]) * shape.width() + abs(n[1]) * shape.depth()
+                                   + abs(n[2]) * shape.height()))
+    if isinstance(shape, (Cylinder, Capsule)):
+        half, radius = 0.5 * shape.length(), shape.radius()
+        if isinstance(shape, Capsule):
+            return float(p[2] - half * abs(n[2]) - radius)
+        return float(p[2] - half * abs(n[2]) - radius * math.sqrt(max(0.0, 1.0 - n[2] ** 2)))
+    if isinstance(shape, Ellipsoid):
+        return float(p[2] - math.sqrt((shape.a() * n[0]) ** 2 + (shape.b() * n[1]) ** 2
+                                      + (shape.c() * n[2]) ** 2))
+    return None
+
+
+def _drake_proximity_given(model_file) -> dict:
+    """``(link name, k)`` -> whether the k-th ``<collision>`` of that link in the file has
+    ``<drake:proximity_properties>`` (URDF and SDFormat)."""
+    import xml.etree.ElementTree as ET
+
+    given = {}
+    try:
+        root = ET.parse(model_file).getroot()
+    except (ET.ParseError, OSError):
+        return given
+    for link in root.iter("link"):
+        for k, collision in enumerate(c for c in link if c.tag == "collision"):
+            given[(link.get("name"), k)] = any(
+                str(child.tag).endswith("proximity_properties") for child in collision)
+    return given
+
+
+def _file_casters(plant, scene_graph, model, q0) -> tuple[list, list]:
+    """The file's casters (the collision geometries of bodies other than the wheels whose
+    lowest point at ``q0`` is within :data:`CASTER_CONTACT` of the floor, from the
+    reduced model's poses), split into those with Drake proximity properties in the file
+    and those without."""
+    inspector = scene_graph.model_inspector()
+    wheels = {plant.GetJointByName(n).child_body().name() for n in model.config.wheel_joints}
+    given = _drake_proximity_given(model.model_file)
+    own, bare = [], []
+    for index in range(plant.num_bodies()):
+        body = plant.get_body(BodyIndex(index))
+        if body.name() in wheels or index == plant.world_body().index() \
+                or not model.plant.HasBodyNamed(body.name()):
+            continue
+        X_WB = model.body_pose(q0, body.name())
+        for k, geometry in enumerate(plant.GetCollisionGeometriesForBody(body)):
+            low = _lowest_point(inspector.GetShape(geometry),
+                                X_WB.multiply(inspector.GetPoseInFrame(geometry)))
+            if low is not None and low <= CASTER_CONTACT:
+                (own if given.get((body.name(), k)) else bare).append(geometry)
+    return own, bare
+
+
+def _add_contact_geometry(plant, scene_graph, model, contact, q0):
+    """The contact geometry of the rules of :class:`~.plants.ContactPlantConfig`: wheel
+    cylinders for wheels without collision geometry; the file's casters frictionless
+    unless the file gives their Drake proximity properties; ``contact.casters`` where
+    the file has no caster, or instead of them with ``contact.replace_casters``.
+    Returns the geometries of the file's casters to keep off the ground (replaced)."""
+    import warnings
+
     cfg = model.config
     mu = CoulombFriction(contact.friction, contact.friction)
     for name in cfg.wheel_joints:
         joint = plant.GetJointByName(name)
+        if plant.GetCollisionGeometriesForBody(joint.child_body()):
+            continue
         axis = joint.revolute_axis()
         # cylinder axis (z) along the wheel axle
         R_BG = RotationMatrix.MakeFromOneVector(axis, 2)
         plant.RegisterCollisionGeometry(
             joint.child_body(), RigidTransform(R_BG, np.zeros(3)),
             Cylinder(model.wheel_radius, 0.25 * model.wheel_radius), f"{name}_tyre", mu)
+    own, bare = _file_casters(plant, scene_graph, model, q0)
+    inspector = scene_graph.model_inspector()
+    for geometry in bare:  # a caster's friction for Gazebo only: Drake's default is 1
+        properties = ProximityProperties(inspector.GetProximityProperties(geometry))
+        properties.UpdateProperty("material", "coulomb_friction", CoulombFriction(0.0, 0.0))
+        scene_graph.AssignRole(plant.get_source_id(), geometry, properties, RoleAssign.kReplace)
+    replaced = []
+    if own or bare:
+        if contact.replace_casters:
+            replaced = own + bare
+        elif contact.casters:
+            warnings.warn(f"plant.casters ignored: {model.model_file.name} has its own casters "
+                          f"({', '.join(inspector.GetName(g) for g in own + bare)}); "
+                          "plant.replace_casters: true uses plant.casters instead",
+                          UserWarning, stacklevel=4)
+            return replaced
     base = plant.GetBodyByName(cfg.base_body)
+    X_BP = RigidTransform(np.asarray(model.P_in_base, dtype=float))
     for k, (x, y, radius, lift) in enumerate(contact.casters):
         plant.RegisterCollisionGeometry(
-            base, RigidTransform([x, y, radius + lift]), Sphere(radius), f"caster_{k}",
-            CoulombFriction(0.0, 0.0))
+            base, X_BP.multiply(RigidTransform([x, y, radius + lift])), Sphere(radius),
+            f"caster_{k}", CoulombFriction(0.0, 0.0))
+    return replaced
 
 
 class MultibodyRobot(Diagram):
@@ -568,25 +668,24 @@ class MultibodyRobot(Diagram):
     """
 
     def __init__(self, model: MobileManipulatorModel, contact, q0=None, effort_limits=None,
-                 position_limits=None):
+                 position_limits=None, strict: bool | None = None):
         Diagram.__init__(self)
         contact = _as_plant_config(contact)
         contact.check()
-        _check_structure(model)
         self.model, self.contact = model, contact
+        q0 = np.zeros(model.nq) if q0 is None else np.asarray(q0, dtype=float)
+        if q0.shape != (model.nq,):
+            raise ValueError(f"q0 must have {model.nq} entries, got shape {q0.shape}")
         builder = DiagramBuilder()
         # outputs from the current state, not sampled: the step is then a plain discrete
         # update, computed from the same context as a sampled controller's (one law
         # evaluation per step), and it stores no sampled outputs (reaction forces, ...);
         # contact results at a state are the contact solve of the step from that state
         plant, scene_graph = AddMultibodyPlant(contact.plant_config, builder)
-        parser = Parser(plant)
-        parser.SetStrictParsing()
-        try:
-            parser.AddModels(str(model.model_file))
-        except RuntimeError as err:
-            raise ValueError(f"cannot parse model file {model.model_file}: "
-                             f"{one_line(err)}") from None
+        # parsed as the reduced model's loader parses it (its warnings, its strictness)
+        #: Drake's parser warnings for the file, one line each (as the model's).
+        self.parser_warnings = parse_model_file(
+            plant, model.model_file, model.strict if strict is None else bool(strict))
         cfg = model.config
         base = plant.GetBodyByName(cfg.base_body)
         for index in list(plant.GetJointIndices()):
@@ -594,14 +693,14 @@ class MultibodyRobot(Diagram):
             if joint.child_body().index() == base.index() and \
                     joint.parent_body().index() == plant.world_body().index():
                 plant.RemoveJoint(joint)  # the base floats on its wheels and casters
+        for name, position in model.locked_joints.items():  # as the reduced model locks them
+            weld_joint(plant, plant.GetJointByName(name), position)
+        align_wheel_axes(plant, cfg.wheel_joints)
         # roll-pitch-yaw floating joint: its yaw is a coordinate, never wrapped
         # (a quaternion's yaw would need unwrapping for paths that turn the robot)
         plant.AddJoint(RpyFloatingJoint(f"{cfg.base_body}_floating", plant.world_frame(),
                                         base.body_frame()))
-        if not any(plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name))
-                   for name in [cfg.base_body, *[plant.GetJointByName(j).child_body().name()
-                                                 for j in cfg.wheel_joints]]):
-            _add_contact_geometry(plant, model, contact)
+        replaced = _add_contact_geometry(plant, scene_graph, model, contact, q0)
         if position_limits is not None:  # the scenario's stops as Drake's joint limits
             lower, upper = (np.asarray(a, dtype=float) for a in position_limits)
             for k, name in enumerate(cfg.arm_joints):  # wheels turn freely
@@ -615,14 +714,17 @@ class MultibodyRobot(Diagram):
         AddContactMaterial(point_stiffness=contact.ground_stiffness,
                            friction=CoulombFriction(contact.friction, contact.friction),
                            properties=ground)
-        plant.RegisterCollisionGeometry(
+        ground_id = plant.RegisterCollisionGeometry(
             plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
+        if replaced:  # the file's casters replaced by contact.casters: off the ground
+            scene_graph.collision_filter_manager().Apply(
+                CollisionFilterDeclaration().ExcludeBetween(GeometrySet(ground_id),
+                                                            GeometrySet(replaced)))
         plant.Finalize()
         self.plant = plant
         adapter = builder.AddNamedSystem("adapter", FloatingBaseAdapter(plant, model))
         self.adapter = adapter
-        if q0 is not None:
-            self._set_defaults(np.asarray(q0, dtype=float))
+        self._set_defaults(q0)
         builder.Connect(plant.get_state_output_port(), adapter.GetInputPort("multibody_state"))
         builder.Connect(plant.get_contact_results_output_port(),
                         adapter.GetInputPort("contact_results"))
@@ -660,7 +762,7 @@ class MultibodyRobot(Diagram):
             raise ValueError(f"q0 must have {model.nq} entries, got shape {q.shape}")
         base = plant.GetJointByName(f"{model.config.base_body}_floating")
         base.set_default_angles([0.0, 0.0, q[2]])
-        base.set_default_translation([q[0], q[1], 0.0])
+        base.set_default_translation(self._base_origin(q))
         for name, value, sign in zip([*model.config.wheel_joints, *model.config.arm_joints],
                                      q[3:], self.adapter.joint_signs):
             plant.GetJointByName(name).set_default_positions([sign * value])
@@ -677,7 +779,7 @@ class MultibodyRobot(Diagram):
         plant_context = self.GetMutableSubsystemContext(plant, context)
         base = self.adapter.base_joint
         base.set_angles(plant_context, [0.0, 0.0, q[2]])
-        base.SetTranslation(plant_context, [q[0], q[1], 0.0])
+        base.SetTranslation(plant_context, self._base_origin(q))
         positions = plant.GetPositions(plant_context)
         velocities = plant.GetVelocities(plant_context)
         for name, value, rate, sign in zip(
@@ -692,12 +794,23 @@ class MultibodyRobot(Diagram):
         speed, turn = 0.5 * R * (z[0] + z[1]), 0.5 * R / L * (z[0] - z[1])  # Eq. 3
         heading = np.array([math.cos(q[2]), math.sin(q[2]), 0.0])
         base.set_angular_velocity(plant_context, [0.0, 0.0, turn])
-        base.set_translational_velocity(plant_context, speed * heading)
+        # v_WBo = v_WP + w_WB x p_PBo (P rolls at the speed of the axle midpoint)
+        p_PBo = self._base_origin(q) - [q[0], q[1], 0.0]
+        base.set_translational_velocity(
+            plant_context, speed * heading + np.cross([0.0, 0.0, turn], p_PBo))
+
+    def _base_origin(self, q) -> np.ndarray:
+        """p_WBo of the base at ``q`` standing on the floor: P at ``(x, y, 0)``,
+        ``p_WBo = p_WP - R_z(phi) P_in_base``."""
+        c, s = math.cos(q[2]), math.sin(q[2])
+        P = self.model.P_in_base
+        return np.array([q[0] - (c * P[0] - s * P[1]), q[1] - (s * P[0] + c * P[1]),
+                         0.0 - P[2]])
 
 
 def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None,
                         name: str = "plant", effort_limits=None,
-                        position_limits=None) -> MultibodyRobot:
+                        position_limits=None, strict: bool | None = None) -> MultibodyRobot:
     """Add the robot of ``model``'s file as a contact plant to ``builder``.
 
     Parameters
@@ -725,13 +838,20 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         position limits (SAP enforces them as constraints); the file's own limits stay
         where none is given.
 
-    The file's ``<collision>`` elements are used where the wheels or the base have any,
-    else wheel cylinders of the model's wheel radius and ``contact.casters``; actuators
-    are added in the package's order if the file has none; the ground is a half-space
-    with friction ``contact.friction``.
+    strict : bool, optional
+        Refuse the file on any parser warning; default: as ``model`` was loaded (lenient
+        unless ``strict=True``), with the same warnings (``parser_warnings``).
+
+    The file is rebuilt as the reduced model has it: its locked joints welded at their
+    positions, wheel axes within the loader's tolerance of y made parallel to it, the
+    base origin anywhere on the base (P in the adapter's kinematics and in
+    ``set_state``), the file's joint limits kept.  Contact geometry as the rules of
+    :class:`~pathfollow_drake.plants.ContactPlantConfig` say; actuators are added in the
+    package's order if the file has none; the ground is a half-space with friction
+    ``contact.friction``.
     """
     robot = MultibodyRobot(model, contact, q0=q0, effort_limits=effort_limits,
-                           position_limits=position_limits)
+                           position_limits=position_limits, strict=strict)
     return builder.AddNamedSystem(name, robot)
 
 

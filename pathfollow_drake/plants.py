@@ -181,9 +181,20 @@ class ContactPlantConfig:
       the file's ``drake:point_contact_stiffness`` of each tyre); the robot sinks in by
       its weight over the combined stiffness and its wheels roll on a radius smaller by
       about half of that than the model's ``R``.
+    - contact geometry: the wheels are the file's collision geometry of the wheel
+      bodies, or, for a wheel without any, a cylinder of the model's wheel radius with
+      ``friction``.  A collision geometry of any other body whose lowest point is within
+      1 mm of the floor at ``q0`` (``multibody_plant.CASTER_CONTACT``) is one of the
+      file's casters: frictionless unless the file gives it Drake proximity properties
+      (``<drake:proximity_properties>``; Drake does not read Gazebo's ``<mu1>``,
+      ``<mu2>``), which are then used as they are.  Other collision geometry is used as
+      the file has it.
     - ``casters``: ``[x, y, radius, lift]`` of frictionless caster spheres on the base,
-      used only when the model file has no ``<collision>`` geometry (then the wheels
-      are cylinders of the model's wheel radius).
+      ``x, y`` from P (the floor point below the axle midpoint) along the base's axes,
+      the sphere's bottom ``lift`` above the floor; added only when the file has no
+      caster of its own (otherwise ignored, with a warning), or instead of the file's
+      casters with ``replace_casters: true`` (the file's casters then do not touch the
+      ground).
     - ``max_tilt``: stop when the base's roll or pitch exceeds it, rad;
       ``max_wheel_lift``: stop when a wheel axle rises that far above its rolling
       height, m.
@@ -197,6 +208,7 @@ class ContactPlantConfig:
     friction: float = 1.0
     ground_stiffness: float = 1e8
     casters: list[list[float]] = field(default_factory=list)
+    replace_casters: bool = False
     max_tilt: float = 0.3
     max_wheel_lift: float = 0.01
 

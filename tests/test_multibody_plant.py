@@ -396,18 +396,3 @@ def test_disturbance_is_a_generalized_force_on_the_joints():
     assert abs(held_by_control - 0.5) < 5e-3
     np.testing.assert_allclose(held_by_disturbance, held_by_control, atol=1e-9)
     assert fallen < 0.5 - 0.3  # about g t^2 / 2 = 0.44 m down
-
-
-def test_robot_files_the_contact_plant_cannot_rebuild_are_refused():
-    """A file with locked joints (the vendor-style robot) gets a one-line refusal instead
-    of a contact plant whose locked bodies would move freely."""
-    import warnings
-
-    data = Path(__file__).parent / "data"
-    scenario = load_scenario(str(data / "vendor_mobile_manipulator.yaml"))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        vendor = MobileManipulatorModel(scenario.model_file, config=scenario.robot)
-    with pytest.raises(ValueError, match="cannot lock joints yet: head_pan_joint") as err:
-        add_multibody_robot(DiagramBuilder(), vendor, ContactConfig())
-    assert "\n" not in str(err.value)

@@ -181,3 +181,151 @@ def test_telescoping_line_on_the_reduced_model():
     offset = model.ee_position(scenario.q0) - np.asarray(scenario.path.r0)
     assert np.linalg.norm(result.e_xi[0]) == pytest.approx(np.linalg.norm(np.cross(offset, d)),
                                                            rel=1e-6)
+
+
+# ------------------------------------------------------------------ on the contact plant
+FETCH_STYLE = DATA / "vendor_mobile_manipulator.yaml"
+#: the Fetch-style file has no caster: a front one touching the floor and a rear one
+#: lifted 3 mm (as on the package robot)
+FETCH_CASTERS = [[0.2, 0.0, 0.03, 0.0], [-0.2, 0.0, 0.03, 0.003]]
+
+
+def _quiet_scenario(path):
+    from pathfollow_drake import load_scenario
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        return load_scenario(str(path))
+
+
+def _standing_normal_forces(model, contact, q0, duration=0.3):
+    """The wheels' normal forces after ``duration`` s of zero wheel torque, the arm held
+    at q0 by its gravity torques and a stiff PD (a robot standing still)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+
+    inertia = np.diag(model.Q_star(q0))[2:]  # a 30 rad/s critically damped PD per joint
+
+    class Hold(LeafSystem):
+        def __init__(self):
+            LeafSystem.__init__(self)
+            self._state = self.DeclareVectorInputPort("state", model.nq + model.nz)
+            self.DeclareVectorOutputPort("control", model.nz, self._calc)
+
+        def _calc(self, context, output):
+            x = self._state.Eval(context)
+            q, z = x[:model.nq], x[model.nq:]
+            arm = model.D_star(q)[2:] - inertia * (900.0 * (q[5:] - q0[5:]) + 60.0 * z[2:])
+            output.SetFromVector(np.r_[0.0, 0.0, arm])
+
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, model, contact, q0=q0)
+    hold = builder.AddSystem(Hold())
+    builder.Connect(robot.GetOutputPort("state"), hold.get_input_port())
+    builder.Connect(hold.get_output_port(), robot.GetInputPort("control"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(duration)
+    context = robot.GetMyContextFromRoot(simulator.get_context())
+    return robot, robot.GetOutputPort("normal_forces").Eval(context)
+
+
+def _static_wheel_load(model, q0, x_caster):
+    """m g (x_c - x_G) / (x_c - x_A): the wheels' share of the weight of a robot standing
+    on its axle (at x_A) and a caster at x_c, x along the heading (here phi = 0)."""
+    context = model.plant.CreateDefaultContext()
+    model.plant.SetPositions(context, model.plant_positions(q0))
+    x_G = model.plant.CalcCenterOfMassPositionInWorld(context)[0]
+    mass = model.plant.CalcTotalMass(context)
+    x_A = model.body_pose(q0, model.config.base_body).multiply(
+        np.asarray(model.P_in_base))[0]
+    return 9.81 * mass * (x_caster - x_G) / (x_caster - x_A)
+
+
+def test_contact_plant_takes_the_telescoping_file():
+    """The file as the reduced model takes it: parsed leniently with the same parser
+    warnings (strict=True refuses it), its locked joints welded, the wheels realigned;
+    its caster (Gazebo-only friction) is frictionless and carries the robot with the
+    wheels as statics says: wheel load m g (x_c - x_G) / (x_c - x_A) within 2 %."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+    from pathfollow_drake.plants import ContactPlantConfig
+
+    scenario = _quiet_scenario(DATA / "vendor_telescoping_arm.yaml")
+    model = load_quietly(TELESCOPING)
+    q0 = np.asarray(scenario.q0, dtype=float)
+    robot, forces = _standing_normal_forces(model, ContactPlantConfig(), q0)
+    drake_lines = [m for m in model.parser_warnings if "warning:" in m]
+    assert robot.parser_warnings == drake_lines and len(drake_lines) == 8
+    plant = robot.plant
+    for name in model.locked_joints:
+        assert not plant.HasJointNamed(name) or plant.GetJointByName(name).num_velocities() == 0
+    assert plant.num_velocities() == 6 + model.nz  # floating base, wheels, arm
+    inspector = robot.scene_graph.model_inspector()
+    caster, = plant.GetCollisionGeometriesForBody(plant.GetBodyByName("caster_link"))
+    mu = inspector.GetProximityProperties(caster).GetProperty("material", "coulomb_friction")
+    assert mu.dynamic_friction() == 0.0 and mu.static_friction() == 0.0
+    x_caster = model.body_pose(q0, "caster_link").translation()[0]
+    assert forces.sum() == pytest.approx(_static_wheel_load(model, q0, x_caster), rel=0.02)
+    with pytest.raises(ValueError, match="'friction' attribute") as err:
+        add_multibody_robot(DiagramBuilder(), model, ContactPlantConfig(), q0=q0, strict=True)
+    assert "\n" not in str(err.value)
+
+
+def test_casters_replace_the_files_when_asked():
+    """plant.casters beside the file's caster are ignored with a warning; with
+    replace_casters the file's caster leaves the ground and a caster 0.1 m further back
+    carries the robot with the wheels as statics says (within 2 %)."""
+    from pathfollow_drake.plants import ContactPlantConfig
+
+    model = load_quietly(TELESCOPING)
+    q0 = np.asarray(_quiet_scenario(DATA / "vendor_telescoping_arm.yaml").q0, dtype=float)
+    x_file = model.body_pose(q0, "caster_link").translation()[0]
+    x_P = model.body_pose(q0, "base_link").multiply(np.asarray(model.P_in_base))[0]
+    further = [x_file - x_P - 0.1, 0.0, 0.032, 0.0]  # [x, y] from P
+    with pytest.warns(UserWarning, match="plant.casters ignored"):
+        _, kept = _standing_normal_forces(model, ContactPlantConfig(casters=[further]), q0,
+                                          duration=0.05)
+    _, moved = _standing_normal_forces(
+        model, ContactPlantConfig(casters=[further], replace_casters=True), q0)
+    reference = _static_wheel_load(model, q0, x_file - 0.1)
+    assert moved.sum() == pytest.approx(reference, rel=0.02)
+    assert abs(reference - _static_wheel_load(model, q0, x_file)) > 0.1 * reference
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario_file, casters", [
+    (FETCH_STYLE, FETCH_CASTERS), (DATA / "vendor_telescoping_arm.yaml", [])])
+def test_contact_and_reduced_paths_agree(scenario_file, casters):
+    """Both vendor-style robots (the Fetch-style one with its base origin off the axle
+    midpoint) on the contact plant and on Eq. 7 with the same gains and the law at the
+    plant's 1 ms step: the end-effector paths within 1 mm of each other after 0.25 s,
+    and the contact plant's wheels carry the robot (no lift-off)."""
+    import dataclasses
+
+    from pydrake.systems.analysis import SimulatorConfig
+
+    from pathfollow_drake import simulate
+    from pathfollow_drake.plants import ContactPlantConfig, DynamicPlantConfig
+
+    scenario = _quiet_scenario(scenario_file)
+    contact = dataclasses.replace(
+        scenario, plant=ContactPlantConfig(casters=casters),
+        controller=dataclasses.replace(scenario.controller, sample_rate=1000.0, hold=False),
+        simulator=SimulatorConfig(integration_scheme="explicit_euler", max_step_size=0.001,
+                                  use_error_control=False))
+    reduced = dataclasses.replace(contact, plant=DynamicPlantConfig())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        on_contact, on_reduced = simulate(contact, duration=1.0), simulate(reduced, duration=1.0)
+    np.testing.assert_allclose(on_contact.t, on_reduced.t)
+    after = on_contact.t >= 0.25
+    gap = np.linalg.norm(on_contact.p[after] - on_reduced.p[after], axis=1)
+    assert gap.max() < 1e-3
+    assert np.all(on_contact.normal_forces[after] > 10.0)
+    model = load_quietly(scenario.model_file, scenario.robot)
+    if scenario_file == FETCH_STYLE:
+        assert np.linalg.norm(model.P_in_base[:2]) > 1e-3  # the offset base origin

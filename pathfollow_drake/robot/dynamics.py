@@ -536,6 +536,14 @@ class MobileManipulatorModel:
             Js.setflags(write=False)
         return Js
 
+    def body_pose(self, q, name: str) -> RigidTransform:
+        """Pose X_WB of the named body at ``q`` (locked bodies at their locked positions;
+        P on the floor, z = 0)."""
+        if not self.plant.HasBodyNamed(name):
+            raise ValueError(f"unknown body '{name}'")
+        self._set_q(q)
+        return self.plant.EvalBodyPoseInWorld(self._context, self.plant.GetBodyByName(name))
+
     def ee_pose(self, q) -> RigidTransform:
         """Pose X_WE of the end-effector frame."""
         self._set_q(q)

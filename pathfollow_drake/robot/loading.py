@@ -49,9 +49,12 @@ __all__ = [
     "LENGTH_TOLERANCE",
     "LoadedRobot",
     "ModelFileWarning",
+    "align_wheel_axes",
     "RobotConfig",
     "default_model_file",
     "load_robot",
+    "parse_model_file",
+    "weld_joint",
 ]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
@@ -154,7 +157,10 @@ class _Collect(logging.Filter):
         return True
 
 
-def _parse(plant, model_file: Path, strict: bool) -> list[str]:
+def parse_model_file(plant, model_file: Path, strict: bool) -> list[str]:
+    """Add the file's models to ``plant``: Drake's parser warnings as one line each
+    (``strict``: any of them is a ``ValueError``); a file Drake cannot parse is a one-line
+    ``ValueError``."""
     parser = Parser(plant)
     if strict:
         parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
@@ -252,6 +258,19 @@ def align_wheel_axis(plant, joint, X_BF):
     for name, effort in kept:
         plant.AddJointActuator(name, joint, effort)
     return joint
+
+
+def align_wheel_axes(plant, wheel_joints) -> None:
+    """Re-add each named wheel joint of ``plant`` (before Finalize) whose axis the loader
+    takes as parallel to its parent's y axis exactly about that axis (as
+    :func:`load_robot` does), so that another plant of the same file turns its wheels
+    about the same axes."""
+    for name in wheel_joints:
+        joint = plant.GetJointByName(name)
+        X_BF = _pose_in_body(joint.frame_on_parent())
+        angle = wheel_axis_angle(X_BF.rotation().multiply(joint.revolute_axis()))
+        if _EXACT < angle <= ANGLE_TOLERANCE:
+            align_wheel_axis(plant, joint, X_BF)
 
 
 def _note(notes, message):
@@ -424,14 +443,20 @@ def _lock_joints(plant, keep, cfg) -> dict:
                                  f"[{lower:g}, {upper:g}]")
         else:
             position = float(min(max(0.0, lower), upper))
-        for a in list(plant.GetJointActuatorIndices()):
-            if plant.get_joint_actuator(a).joint().index() == index:
-                plant.RemoveJointActuator(plant.get_joint_actuator(a))
-        frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
-        plant.RemoveJoint(joint)
-        plant.WeldFrames(frame_F, frame_M, _locked_pose(joint, position))
+        weld_joint(plant, joint, position)
         locked[n] = position
     return locked
+
+
+def weld_joint(plant, joint, position: float) -> None:
+    """Replace a revolute or prismatic ``joint`` (before Finalize) by a weld at
+    ``position``; its actuators go with it (``RemoveJoint`` + ``WeldFrames``)."""
+    for a in list(plant.GetJointActuatorIndices()):
+        if plant.get_joint_actuator(a).joint().index() == joint.index():
+            plant.RemoveJointActuator(plant.get_joint_actuator(a))
+    frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
+    plant.RemoveJoint(joint)
+    plant.WeldFrames(frame_F, frame_M, _locked_pose(joint, position))
 
 
 def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_graph=None,
@@ -464,7 +489,7 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
     plant = MultibodyPlant(time_step=0.0)
     scene_graph = scene_graph if scene_graph is not None else SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    messages = _parse(plant, model_file, strict)
+    messages = parse_model_file(plant, model_file, strict)
     if warn:
         for message in messages:
             where = "" if str(model_file) in message else f"{model_file}: "
