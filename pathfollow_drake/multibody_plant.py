@@ -50,6 +50,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough, Saturation
 
+from .errors import one_line
 from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
 from .plants import ContactPlantConfig
@@ -688,6 +689,8 @@ class MultibodyRobot(Diagram):
             plant, model.model_file, model.strict if strict is None else bool(strict))
         cfg = model.config
         base = plant.GetBodyByName(cfg.base_body)
+        for constraint in list(plant.GetConstraintIds()):  # <mimic>'s, re-added below
+            plant.RemoveConstraint(constraint)
         for index in list(plant.GetJointIndices()):
             joint = plant.get_joint(index)
             if joint.child_body().index() == base.index() and \
@@ -696,6 +699,14 @@ class MultibodyRobot(Diagram):
         for name, position in model.locked_joints.items():  # as the reduced model locks them
             weld_joint(plant, plant.GetJointByName(name), position)
         align_wheel_axes(plant, cfg.wheel_joints)
+        for follower, (leader, multiplier, offset) in model.coupled_joints.items():
+            try:  # Drake's coupler constraint (SAP): q_follower = m q_leader + offset
+                plant.AddCouplerConstraint(plant.GetJointByName(follower),
+                                           plant.GetJointByName(leader), multiplier, offset)
+            except RuntimeError as err:
+                raise ValueError(f"the contact plant cannot couple '{follower}' to '{leader}'"
+                                 f" (plant_config.discrete_contact_approximation: sap, similar"
+                                 f" or lagged): {one_line(err)}") from None
         # roll-pitch-yaw floating joint: its yaw is a coordinate, never wrapped
         # (a quaternion's yaw would need unwrapping for paths that turn the robot)
         plant.AddJoint(RpyFloatingJoint(f"{cfg.base_body}_floating", plant.world_frame(),
@@ -766,6 +777,9 @@ class MultibodyRobot(Diagram):
         for name, value, sign in zip([*model.config.wheel_joints, *model.config.arm_joints],
                                      q[3:], self.adapter.joint_signs):
             plant.GetJointByName(name).set_default_positions([sign * value])
+        for follower, (leader, multiplier, offset) in model.coupled_joints.items():
+            value = q[5 + model.config.arm_joints.index(leader)]
+            plant.GetJointByName(follower).set_default_positions([multiplier * value + offset])
 
     def set_state(self, context, q, z=None):
         """Start the robot at ``(q, z)`` of the package (``z`` defaults to zero): the
@@ -788,6 +802,11 @@ class MultibodyRobot(Diagram):
             joint = plant.GetJointByName(name)
             positions[joint.position_start()] = sign * value
             velocities[joint.velocity_start()] = sign * rate
+        for follower, (leader, multiplier, offset) in model.coupled_joints.items():
+            k = model.config.arm_joints.index(leader)
+            joint = plant.GetJointByName(follower)
+            positions[joint.position_start()] = multiplier * q[5 + k] + offset
+            velocities[joint.velocity_start()] = multiplier * z[2 + k]
         plant.SetPositions(plant_context, positions)
         plant.SetVelocities(plant_context, velocities)
         R, L = model.wheel_radius, model.half_track

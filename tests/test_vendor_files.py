@@ -329,3 +329,218 @@ def test_contact_and_reduced_paths_agree(scenario_file, casters):
     model = load_quietly(scenario.model_file, scenario.robot)
     if scenario_file == FETCH_STYLE:
         assert np.linalg.norm(model.P_in_base[:2]) > 1e-3  # the offset base origin
+
+
+# ------------------------------------------------------------------ coupled joints
+COUPLED_ARM = ["joint_lift", "joint_arm_l0", "joint_wrist_yaw", "joint_wrist_pitch",
+               "joint_wrist_roll"]
+FOLLOWERS = ["joint_arm_l1", "joint_arm_l2", "joint_arm_l3"]
+
+
+def coupled_config(followers=tuple(FOLLOWERS)):
+    return RobotConfig(base_body="base_link",
+                       wheel_joints=["joint_right_wheel", "joint_left_wheel"],
+                       arm_joints=COUPLED_ARM, end_effector_frame="link_grasp_center",
+                       coupled_joints={"joint_arm_l0": list(followers)})
+
+
+def _plain_plant(path):
+    """The file in a plain MultibodyPlant: head and fingers welded at 0, a planar joint
+    at the floor under the axle midpoint (numbers of the file), nothing coupled."""
+    import logging
+
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.multibody.tree import FixedOffsetFrame, PlanarJoint
+
+    plant = MultibodyPlant(time_step=0.0)
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(logging.ERROR)  # the friction attributes, reported elsewhere
+    try:
+        Parser(plant).AddModels(str(path))
+    finally:
+        drake_log.setLevel(level)
+    for constraint in list(plant.GetConstraintIds()):
+        plant.RemoveConstraint(constraint)
+    for name in ("joint_head_pan", "joint_head_tilt", "joint_gripper_finger_left",
+                 "joint_gripper_finger_right"):
+        joint = plant.GetJointByName(name)
+        F, M = joint.frame_on_parent(), joint.frame_on_child()
+        plant.RemoveJoint(joint)
+        plant.WeldFrames(F, M, RigidTransform())
+    P = plant.AddFrame(FixedOffsetFrame("P", plant.GetFrameByName("base_link"),
+                                        RigidTransform([-0.0035, 0.0, 0.0])))
+    plant.AddJoint(PlanarJoint("planar", plant.world_frame(), P, np.zeros(3)))
+    plant.Finalize()
+    return plant
+
+
+@pytest.mark.parametrize("followers, mapped", [
+    (FOLLOWERS, None),
+    # l3 = 2 l0 - 0.01: its stroke [0, 0.13] allows l0 in [0.005, 0.07] only
+    (["joint_arm_l1", "joint_arm_l2",
+      {"joint": "joint_arm_l3", "multiplier": 2.0, "offset": -0.01}], (2.0, -0.01))])
+def test_coupled_Q_star_is_the_constrained_mass_matrix(followers, mapped):
+    """The telescoping segments as one coordinate: Q* equals Gbar^T S^T M S Gbar of a
+    plain plant of the file (S: members = S leader + offset, built here), J* equals
+    J S Gbar and p the plain plant's p at the members' positions; the group's limits
+    are the tightest of its members', mapped through multiplier and offset."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    from derivation import gbar
+
+    model = load_quietly(TELESCOPING, coupled_config(followers))
+    assert model.nz == 7 and model.q_names[6] == "joint_arm_l0"
+    plant = _plain_plant(TELESCOPING)
+    context = plant.CreateDefaultContext()
+    m, o = mapped or (1.0, 0.0)
+    names = ["joint_right_wheel", "joint_left_wheel", *COUPLED_ARM]
+    # S over the plant's velocities from the package's (x, y, phi, wheels, arm)
+    S = np.zeros((plant.num_velocities(), model.nq))
+    offset = np.zeros(plant.num_velocities())
+    for i in range(3):
+        S[plant.GetJointByName("planar").velocity_start() + i, i] = 1.0
+    for k, name in enumerate(names):
+        S[plant.GetJointByName(name).velocity_start(), 3 + k] = 1.0
+    for name in FOLLOWERS:
+        row = plant.GetJointByName(name).velocity_start()
+        S[row, 6] = m if name == "joint_arm_l3" else 1.0
+        offset[row] = o if name == "joint_arm_l3" else 0.0
+    rng = np.random.default_rng(24)
+    for _ in range(3):
+        q = np.r_[rng.uniform(-1, 1, 5), 0.4, rng.uniform(0.01, 0.06), rng.uniform(-1, 1, 3)]
+        plant.SetPositions(context, S @ q + offset)
+        Gb = gbar(q[2], 0.0508, 0.17, 5)
+        expected = Gb.T @ S.T @ plant.CalcMassMatrix(context) @ S @ Gb
+        np.testing.assert_allclose(model.Q_star(q), expected, rtol=1e-9,
+                                   atol=1e-9 * np.abs(expected).max())
+        frame = plant.GetFrameByName("link_grasp_center")
+        J = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, frame, np.zeros(3), plant.world_frame(),
+            plant.world_frame())
+        np.testing.assert_allclose(model.J_star(q), J @ S @ Gb, atol=1e-9)
+        np.testing.assert_allclose(model.ee_position(q),
+                                   frame.CalcPoseInWorld(context).translation(), atol=1e-9)
+    lower, upper = model.position_limits
+    if mapped is None:
+        assert (lower[6], upper[6]) == (0.0, 0.13)
+        assert model.velocity_limits[3] == 0.3 and model.effort_limits[3] == 40.0
+    else:
+        assert (lower[6], upper[6]) == pytest.approx((0.005, 0.07), abs=1e-15)
+        assert model.velocity_limits[3] == 0.15 and model.effort_limits[3] == 20.0
+    # the group's damping: S^T diag(d) S, the members' 1 N s/m each
+    assert model.damping[6] == pytest.approx(3.0 + m * m)
+
+
+def test_mimic_joints_of_the_file_are_coupled(tmp_path):
+    """<mimic joint="joint_arm_l0"/> on the three inner segments: the same model as
+    coupled_joints gives (Q* equal to the last bit), no parser warning for them."""
+    text = TELESCOPING.read_text()
+    for name in FOLLOWERS:
+        old = f'<child link="link_arm_{name[-2:]}"/>'
+        assert text.count(old) == 1
+        text = text.replace(old, old + '\n    <mimic joint="joint_arm_l0"/>')
+    path = tmp_path / "mimic.urdf"
+    path.write_text(text)
+    config = coupled_config(())
+    mimic, messages = loading_warnings(path, config)
+    assert len(messages) == 8 + 2  # the friction attributes and the rounded wheels only
+    assert sorted(mimic.coupled_joints) == sorted(FOLLOWERS)
+    reference = load_quietly(TELESCOPING, coupled_config())
+    q = np.r_[0.1, 0.2, 0.3, 0.4, 0.5, 0.45, 0.05, 0.2, -0.3, 0.4]
+    np.testing.assert_array_equal(mimic.Q_star(q), reference.Q_star(q))
+    np.testing.assert_array_equal(mimic.ee_position(q), reference.ee_position(q))
+    with pytest.raises(ValueError, match="'joint_arm_l3' moves with 'joint_arm_l0': list only"):
+        load_quietly(path, RobotConfig(
+            base_body="base_link", wheel_joints=["joint_right_wheel", "joint_left_wheel"],
+            arm_joints=TELESCOPING_ARM, end_effector_frame="link_grasp_center"))
+
+
+COUPLED_SCENARIO = """
+name: telescoping-coupled
+duration: 0.3
+model_file: {model_file}
+robot:
+  base_body: base_link
+  wheel_joints: [joint_right_wheel, joint_left_wheel]
+  arm_joints: [joint_lift, joint_arm_l0, joint_wrist_yaw, joint_wrist_pitch, joint_wrist_roll]
+  end_effector_frame: link_grasp_center
+  coupled_joints: {{joint_arm_l0: [joint_arm_l1, joint_arm_l2,
+                                  !CoupledJoint {{joint: joint_arm_l3, multiplier: 1.0}}]}}
+q0: [0, 0, 0, 0, 0, 0.5, 0.05, 0, 0, 0]
+path: {{type: StraightLine, r0: [-0.0015, -0.60, 0.650], direction: [1.0, -0.2, 0.1]}}
+desired: {{speed: 0.05}}
+gains: {{Kk: 5, Kd: [0.08, 0.08, 70, 400, 0.35, 0.25, 0.007],
+        K: [0.004, 0.004, 3.5, 20, 0.0175, 0.0125, 0.00035], Lambda: 5}}
+controller: {{boundary_layer: 0.05}}
+plant: {plant}
+"""
+
+
+@pytest.mark.parametrize("plant", ["!DynamicPlantConfig {}", "!KinematicPlantConfig {}"])
+def test_coupled_group_moves_together_on_the_reduced_plants(tmp_path, plant):
+    """robot.coupled_joints in a scenario file (a !CoupledJoint among plain names): the
+    group moves out on a path 3 cm further out, and the members' positions in the
+    plant's order equal the leader's exactly all along."""
+    from pathfollow_drake import load_scenario, simulate
+
+    path = tmp_path / "coupled.yaml"
+    path.write_text(COUPLED_SCENARIO.format(model_file=TELESCOPING, plant=plant))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        scenario = load_scenario(str(path))
+        result = simulate(scenario)
+    model = load_quietly(TELESCOPING, scenario.robot)
+    rows = [model.plant.GetJointByName(n).position_start()
+            for n in ["joint_arm_l0", *FOLLOWERS]]
+    members = np.array([model.plant_positions(q)[rows] for q in result.q])
+    assert members[-1, 0] - members[0, 0] > 2e-3  # the group moved out
+    assert np.all(members[:, 1:] == members[:, :1])
+
+
+def test_coupled_group_moves_together_on_the_contact_plant():
+    """Drake's coupler constraints on the contact plant: a 10 N push on the group's one
+    coordinate moves it out by centimetres in 0.3 s, every member within 1e-6 m of the
+    leader."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import VectorLogSink
+
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+    from pathfollow_drake.plants import ContactPlantConfig
+
+    model = load_quietly(TELESCOPING, coupled_config())
+    q0 = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.05, 0.0, 0.0, 0.0]
+
+    # the contact plant: the group pushed out by 2 N on its one actuated coordinate
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, model, ContactPlantConfig(), q0=q0)
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    tau = np.r_[0.0, 0.0, model.D_star(q0)[2:]]
+    tau[3] += 10.0
+    source = builder.AddSystem(ConstantVectorSource(tau))
+    builder.Connect(source.get_output_port(), robot.GetInputPort("control"))
+    sink = builder.AddSystem(VectorLogSink(robot.plant.num_multibody_states(), 0.01))
+    builder.Connect(robot.GetOutputPort("multibody_state"), sink.get_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.3)
+    x = sink.FindLog(simulator.get_context()).data()
+    members = [robot.plant.GetJointByName(n).position_start() for n in ["joint_arm_l0", *FOLLOWERS]]
+    travel = x[members[0], -1] - x[members[0], 0]
+    assert travel > 0.01
+    assert np.abs(x[members[1:]] - x[members[0]]).max() < 1e-6
+
+
+def test_coupled_prismatic_jacobian_rate():
+    """d/dt J* of the coupled model along a motion equals the central difference of J*
+    along that motion (the group's column moves with the turning base)."""
+    model = load_quietly(TELESCOPING, coupled_config())
+    q = np.r_[0.1, 0.2, 0.3, 0.4, 0.5, 0.45, 0.05, 0.2, -0.3, 0.4]
+    z = np.array([1.5, -0.5, 0.05, 0.1, 0.3, -0.2, 0.4])
+    qdot = model.Gbar(q) @ z
+    h = 1e-6
+    numeric = (model.J_star(q + h * qdot) - model.J_star(q - h * qdot)) / (2 * h)
+    np.testing.assert_allclose(model.J_star_dot(q, qdot), numeric, atol=1e-7)

@@ -7,10 +7,18 @@
 """
 
 from .dynamics import BodyOverride, MobileManipulatorModel, solve_spd
-from .loading import LoadedRobot, ModelFileWarning, RobotConfig, default_model_file, load_robot
+from .loading import (
+    CoupledJoint,
+    LoadedRobot,
+    ModelFileWarning,
+    RobotConfig,
+    default_model_file,
+    load_robot,
+)
 
 __all__ = [
     "BodyOverride",
+    "CoupledJoint",
     "LoadedRobot",
     "MobileManipulatorModel",
     "ModelFileWarning",

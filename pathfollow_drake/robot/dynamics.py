@@ -18,6 +18,11 @@ The same class also builds the *nominal* model of a controller (paper Sec. 7.2):
 parameters overridden and whole terms dropped.
 
 Joint damping declared in the file acts as the generalized force ``-Gbar^T diag(d) q'``.
+
+Coupled joints (URDF ``<mimic>``, ``RobotConfig.coupled_joints``) are one coordinate:
+with the plant's velocities ``v_plant = S v`` (members ``= S`` leader ``+ offset``), the
+model's mass matrix is ``S^T M S``, its Jacobians ``J S`` and its generalized forces
+(gravity, inverse dynamics, damping) ``S^T tau``, so that ``Q* = Gbar^T S^T M S Gbar``.
 Any robot works whose model has a base body (moved by a planar joint, or the file's root),
 two driven wheel joints on the base on one axle parallel to its y axis and a serial arm of
 revolute/prismatic joints; the names come from :class:`~.loading.RobotConfig`, and every
@@ -33,6 +38,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
+    RevoluteJoint,
     MultibodyForces,
     RotationalInertia,
     SpatialInertia,
@@ -184,8 +190,12 @@ class MobileManipulatorModel:
         self._v_idx = loaded.v_index
         self._vv = np.ix_(self._v_idx, self._v_idx)
         # the package's order is usually the plant's own: then no reordering at all
-        self._q_same = bool(np.all(self._q_idx == np.arange(self.nq)))
-        self._v_same = bool(np.all(self._v_idx == np.arange(self.nq)))
+        # coupled joints: the plant has more coordinates than the model, v_plant = S v
+        self._S = loaded.coupling
+        self._S_q, self._q_offset = loaded.coupling_q, loaded.coupling_offset
+        coupled = self._S is not None
+        self._q_same = not coupled and bool(np.all(self._q_idx == np.arange(self.nq)))
+        self._v_same = not coupled and bool(np.all(self._v_idx == np.arange(self.nq)))
         self._no_forces = MultibodyForces(self.plant)
         self._world = self.plant.world_frame()
         self._origin = np.zeros(3)
@@ -230,6 +240,13 @@ class MobileManipulatorModel:
     def damping(self) -> np.ndarray:
         """Viscous damping of the file's joints over the velocities ``q'`` (package order)."""
         return self._loaded.damping.copy()
+
+    @property
+    def coupled_joints(self) -> dict[str, tuple[str, float, float]]:
+        """Joints that move with an arm joint (the file's ``<mimic>`` and the config's
+        ``coupled_joints``): follower -> (leader, multiplier, offset), ``q_follower =
+        multiplier * q_leader + offset``; the leader's coordinate stands for the group."""
+        return dict(self._loaded.followers)
 
     @property
     def parser_warnings(self) -> list[str]:
@@ -411,13 +428,21 @@ class MobileManipulatorModel:
     def _to_plant_v(self, v):
         if self._v_same:
             return v
+        if self._S is not None:  # the followers' rates from their leaders'
+            return self._S @ v
         out = np.empty(self.nq)
         out[self._v_idx] = v
         return out
 
     def _from_plant_v(self, x):
-        """A velocity-indexed vector (or the columns of a matrix) in the package's order."""
-        return x if self._v_same else x[..., self._v_idx]
+        """A velocity-indexed vector (or the columns of a matrix) in the package's order:
+        a generalized force (or a Jacobian) of the plant through the coupling, ``S^T f``
+        (``J S``)."""
+        if self._v_same:
+            return x
+        if self._S is not None:
+            return x @ self._S
+        return x[..., self._v_idx]
 
     def _check_z(self, z, name="z"):
         if type(z) is np.ndarray and z.dtype is _FLOAT64 and z.shape == (self.nz,):
@@ -430,6 +455,8 @@ class MobileManipulatorModel:
     def plant_positions(self, q) -> np.ndarray:
         """q in the MultibodyPlant's own order (e.g. for visualization)."""
         q = np.asarray(q, dtype=float)
+        if self._S_q is not None:  # followers at m q_leader + offset
+            return self._S_q @ q + self._q_offset
         q_plant = np.empty(self.nq)
         q_plant[self._q_idx] = q
         return q_plant
@@ -470,7 +497,7 @@ class MobileManipulatorModel:
         Js = self.plant.CalcJacobianSpatialVelocity(
             self._context, JacobianWrtVariable.kV, self.ee_frame, self._origin, world, world)
         if not self._v_same:
-            Js = Js[:, self._v_idx]
+            Js = self._from_plant_v(Js)
         bundle = (self.ee_frame.CalcPoseInWorld(self._context).translation(),
                   np.ascontiguousarray(Js[:3]), np.ascontiguousarray(Js[3:]), Gb)
         for array in bundle:
@@ -509,6 +536,13 @@ class MobileManipulatorModel:
         """dp/dq (3 x n_q); q' = v for every joint of the model."""
         return self._spatial_jacobian(q)[1]
 
+    def _check_chain_form(self):
+        revolute = [f for f in self._loaded.followers
+                    if isinstance(self.plant.GetJointByName(f), RevoluteJoint)]
+        if revolute:
+            raise ValueError(f"the Jacobian's rate of coupled revolute joints "
+                             f"({', '.join(revolute)}) is not computed")
+
     def ee_jacobian_dot(self, q, qdot) -> np.ndarray:
         """d/dt (dp/dq) along a motion with velocity qdot (3 x n_q), exactly.
 
@@ -516,13 +550,17 @@ class MobileManipulatorModel:
         arm): column j is ``Jv_j = a_j x (p - o_j)`` (revolute) or ``a_j`` (prismatic), and
         ``d/dt Jv_j = w_j x Jv_j + Jw_j x sum_{k >= j} Jv_k qdot_k`` with ``w_j`` the angular
         velocity of joint j's parent, ``sum_{k < j} Jw_k qdot_k`` (the Jacobi identity
-        merges the rates of ``a_j`` and of ``p - o_j``).  Wheel columns are zero.
+        merges the rates of ``a_j`` and of ``p - o_j``).  Wheel columns are zero.  A group
+        of coupled prismatic joints is one column of this form (its members translate
+        along axes fixed in its parent); a coupled revolute group is refused.
         """
+        self._check_chain_form()
         _, Jw, Jv, _ = self.kinematics(q)
         return kernels.ee_jacobian_dot(Jw, Jv, np.asarray(qdot, dtype=float))
 
     def J_star_dot(self, q, qdot) -> np.ndarray:
         """d/dt J* = d/dt(dp/dq) Gbar + dp/dq Gbar' along the velocity qdot."""
+        self._check_chain_form()
         _, Jw, Jv, Gb = self.kinematics(q)
         return kernels.j_star_dot(Jw, Jv, Gb, np.asarray(qdot, dtype=float))
 
@@ -556,7 +594,9 @@ class MobileManipulatorModel:
 
     def _compute_mass_matrix(self):
         M = self.plant.CalcMassMatrix(self._context)
-        if not self._v_same:
+        if self._S is not None:  # the mass matrix of the coupled coordinates, S^T M S
+            M = np.ascontiguousarray(self._S.T @ M @ self._S)
+        elif not self._v_same:
             M = M[self._vv]
         M.setflags(write=False)
         return M

@@ -46,10 +46,12 @@ from ..errors import one_line
 
 __all__ = [
     "ANGLE_TOLERANCE",
+    "CoupledJoint",
     "LENGTH_TOLERANCE",
     "LoadedRobot",
     "ModelFileWarning",
     "align_wheel_axes",
+    "couplings",
     "RobotConfig",
     "default_model_file",
     "load_robot",
@@ -82,6 +84,16 @@ class ModelFileWarning(UserWarning):
 
 
 @dataclass
+class CoupledJoint:
+    """A joint that moves with another: ``q = multiplier * q_leader + offset`` (as URDF's
+    ``<mimic joint multiplier offset>``)."""
+
+    joint: str = ""
+    multiplier: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass
 class RobotConfig:
     """Names in the model file of the parts the controller needs.
 
@@ -97,6 +109,12 @@ class RobotConfig:
         locked_joints: positions of joints that are neither wheels nor arm joints
             (m or rad); every such joint is locked, where not named here at 0 clamped
             into its limits.
+        coupled_joints: joints that move with an arm joint, for a coupling the file does
+            not state with ``<mimic>``: leader -> its followers, each a joint name
+            (equal positions) or a :class:`CoupledJoint` (``!CoupledJoint {joint,
+            multiplier, offset}`` in YAML).  A leader and its followers (the file's
+            ``<mimic>`` joints included) are one coordinate of the model, named after the
+            leader; a follower of a locked joint is locked with it.
     """
 
     base_body: str = "platform"
@@ -107,6 +125,7 @@ class RobotConfig:
     end_effector_frame: str = "end_effector"
     wheel_radius: float | None = None
     locked_joints: dict[str, float] = field(default_factory=dict)
+    coupled_joints: dict[str, list[str | CoupledJoint]] = field(default_factory=dict)
 
 
 @dataclass
@@ -141,6 +160,13 @@ class LoadedRobot:
     velocity_limits: np.ndarray
     effort_limits: np.ndarray
     warnings: list = field(default_factory=list)
+    #: follower -> (leader, multiplier, offset) of the joints that move with an arm joint
+    followers: dict = field(default_factory=dict)
+    #: the coupling over the plant's velocities: v_plant = coupling @ v (package order)
+    coupling: np.ndarray | None = None
+    #: the plant's positions: q_plant = coupling_q @ q + coupling_offset
+    coupling_q: np.ndarray | None = None
+    coupling_offset: np.ndarray | None = None
 
 
 class _Collect(logging.Filter):
@@ -219,6 +245,61 @@ def _urdf_efforts(model_file: Path) -> dict:
             if value > 0:
                 efforts[joint.get("name")] = value
     return efforts
+
+
+def _urdf_mimics(model_file: Path) -> dict:
+    """``<mimic joint multiplier offset>`` of each joint of a URDF file: follower ->
+    (leader, multiplier, offset)."""
+    if model_file.suffix.lower() != ".urdf":
+        return {}
+    mimics = {}
+    for joint in ET.parse(model_file).getroot().findall("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and mimic.get("joint"):
+            mimics[joint.get("name")] = (mimic.get("joint"), float(mimic.get("multiplier", 1)),
+                                         float(mimic.get("offset", 0)))
+    return mimics
+
+
+def couplings(model_file, cfg) -> dict:
+    """Follower -> (leader, multiplier, offset) of every coupled joint: the file's
+    ``<mimic>`` joints and ``cfg.coupled_joints``, a follower of a follower resolved to
+    its first leader (``q_f = m q_leader + o``)."""
+    direct = dict(_urdf_mimics(Path(model_file)))
+    for leader, followers in cfg.coupled_joints.items():
+        for follower in followers:
+            if isinstance(follower, str):
+                follower = CoupledJoint(joint=follower)
+            elif isinstance(follower, dict):
+                follower = CoupledJoint(**follower)
+            m, o = float(follower.multiplier), float(follower.offset)
+            if not (math.isfinite(m) and m != 0 and math.isfinite(o)):
+                raise ValueError(f"coupled_joints: '{follower.joint}' needs a finite non-zero "
+                                 f"multiplier and a finite offset, got {m}, {o}")
+            if follower.joint in direct and direct[follower.joint][0] != leader:
+                raise ValueError(f"coupled_joints: '{follower.joint}' already follows "
+                                 f"'{direct[follower.joint][0]}'")
+            if follower.joint == leader:
+                raise ValueError(f"coupled_joints: '{leader}' cannot follow itself")
+            direct[follower.joint] = (leader, m, o)
+    resolved = {}
+    for follower in direct:
+        leader, m, o = direct[follower]
+        seen = {follower}
+        while leader in direct:  # q_f = m (m2 q_l2 + o2) + o
+            if leader in seen:
+                raise ValueError(f"coupled joints form a loop through '{leader}'")
+            seen.add(leader)
+            up, m2, o2 = direct[leader]
+            leader, m, o = up, m * m2, m * o2 + o
+        resolved[follower] = (leader, m, o)
+    return resolved
+
+
+def _leader_limits(lower, upper, m, o) -> tuple[float, float]:
+    """The range of the leader that keeps ``q_f = m q + o`` within ``[lower, upper]``."""
+    a, b = (lower - o) / m, (upper - o) / m
+    return (a, b) if m > 0 else (b, a)
 
 
 def _locked_pose(joint, position) -> RigidTransform:
@@ -388,7 +469,7 @@ def _base_joint(plant, base, base_joint, midpoint, radius, cfg, notes):
     return base_joint, False
 
 
-def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
+def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg, followers=()):
     """The arm joints are the movable joints from the base to the end-effector frame, in
     order (fixed joints between them; others only if locked)."""
     chain = []  # movable joints from the end-effector body inwards
@@ -414,7 +495,7 @@ def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
     total = 3 + sum(plant.get_joint(i).num_positions() for i in plant.GetJointIndices()
                     if i != base_joint.index())
     for n in chain:
-        if n not in arm_names and n not in cfg.locked_joints:
+        if n not in arm_names and n not in cfg.locked_joints and n not in followers:
             raise ValueError(f"joint '{n}' moves the end-effector but is not in arm_joints (the "
                              f"model has {total} positions: list it in arm_joints, or in "
                              f"locked_joints to lock it)")
@@ -423,14 +504,19 @@ def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
                          f"{', '.join(n for n in chain if n in arm_names)}")
 
 
-def _lock_joints(plant, keep, cfg) -> dict:
+def _lock_joints(plant, keep, cfg, followers=None) -> dict:
     """Weld every movable joint not in ``keep`` at its locked position (its actuator
-    goes with it); name -> position."""
-    locked = {}
+    goes with it), a follower of a locked joint (``followers``: name -> (leader,
+    multiplier, offset)) at its leader's position mapped; name -> position."""
+    locked, followers = {}, followers or {}
+    later = []
     for index in list(plant.GetJointIndices()):
         joint = plant.get_joint(index)
         n = joint.name()
         if n in keep or isinstance(joint, WeldJoint):
+            continue
+        if n in followers and n not in cfg.locked_joints:
+            later.append(n)
             continue
         if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
             raise ValueError(f"joint '{n}' ({joint.type_name()}) is neither a wheel nor an arm "
@@ -443,6 +529,16 @@ def _lock_joints(plant, keep, cfg) -> dict:
                                  f"[{lower:g}, {upper:g}]")
         else:
             position = float(min(max(0.0, lower), upper))
+        weld_joint(plant, joint, position)
+        locked[n] = position
+    for n in later:  # followers of locked joints
+        leader, m, o = followers[n]
+        joint = plant.GetJointByName(n)
+        position = m * locked[leader] + o
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if not lower <= position <= upper:
+            raise ValueError(f"joint '{n}' follows locked '{leader}' to {position:g}, outside "
+                             f"its limits [{lower:g}, {upper:g}]")
         weld_joint(plant, joint, position)
         locked[n] = position
     return locked
@@ -514,6 +610,29 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
             raise ValueError(f"locked_joints: joint '{n}' not found in {name}")
         if n in cfg.wheel_joints or n in cfg.arm_joints:
             raise ValueError(f"locked_joints: '{n}' is a wheel or arm joint and cannot be locked")
+    coupled = couplings(model_file, cfg)
+    for leader in cfg.coupled_joints:
+        if leader not in cfg.arm_joints:
+            raise ValueError(f"coupled_joints: leader '{leader}' must be one of arm_joints")
+    for follower, (leader, _, _) in coupled.items():
+        for n in (follower, leader):
+            joint = _joint(plant, n, name, "coupled joint")
+            if n in cfg.wheel_joints:
+                raise ValueError(f"wheel joint '{n}' cannot be coupled to another joint")
+            if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+                raise ValueError(f"coupled joint '{n}' must be revolute or prismatic")
+        if follower in cfg.arm_joints:
+            raise ValueError(f"joint '{follower}' moves with '{leader}': list only '{leader}' "
+                             f"in arm_joints")
+        if leader in cfg.arm_joints and follower in cfg.locked_joints:
+            raise ValueError(f"locked_joints: '{follower}' moves with arm joint '{leader}' and "
+                             f"cannot be locked")
+    #: the joints that move with an arm joint (the others follow a locked joint)
+    followers = {f: c for f, c in coupled.items() if c[0] in cfg.arm_joints}
+    # the parser's coupler constraints of <mimic>: the model has the coupling in its
+    # coordinates (and a plant with constraints cannot remove joints)
+    for constraint in list(plant.GetConstraintIds()):
+        plant.RemoveConstraint(constraint)
 
     notes = []
     wheels, midpoint, half_track = _wheels(plant, base, cfg, notes)
@@ -525,15 +644,19 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
         for message in notes:
             warnings.warn(f"{model_file}: {message}", ModelFileWarning, stacklevel=3)
     messages = [*messages, *notes]
-    _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg)
-    locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints}, cfg)
+    _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg, followers)
+    locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints,
+                                  *followers}, cfg, coupled)
     plant.Finalize()
     arm = [plant.GetJointByName(n) for n in cfg.arm_joints]
     nq = 5 + len(arm)
-    if plant.num_positions() != nq or plant.num_velocities() != nq:
+    n_plant = nq + len(followers)
+    if plant.num_positions() != n_plant or plant.num_velocities() != n_plant:
+        coupled_part = f" + {len(followers)} coupled" if followers else ""
         raise ValueError(
             f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
-            f" + {len(arm)} arm joints = {nq} (a body not attached to '{cfg.base_body}'?)")
+            f" + {len(arm)} arm joints{coupled_part} = {n_plant} (a body not attached to "
+            f"'{cfg.base_body}'?)")
 
     # indices, limits and damping in the package's coordinates
     ordered = [*wheels, *arm]
@@ -553,10 +676,38 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
                        else efforts.get(j.name(), math.inf) for j in ordered])
     damping = np.r_[base_joint.default_damping_vector(),
                     [j.default_damping_vector()[0] for j in ordered]]
+    coupling = coupling_q = coupling_offset = None
+    if followers:
+        # v_plant = S v, q_plant = S_q q + offset; a group's limits are the tightest of its
+        # members' mapped to the leader, its damping S^T diag(d) S (diagonal)
+        coupling, coupling_q = np.zeros((n_plant, nq)), np.zeros((n_plant, nq))
+        coupling_offset = np.zeros(n_plant)
+        coupling[v_index, np.arange(nq)] = 1.0
+        coupling_q[q_index, np.arange(nq)] = 1.0
+        for follower, (leader, m, o) in followers.items():
+            joint, k = plant.GetJointByName(follower), 5 + cfg.arm_joints.index(leader)
+            coupling[joint.velocity_start(), k] = m
+            coupling_q[joint.position_start(), k] = m
+            coupling_offset[joint.position_start()] = o
+            lo, hi = _leader_limits(joint.position_lower_limits()[0],
+                                    joint.position_upper_limits()[0], m, o)
+            position_lower[k] = max(position_lower[k], lo)
+            position_upper[k] = min(position_upper[k], hi)
+            rate = min(-joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])
+            velocity[k - 3] = min(abs(velocity[k - 3]), abs(rate) / abs(m))
+            force = (actuated[follower].effort_limit() if follower in actuated
+                     else efforts.get(follower, math.inf))
+            effort[k - 3] = min(abs(effort[k - 3]), abs(force) / abs(m))
+            damping[k] += m * m * joint.default_damping_vector()[0]
+            if not position_lower[k] <= position_upper[k]:
+                raise ValueError(f"the joints coupled to '{leader}' have no common range "
+                                 f"(with '{follower}': [{position_lower[k]:g}, "
+                                 f"{position_upper[k]:g}])")
     return LoadedRobot(
         plant=plant, base_body=base, base_joint=base_joint, base_joint_added=added,
         wheel_joints=wheels, arm_joints=arm, ee_frame=ee_frame, wheel_radius=radius,
         wheel_radius_source=source, half_track=half_track, locked_joints=locked,
         q_index=q_index, v_index=v_index, position_lower=position_lower,
         position_upper=position_upper, damping=damping, velocity_limits=np.abs(velocity),
-        effort_limits=np.abs(effort), warnings=messages)
+        effort_limits=np.abs(effort), warnings=messages, followers=followers,
+        coupling=coupling, coupling_q=coupling_q, coupling_offset=coupling_offset)
