@@ -131,18 +131,24 @@ class GainsConfig:
     """Diagonal gains (paper Sec. 7.2): Kk (3), Kd, K, Lambda (one per velocity).
 
     Each is a list of diagonal entries or one number for every entry (so the defaults
-    fit any robot: Kk = 100 I3, Kd = 200 I, K = 10 I, Lambda = 0.1 I).
+    fit any robot: Kk = 100 I3, Kd = 200 I, K = 10 I, Lambda = 0.1 I).  ``auto: true``
+    computes them for the robot, its plant and step (``bandwidth``, rad/s; 0: 30), those
+    given here (other than their defaults) kept (:mod:`pathfollow_drake.gains`).
     """
 
     Kk: list[float] | float | int = field(default_factory=lambda: [100.0] * 3)
     Kd: list[float] | float | int = 200.0
     K: list[float] | float | int = 10.0
     Lambda: list[float] | float | int = 0.1
+    auto: bool = False
+    bandwidth: float = 0.0
 
     def check(self, nz: int) -> None:
         """ValueError naming the first gain of the wrong size or sign (``nz`` velocities)."""
         from .laws import as_gain_matrix
 
+        if not self.bandwidth >= 0:
+            raise ValueError(f"gains.bandwidth must be >= 0, got {self.bandwidth}")
         for name, size in (("Kk", 3), ("Kd", nz), ("K", nz), ("Lambda", nz)):
             value = getattr(self, name)
             if np.ndim(value) == 1 and len(value) != size:  # or one number for every entry
