@@ -544,3 +544,12 @@ def test_coupled_prismatic_jacobian_rate():
     h = 1e-6
     numeric = (model.J_star(q + h * qdot) - model.J_star(q - h * qdot)) / (2 * h)
     np.testing.assert_allclose(model.J_star_dot(q, qdot), numeric, atol=1e-7)
+
+
+def test_describe_names_the_coupling():
+    """describe() lists each follower with its leader, multiplier and offset."""
+    model = load_quietly(TELESCOPING, coupled_config(
+        ["joint_arm_l1", "joint_arm_l2",
+         {"joint": "joint_arm_l3", "multiplier": 2.0, "offset": -0.01}]))
+    line, = [x for x in model.describe().splitlines() if x.strip().startswith("coupled:")]
+    assert "joint_arm_l3 = 2 joint_arm_l0 + -0.01" in line and "joint_arm_l1 = 1" in line

@@ -269,6 +269,9 @@ class MobileManipulatorModel:
             f"  end effector: '{cfg.end_effector_frame}' on '{self.ee_frame.body().name()}'",
             "  locked: " + (", ".join(f"{n} = {v:g}" for n, v in loaded.locked_joints.items())
                             or "none"),
+            *([f"  coupled: " + ", ".join(f"{f} = {m:g} {lead} + {o:g}" for f, (lead, m, o)
+                                          in loaded.followers.items())]
+              if loaded.followers else []),
             f"  {'q':<22}{'lower':>10}{'upper':>10}   {'z':<26}{'velocity':>10}{'effort':>10}",
         ]
         lower, upper = self.position_limits
