@@ -16,6 +16,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, Sine, VectorLogSink
 
 from .errors import one_line
+from .gains import gains_line, resolve_gains
 from .limits import JointLimits, resolve_limits
 from .monitor import RunMonitor, SimulationStalled, SimulationStopped, StepStability
 from .parallel import available_cores, dask_client, simulate_many, warm_up
@@ -43,6 +44,7 @@ class _Built:
     tuning: object = None
     limits: JointLimits | None = None
     plant_logs: tuple = ()
+    scenario: Scenario | None = None  # as run: with gains: {auto: true}, the computed gains
 
 
 def _models(scenario: Scenario):
@@ -113,6 +115,7 @@ def _add_loggers(builder, plant, controller, plant_logs: dict, log_rate: float) 
 def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate: float = 200.0,
            tuning: bool = False, tunable_profile: bool | None = None) -> _Built:
     model, nominal = _models(scenario)
+    scenario = resolve_gains(scenario, model)  # gains: {auto: true}
     scenario.check(model)
     path = path if path is not None else make_path(scenario.path)
     s0 = path.project(model.ee_position(np.asarray(scenario.q0, dtype=float)))  # Eq. 15-16
@@ -154,7 +157,7 @@ def _build(scenario: Scenario, meshcat=None, path: Path | None = None, log_rate:
     diagram = builder.Build()
     diagram.set_name(f"pathfollow_{scenario.name}")
     return _Built(diagram, plant, controller, loggers, s0, model, path, tuner, limits,
-                  tuple(plant_logs))
+                  tuple(plant_logs), scenario)
 
 
 def build_diagram(scenario, meshcat=None, path: Path | None = None,
@@ -258,6 +261,8 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         raise ValueError(f"realtime rate must be >= 0, got {realtime_rate}")
     _check_steps(scenario, log_rate)
     built = _build(scenario, meshcat=meshcat, path=path, log_rate=log_rate, tuning=tuning)
+    auto_gains = scenario.gains.auto
+    scenario = built.scenario  # the gains as run
     reach = check_scenario(scenario, built.model, built.path, built.limits, built.s0)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
@@ -297,6 +302,8 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         stop_recording(meshcat)
     result = make_result(built, context, scenario, wall, monitor)
     result.summary["reachability"] = reach.summary()
+    if auto_gains:  # the computed gains, as one line of YAML to paste
+        result.summary["gains"] = gains_line(scenario.gains)
     result.summary["stalled"] = monitor.stalled
     result.summary["warnings"] = physical_warnings(result, _unenforced_stops(scenario, built))
     if monitor.why:

@@ -138,3 +138,22 @@ def test_auto_gains_converge(name, plant, casters):
     assert np.linalg.norm(result.e_xi[after], axis=1).max() < 5e-3
     lower, upper = model.position_limits
     assert np.all(result.q >= lower - 1e-6) and np.all(result.q <= upper + 1e-6)
+
+
+def test_a_run_with_auto_gains_uses_and_reports_them():
+    """``gains: {auto: true}`` in a scenario: the run's controller has the computed gains
+    and summary.json has them as one pasteable line."""
+    from pathfollow_drake import load_scenario, simulate
+    from pathfollow_drake.simulation import _build, _models
+
+    scenario = load_scenario("paper-ideal")
+    scenario.gains.auto = True
+    model, _ = _models(scenario)
+    expected = resolve_gains(scenario, model).gains
+    built = _build(scenario)
+    smc = built.controller.controller
+    Kd = smc.get_gain(smc.GetMyContextFromRoot(built.diagram.CreateDefaultContext()), "Kd")
+    np.testing.assert_allclose(np.diag(Kd), np.broadcast_to(expected.Kd, (5,)), rtol=1e-12)
+    result = simulate(scenario, duration=0.05)
+    assert result.summary["gains"] == gains_line(expected)
+    assert "\n" not in result.summary["gains"]
