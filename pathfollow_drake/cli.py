@@ -1,4 +1,4 @@
-"""Command line: ``pathfollow-drake run`` and ``pathfollow-drake study``.
+"""Command line: ``pathfollow-drake run``, ``study`` and ``scenarios``.
 
 Writes ``summary.json``, ``log.npz``, the four figures (with ``limits.png`` for a run
 with limits and ``slip.png`` on the contact plant) and ``replay.html`` into the output
@@ -38,12 +38,14 @@ def _parser():
                      help="simulated time in s (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
     run.add_argument("--meshcat", action="store_true",
-                     help="serve a live Meshcat view while running (URL printed)")
+                     help="serve a live Meshcat view while running (URL printed); it "
+                          "stays open after the run until Enter or Ctrl-C")
     run.add_argument("--log-rate", type=float, default=200.0,
                      help="log samples per second (default: 200)")
     run.add_argument("--realtime", action="store_true",
                      help="with --meshcat: run at real-time rate with live sliders for the "
                           "gains, the desired speed and offsets, and push/stop buttons")
+    sub.add_parser("scenarios", help="list the named scenarios and studies, one line each")
     study = sub.add_parser("study", help="run a robustness study on Dask and write its report")
     study.add_argument("study", help="paper-robustness or a study YAML file")
     study.add_argument("--count", type=int, default=None, help="items (default: the study's)")
@@ -88,13 +90,21 @@ def main(argv=None) -> int:
         return _run(args)
     if args.command == "study":
         return _study(args)
+    if args.command == "scenarios":
+        from .catalog import describe
+
+        print("\n".join(describe()))
+        return 0
     return _fail(f"unknown command {args.command}")  # pragma: no cover
 
 
 def _run(args) -> int:
     import numpy as np
 
+    from .drake_logging import filter_package_messages
     from .scenarios import load_scenario
+
+    filter_package_messages()  # the contact plant's ground: see drake_logging
 
     try:
         scenario = load_scenario(args.scenario)
@@ -129,6 +139,8 @@ def _run(args) -> int:
         (staging / name).replace(out / name)
     shutil.rmtree(staging, ignore_errors=True)
     print(f"results in {out}/: {', '.join(written)}")
+    if getattr(args, "viewer", None) is not None:
+        _keep_viewer_open(args.viewer)
     return 0
 
 
@@ -145,7 +157,9 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     params.host = "localhost"
     if args.meshcat:
         meshcat = Meshcat(params)
-        print(f"Meshcat: {meshcat.web_url()}")
+        print(f"Meshcat: {meshcat.web_url()}"
+              + (" (it stays open after the run until you press Enter or Ctrl-C)"
+                 if _can_wait() else ""))
     else:
         params.port = 0  # any free port: the viewer is only used for the recording
         drake_log = logging.getLogger("drake")
@@ -173,13 +187,30 @@ def _simulate_and_write(scenario, args, staging: Path) -> list:
     np.savez_compressed(staging / "log.npz", **result.arrays())
     figures = [p.name for p in save_figures(result, staging, path=result.path)]
     (staging / "replay.html").write_text(meshcat.StaticHtml())
-    if args.meshcat and sys.stdin.isatty():
-        input("Meshcat is showing the replay; press Enter to exit.")
+    if args.meshcat:
+        args.viewer = meshcat  # kept alive until _run has moved the results in place
     return ["summary.json", "log.npz", *figures, "replay.html"]
 
 
+def _can_wait() -> bool:
+    """Whether a person can end the wait for the viewer (stdin is a terminal)."""
+    return sys.stdin is not None and sys.stdin.isatty()
+
+
+def _keep_viewer_open(meshcat) -> None:
+    """``--meshcat``: serve the viewer until Enter or Ctrl-C; without a terminal on
+    stdin (a pipe, CI) there is nobody to press a key, so return at once."""
+    if not _can_wait():
+        return
+    try:
+        input(f"Meshcat at {meshcat.web_url()} replays the run; press Enter or Ctrl-C "
+              "to exit.")
+    except (KeyboardInterrupt, EOFError):
+        sys.stdout.write("\n")
+
+
 def _study(args) -> int:
-    from .study import FIGURE, SUMMARY, TABLE, load_study, run_study
+    from .study import DEFINITION, FIGURE, SUMMARY, TABLE, load_study, run_study
 
     if args.count is not None and args.count < 1:
         return _fail(f"--count must be a positive integer, got {args.count}")
@@ -198,7 +229,7 @@ def _study(args) -> int:
     print(f"{study.name}: {summary['rows']} of {summary['count']} runs, "
           f"{summary['failed']} failed, convergence rate {summary['convergence_rate']:.3f} "
           f"({summary['criterion']})")
-    print(f"results in {out}/: {TABLE}, {SUMMARY}, {FIGURE}")
+    print(f"results in {out}/: {TABLE}, {SUMMARY}, {FIGURE}, {DEFINITION}")
     return 0
 
 

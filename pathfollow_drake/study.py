@@ -448,8 +448,11 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
     runs finish, one row group each; on Ctrl-C (``KeyboardInterrupt``) the part is
     closed, so the table stays readable and complete up to that point, and the
     interrupt propagates.  ``on_row(row)`` is called after each row is written;
-    ``progress`` shows a tqdm bar.  At the end ``study_summary.json`` and ``study.png``
-    are written (see :func:`summarize`).
+    ``progress`` shows a tqdm bar.  The folder also keeps the study's definition,
+    ``study.json`` (a later run into the same folder must match it).  At the end
+    ``study_summary.json`` and ``study.png`` are written (see :func:`summarize`); when
+    the runs were cut off inside the loop's transient, ``echo`` gets one warning line
+    (also the summary's ``note``).
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -498,6 +501,8 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
                 FilePath(str(part) + ".tmp").replace(part)
     summary = summarize(study, out)
     summary["ran"] = len(ran)
+    if summary.get("note") and echo is not None:
+        echo(f"warning: {summary['note']}")
     return summary
 
 
@@ -538,12 +543,11 @@ def summarize(study: Study, out) -> dict:
     Summary: ``count`` (items of the study), ``rows`` (of them, in the table),
     ``failed`` (runs that stopped with an error), ``convergence_rate`` (converged rows /
     rows), the criterion, and percentiles (5, 25, 50, 75, 95) of ``final_e_xi``,
-    ``max_e_xi_after_transient`` and ``max_abs_tau`` over the runs that finished.
+    ``max_e_xi_after_transient`` and ``max_abs_tau`` over the runs that finished;
+    ``note``, only when most runs that missed the threshold were still converging at the
+    end (the duration is shorter than the loop's transient).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from .figures import plot_study
+    from .figures import plot_study  # figures on their own canvas: the backend stays
 
     study = load_study(study)
     out = FilePath(out)
@@ -568,10 +572,29 @@ def summarize(study: Study, out) -> dict:
         summary["percentiles"][column] = {
             str(p): float(np.percentile(values, p)) if len(values) else math.nan
             for p in (5, 25, 50, 75, 95)}
+    note = _transient_note(study, finished)
+    if note:
+        summary["note"] = note
     (out / SUMMARY).write_text(json.dumps(summary, indent=2) + "\n")
     fig = plot_study(table, [v.name for v in study.variations], study.convergence.threshold)
     fig.savefig(out / FIGURE, dpi=110)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
     return summary
+
+
+def _transient_note(study: Study, finished) -> str:
+    """One line when the runs were cut off inside the loop's transient: most finished
+    runs that missed the threshold still ended at under half of their largest error
+    after ``transient`` (their error was still falling), so the duration, not the
+    robustness, decided the rate."""
+    if not len(finished):
+        return ""
+    missed = finished[~finished["converged"].astype(bool)]
+    falling = missed["final_e_xi"] < 0.5 * missed["max_e_xi_after_transient"]
+    if len(missed) == 0 or falling.sum() * 2 < len(missed):
+        return ""
+    duration = study.duration or load_scenario(study.scenario).duration
+    start = study.convergence.transient * duration
+    return (f"{int(falling.sum())} of {len(missed)} runs that missed the threshold were "
+            f"still converging at t = {duration:g} s: {duration:g} s is shorter than the "
+            f"loop's transient (the criterion reads t >= {start:g} s); use a longer "
+            "--duration (the paper's runs take 20 s)")
