@@ -24,6 +24,7 @@ extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.autosummary",
     "sphinx.ext.mathjax",
+    "sphinx.ext.napoleon",
     "pydrake_system",
     "yaml_reference",
     "public_api",
@@ -35,6 +36,8 @@ nb_execution_mode = "off"  # the tutorials as shipped; `make notebooks` runs the
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "_ext"]
 
+# docstrings are reST, with Google-style "Fields:" lists and numpydoc "Parameters"
+napoleon_custom_sections = [("Fields", "params_style")]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 autodoc_default_options = {"members": True, "undoc-members": False}

@@ -713,6 +713,8 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         them (a ``Saturation``) before it reaches the plant, and ``actuation`` is what
         the plant gets.
 
+    Notes
+    -----
     The file's ``<collision>`` elements are used where the wheels or the base have any,
     else wheel cylinders of the model's wheel radius and ``contact.casters``; actuators
     are added in the package's order if the file has none; the ground is a half-space

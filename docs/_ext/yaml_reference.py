@@ -63,7 +63,7 @@ def _type_text(tp) -> str:
         key, value = typing.get_args(tp) or (str, typing.Any)
         return f"mapping {_type_text(key)} -> {_type_text(value)}"
     if _is_config(tp):
-        return f":ref:`{tp.__name__} <yaml-{tp.__name__}>`"
+        return f"``{tp.__name__}`` (below)"
     return _SCALARS.get(tp, getattr(tp, "__name__", str(tp)))
 
 
@@ -101,27 +101,43 @@ def _nested(tp):
 
 
 def _doc(cls) -> str:
+    """A dataclass's docstring (reST); of a Drake config struct only its first paragraph
+    (Drake's docstrings are not reST), with where to read the rest."""
     doc = inspect.getdoc(cls) or ""
-    if doc.startswith(cls.__name__ + "("):  # a pybind signature line, not prose
-        doc = doc.split("\n", 1)[1] if "\n" in doc else ""
-    return doc
+    if dataclasses.is_dataclass(cls):
+        return doc
+    first = " ".join(doc.strip().split("\n\n")[0].split())
+    return (f"{first} Drake's own config struct; its fields are documented in Drake's "
+            f"API reference for ``{cls.__name__}``.")
 
 
-def reference_lines(root) -> list[str]:
-    """reST for ``root`` and every config type under it."""
+def _napoleon(doc: str, config) -> str:
+    """Google-style sections ("Fields:") of a docstring as reST, as autodoc shows them."""
+    if config is None:
+        return doc
+    from sphinx.ext.napoleon.docstring import GoogleDocstring
+
+    return str(GoogleDocstring(doc, config))
+
+
+def reference_lines(root, config=None) -> list[str]:
+    """reST for ``root`` and every config type under it, each once."""
     lines, queue, seen = [], [root], set()
     while queue:
         cls = queue.pop(0)
         if cls in seen:
             continue
         seen.add(cls)
-        title = f"``{cls.__name__}``"
-        lines += [f".. _yaml-{cls.__name__}:", "", title, "~" * len(title), ""]
-        lines += [f"*{cls.__module__}.{cls.__name__}*", ""]
-        doc = _doc(cls)
+        lines += [f".. rubric:: {cls.__name__}", "",
+                  f"``{cls.__module__}.{cls.__name__}``", ""]
+        doc = _napoleon(_doc(cls), config)
         if doc:
             lines += [*doc.splitlines(), ""]
         rows = _fields(cls)
+        if not rows:
+            lines += ["No fields: write ``{}`` (with its tag where it is one of a variant).",
+                      ""]
+            continue
         lines += [".. list-table::", "   :header-rows: 1", "   :widths: 20 40 40", "",
                   "   * - field", "     - type", "     - default"]
         for name, tp, default in rows:
@@ -144,7 +160,7 @@ class YamlReference(SphinxDirective):
     def run(self):
         module, _, name = self.arguments[0].rpartition(".")
         cls = getattr(importlib.import_module(module), name)
-        text = StringList(reference_lines(cls), source=f"yaml-reference {cls.__name__}")
+        text = StringList(reference_lines(cls, self.env.app.config), source=f"yaml-reference {cls.__name__}")
         node = nodes.section()
         node.document = self.state.document
         self.state.nested_parse(text, 0, node, match_titles=True)

@@ -62,7 +62,7 @@ class CompositePath(Path):
 
     @property
     def curvature_jumps(self) -> list:
-        """[(s, |(k1, k2) after - before|), ...] at the junctions where curvature jumps."""
+        """``[(s, |(k1, k2) after - before|), ...]`` at the junctions where curvature jumps."""
         return list(self._jumps)
 
     def _raw(self, s):

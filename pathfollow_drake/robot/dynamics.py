@@ -123,6 +123,8 @@ class MobileManipulatorModel:
     drop_damping : bool
         Nominal model without the joint damping of the file.
 
+    Notes
+    -----
     All methods take and return numpy arrays in the package's coordinates (module
     docstring); the MultibodyPlant's own order is used only by :meth:`plant_positions`.
     """
