@@ -9,22 +9,18 @@ __all__ = ["SCENARIOS", "STUDIES", "describe"]
 
 #: Named scenario -> what it runs.
 SCENARIOS = {
-    "paper": "the paper's study (Sec. 7): the line of Eq. 54 at 0.1 m/s for 20 s, with "
-             "the controller's model errors of Sec. 7.2",
+    "paper": "the paper's study (Sec. 7), with the model errors of Sec. 7.2",
     "paper-ideal": "paper with the exact model in the controller",
-    "line-arc-line": "a line, a quarter arc to the left, another line (14 s), exact model",
-    "paper-limited": "paper-ideal on actuators with effort, rate and position limits",
-    "paper-contact": "paper-ideal on Drake's contact physics (MultibodyPlant, SAP, 1 ms), "
-                     "gains for the slipping wheel",
-    "paper-contact-reduced": "paper-contact on the reduced model (Eq. 7): its twin",
-    "paper-contact-errors": "paper-contact with the paper's model errors (Sec. 7.2)",
+    "line-arc-line": "a line, a quarter arc to the left, a line (exact model)",
+    "paper-limited": "paper-ideal with effort, rate and position limits",
+    "paper-contact": "paper-ideal on Drake's contact physics (SAP, 1 ms)",
+    "paper-contact-reduced": "paper-contact on the reduced model (Eq. 7)",
+    "paper-contact-errors": "paper-contact with the model errors of Sec. 7.2",
 }
 
 #: Named study -> what it varies.
 STUDIES = {
-    "paper-robustness": "paper with every body's mass and inertia scaled in [0.5, 1.5], "
-                        "gravity dropped at random and a 0-5 N m disturbance; 200 runs "
-                        "of 20 s",
+    "paper-robustness": "paper, 200 runs of 20 s: masses, inertias, gravity, disturbance",
 }
 
 

@@ -48,10 +48,10 @@ def system_html(spec: dict) -> str:
     return (f'<table class="pydrake-system" style="{_STYLE["outer"]}"><tr>'
             f'<td style="vertical-align: middle; border: none;">'
             f'{_ports(spec.get("input_ports"), "in")}</td>'
-            f'<td style="{_STYLE["box"]}">{name}</td>'
+            f'<td class="pydrake-box" style="{_STYLE["box"]}">{name}</td>'
             f'<td style="vertical-align: middle; border: none;">'
             f'{_ports(spec.get("output_ports"), "out")}</td>'
-            "</tr></table>")
+            "</tr></table><!-- /pydrake-system -->")
 
 
 class PydrakeSystem(Directive):
