@@ -175,7 +175,7 @@ def test_site_lists_every_scenario_field(site):
     types = configs(pathfollow_drake.Scenario, set())
     assert len(types) >= 10
     for tp in types:
-        assert f"<p class=\"rubric\">{tp.__name__}</p>" in page, tp.__name__
+        assert re.search(rf'<p class="rubric"[^>]*>{tp.__name__}</p>', page), tp.__name__
         for f in dataclasses.fields(tp):
             assert f'<span class="pre">{f.name}</span>' in page, (tp.__name__, f.name)
 
@@ -190,3 +190,43 @@ def test_site_renders_the_notebooks_and_the_records(site):
     perf = (site / "guide" / "performance.html").read_text()
     assert f"{record['continuous']['wall_over_floor']:.2f}x" in perf
     assert f"{record['spline_over_line']:.2f}" in perf
+
+
+def yaml_blocks():
+    for page in PAGES:
+        for lang, code, line in blocks(page):
+            if lang == "yaml":
+                yield pytest.param(code, id=f"{page.relative_to(ROOT)}:{line}")
+
+
+@pytest.mark.parametrize("code", list(yaml_blocks()))
+def test_yaml_block_is_a_valid_scenario_or_study(code):
+    """Each YAML fragment of the documents loads, typed, as a Scenario (or a Study) with
+    Drake's yaml_load_typed: its fields and tags exist and its values have their types,
+    in the current form (no deprecation warning)."""
+    import dataclasses
+    import warnings
+
+    import yaml
+    from pydrake.common.yaml import yaml_load_typed
+
+    from pathfollow_drake.study import Study
+
+    class Tagged(yaml.SafeLoader):
+        pass
+
+    Tagged.add_multi_constructor("!", lambda loader, tag, node: None)
+    keys = set(yaml.load(code, Loader=Tagged))
+    for schema in (pathfollow_drake.Scenario, Study):
+        if keys <= {f.name for f in dataclasses.fields(schema)}:
+            break
+    else:
+        pytest.fail(f"fields of neither a Scenario nor a Study: {sorted(keys)}")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        value = yaml_load_typed(schema=schema, data=code)
+    assert isinstance(value, schema)
+    if schema is pathfollow_drake.Scenario and "path" in keys:
+        from pathfollow_drake.scenarios import make_path
+
+        assert make_path(value.path).length > 0

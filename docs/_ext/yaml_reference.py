@@ -49,21 +49,21 @@ def _args(tp):
         else ()
 
 
-def _type_text(tp) -> str:
+def _type_text(tp, prefix) -> str:
     variants = _args(tp)
     if variants:
-        texts = [_type_text(v) for v in variants if v is not type(None)]
+        texts = [_type_text(v, prefix) for v in variants if v is not type(None)]
         text = " or ".join(texts)
         return text + (" or null" if type(None) in variants else "")
     origin = typing.get_origin(tp)
     if origin in (list, typing.List):
         (item,) = typing.get_args(tp) or (typing.Any,)
-        return f"list of {_type_text(item)}"
+        return f"list of {_type_text(item, prefix)}"
     if origin in (dict, typing.Dict):
         key, value = typing.get_args(tp) or (str, typing.Any)
-        return f"mapping {_type_text(key)} -> {_type_text(value)}"
+        return f"mapping {_type_text(key, prefix)} -> {_type_text(value, prefix)}"
     if _is_config(tp):
-        return f"``{tp.__name__}`` (below)"
+        return f":ref:`{tp.__name__} <{prefix}-{tp.__name__.lower()}>`"
     return _SCALARS.get(tp, getattr(tp, "__name__", str(tp)))
 
 
@@ -120,15 +120,17 @@ def _napoleon(doc: str, config) -> str:
     return str(GoogleDocstring(doc, config))
 
 
-def reference_lines(root, config=None) -> list[str]:
-    """reST for ``root`` and every config type under it, each once."""
+def reference_lines(root, config=None, prefix="yaml") -> list[str]:
+    """reST for ``root`` and every config type under it, each once; ``prefix`` makes
+    the section labels unique on the site (one reference per page)."""
     lines, queue, seen = [], [root], set()
     while queue:
         cls = queue.pop(0)
         if cls in seen:
             continue
         seen.add(cls)
-        lines += [f".. rubric:: {cls.__name__}", "",
+        lines += [f".. rubric:: {cls.__name__}", f"   :name: {prefix}-{cls.__name__.lower()}",
+                  "",
                   f"``{cls.__module__}.{cls.__name__}``", ""]
         doc = _napoleon(_doc(cls), config)
         if doc:
@@ -141,7 +143,7 @@ def reference_lines(root, config=None) -> list[str]:
         lines += [".. list-table::", "   :header-rows: 1", "   :widths: 20 40 40", "",
                   "   * - field", "     - type", "     - default"]
         for name, tp, default in rows:
-            lines += [f"   * - ``{name}``", f"     - {_type_text(tp)}",
+            lines += [f"   * - ``{name}``", f"     - {_type_text(tp, prefix)}",
                       f"     - {_default_text(default, tp)}"]
             for sub in _nested(tp):
                 if sub not in seen:
@@ -160,7 +162,9 @@ class YamlReference(SphinxDirective):
     def run(self):
         module, _, name = self.arguments[0].rpartition(".")
         cls = getattr(importlib.import_module(module), name)
-        text = StringList(reference_lines(cls, self.env.app.config), source=f"yaml-reference {cls.__name__}")
+        prefix = "yaml-" + self.env.docname.replace("/", "-")
+        text = StringList(reference_lines(cls, self.env.app.config, prefix),
+                          source=f"yaml-reference {cls.__name__}")
         node = nodes.section()
         node.document = self.state.document
         self.state.nested_parse(text, 0, node, match_titles=True)
