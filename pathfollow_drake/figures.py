@@ -18,6 +18,7 @@ What the figures promise:
 - one panel per input or rate of any robot, in two columns beyond six joints.
 """
 
+import io
 import math
 import warnings
 
@@ -25,7 +26,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-__all__ = ["FIGURES", "FLOORS", "LIMITS_FIGURE", "SLIP_FIGURE", "joint_units",
+__all__ = ["FIGURES", "FLOORS", "LIMITS_FIGURE", "PlainFigure", "SLIP_FIGURE", "joint_units",
            "plot_controls", "plot_limits", "plot_path", "plot_path_errors", "plot_slip",
            "plot_study", "plot_velocity_errors", "save_figures"]
 
@@ -36,8 +37,18 @@ FLOORS = {"m": 1e-3, "rad": 1e-3, "m/s": 1e-3, "rad/s": 1e-3, "N": 0.1, "N m": 0
 _WIDE = 6  # joints beyond which the per-joint figures use two columns
 
 
+class PlainFigure(Figure):
+    """A matplotlib ``Figure`` on its own Agg canvas that a notebook shows as a PNG when
+    it is a cell's value (without pyplot, so without a backend)."""
+
+    def _repr_png_(self) -> bytes:
+        buffer = io.BytesIO()
+        self.savefig(buffer, format="png", dpi=90)
+        return buffer.getvalue()
+
+
 def _figure(width, height) -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
+    fig = PlainFigure(figsize=(width, height), layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 

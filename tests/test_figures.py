@@ -167,3 +167,10 @@ def test_study_figure_shows_what_the_item_count_supports():
     panel = next(ax for ax in axes if ax.get_xlabel().startswith("a "))
     assert len(panel.get_lines()[0].get_xdata()) <= 40 // 5  # bins of five runs or more
     assert STUDY_MIN_ROWS == 10
+
+
+def test_a_notebook_shows_the_figures_without_pyplot(limited):
+    """A figure is a cell's value in a notebook: it renders itself as a PNG (IPython's
+    ``_repr_png_``) with no backend loaded."""
+    png = plot_path_errors(limited)._repr_png_()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
