@@ -38,6 +38,10 @@ exclude_patterns = ["_build", "**.ipynb_checkpoints", "_ext"]
 
 # docstrings are reST, with Google-style "Fields:" lists and numpydoc "Parameters"
 napoleon_custom_sections = [("Fields", "params_style")]
+# numpydoc types such as "(lower, upper), optional" become cross-references; a word
+# that names two attributes (JointLimits.lower, JointLimitOverride.lower) is ambiguous
+# and Sphinx would warn: such a word is not a type, so its ambiguity is not reported
+suppress_warnings = ["ref.python"]
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 autodoc_default_options = {"members": True, "undoc-members": False}

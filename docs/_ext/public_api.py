@@ -11,7 +11,8 @@ from sphinx.util.docutils import SphinxDirective
 
 TOPICS = [
     ("Run a scenario", ["Scenario", "load_scenario", "list_scenarios", "simulate",
-                        "simulate_many", "Result", "build_diagram", "configure_integrator"]),
+                        "simulate_many", "Result", "build_diagram", "configure_integrator",
+                        "SimulationStopped", "ScenarioDeprecationWarning"]),
     ("The systems", ["PathFollowingController", "BishopPathSource", "KinematicPlanner",
                      "SlidingModeController", "desired_profile", "MobileManipulatorPlant",
                      "KinematicPlant", "MultibodyRobot", "add_multibody_robot",
