@@ -209,9 +209,7 @@ def check_scenario(scenario, model, path, limits, s0: float) -> ReachabilityRepo
     with ``off`` or without an arm stop.  Raises :class:`PathUnreachable` for an
     unreachable path with ``refuse``; warns one line (:class:`~pathfollow_drake.results.RunWarning`)
     with ``warn``."""
-    mode = scenario.limits.reachability
-    if mode not in ("refuse", "warn", "off"):
-        raise ValueError(f"limits.reachability must be 'refuse', 'warn' or 'off', got '{mode}'")
+    mode = scenario.limits.reachability  # checked by LimitsConfig.check
     first = 3 + len(model.config.wheel_joints)
     if mode == "off" or limits is None or not (
             np.any(np.isfinite(limits.lower[first:])) or np.any(np.isfinite(limits.upper[first:]))):
