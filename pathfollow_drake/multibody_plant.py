@@ -50,6 +50,7 @@ from pydrake.multibody.tree import (
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough, Saturation
 
+from .drake_logging import filter_package_messages
 from .errors import one_line
 from .kernels import _cross, _dot, _mv
 from .laws import as_gain_matrix
@@ -727,6 +728,9 @@ class MultibodyRobot(Diagram):
                            properties=ground)
         ground_id = plant.RegisterCollisionGeometry(
             plant.world_body(), RigidTransform(), HalfSpace(), "ground", ground)
+        # Drake says that a rigid half space gets no deformable contact: this plant has
+        # no deformable body, so the message is noise to the user (drake_logging)
+        filter_package_messages()
         if replaced:  # the file's casters replaced by contact.casters: off the ground
             scene_graph.collision_filter_manager().Apply(
                 CollisionFilterDeclaration().ExcludeBetween(GeometrySet(ground_id),
@@ -861,6 +865,8 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         Refuse the file on any parser warning; default: as ``model`` was loaded (lenient
         unless ``strict=True``), with the same warnings (``parser_warnings``).
 
+    Notes
+    -----
     The file is rebuilt as the reduced model has it: its locked joints welded at their
     positions, wheel axes within the loader's tolerance of y made parallel to it, the
     base origin anywhere on the base (P in the adapter's kinematics and in
