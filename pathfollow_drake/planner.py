@@ -88,7 +88,7 @@ class KinematicPlanner(LeafSystem):
     - ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``; ``z_ref_dot`` its exact time
       derivative along the actual motion; ``e_xi = xi - xi_d``; ``sigma_min_L`` the
       smallest singular value of ``L = F J*`` (Eq. 26); ``progress_scale`` (with
-      ``limits`` only) is ``kappa``.
+      ``limits`` only) is the progress the plan uses, ``min(kappa, kappa_max)``.
     - ``projection_gain``: the ``gamma`` of the :class:`BishopPathSource` that feeds it,
       so that the rate of ``s`` in ``z_ref_dot`` is the source's stabilised Eq. 20.
 
@@ -98,16 +98,18 @@ class KinematicPlanner(LeafSystem):
     :class:`~pathfollow_drake.limits.JointLimits` with velocity limits or joint stops)
     the plan is Eq. 27 extended: the weighted minimum-norm solution
     ``z_ref = L# w + (I - L# L) z0``, ``L# = W^-1 L^T (L W^-1 L^T)^-1``, with ``z0`` the
-    push away from the stops, and progress scaling of the desired profile (Eq. 55
-    extended).  The planner then owns the ``profile`` (a trajectory of
-    ``(s_d, d2_d, d3_d)``, e.g. :func:`desired_profile`) and has no ``desired`` port:
-    its continuous state ``(tau, kappa)`` is the profile's own time and the progress
-    scale, ``tau' = kappa``, so ``xi_d = x(tau)``, ``s_d' = kappa v_d``,
-    ``xi_d'' = kappa' x'(tau) + kappa^2 x''(tau)`` stay consistent and ``z_ref`` has no
-    jump.  The law for ``kappa``: ``kappa' = r (kappa_max - kappa)``, ``kappa(0) = 1``,
-    with ``kappa_max`` the largest value in ``[0, 1]`` that keeps every planned rate
-    within ``velocity_margin`` of its limit; so ``kappa`` is in ``(0, 1]`` and returns
-    to 1 when the limits allow.  Without ``limits`` the planner is exactly Eq. 27.
+    push away from the stops, the velocity limits and stops as hard bounds of every rate
+    (Saturation in the Null Space, :func:`~pathfollow_drake.kernels.saturate_in_null_space`)
+    and the progress of the desired profile as the task scale (Eq. 55 extended).  The
+    planner then owns the ``profile`` (a trajectory of ``(s_d, d2_d, d3_d)``, e.g.
+    :func:`desired_profile`) and has no ``desired`` port: its continuous state
+    ``(tau, kappa)`` is the profile's own time and the progress scale; the plan uses the
+    progress ``p = min(kappa, kappa_max)``, ``tau' = p``, so ``xi_d = x(tau)``,
+    ``s_d' = p v_d``, ``xi_d'' = p' x'(tau) + p^2 x''(tau)`` stay consistent.  The law
+    for ``kappa``: ``kappa' = r (kappa_max - kappa)``, ``kappa(0) = 1``, with
+    ``kappa_max`` the largest progress in ``[0, 1]`` that keeps every planned rate within
+    its bounds (``velocity_margin`` of the velocity limits); it returns to 1 when the
+    limits allow.  Without ``limits`` the planner is exactly Eq. 27.
 
     ``Kk`` (a number, 3 diagonal entries or a 3x3 matrix) is the default of a numeric
     parameter of the context, the whole 3x3 matrix row-major (9 numbers), so a running
@@ -121,7 +123,7 @@ class KinematicPlanner(LeafSystem):
     and shifted: with the rate ``r = v_d / v_d0`` (``v_d0`` the default) and the offsets
     ``o = (0, d2_d - d2_0, d3_d - d3_0)``,
 
-    ``tau' = r`` (``tau' = kappa r`` with limits), ``xi_d = x(tau) + o``,
+    ``tau' = r`` (``tau' = p r`` with limits), ``xi_d = x(tau) + o``,
     ``xi_d' = tau' x'(tau)``, ``xi_d'' = tau'' x'(tau) + tau'^2 x''(tau)``
 
     (Eq. 55 generalised).  ``s_d`` is the integral of ``tau'``, so a change of ``v_d``
