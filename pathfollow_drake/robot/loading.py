@@ -11,7 +11,11 @@ structure (paper Sec. 2, conventions of the package):
   ``(x, y, phi)`` are always P's pose;
 - the wheels are two continuous joints (revolute without position stops) on the base
   body on one axle line parallel to its y axis (a wheel turning about -y is re-added
-  about +y, so a positive wheel angle always rolls forward);
+  about +y, so a positive wheel angle always rolls forward); an axis within
+  ``ANGLE_TOLERANCE`` (1e-4 rad) of y, as angles written with four or five digits give,
+  is re-added exactly about y, and wheel centres or an axle midpoint within
+  ``LENGTH_TOLERANCE`` (1e-4 m) of where they belong are taken as there, each with one
+  :class:`ModelFileWarning` naming the joint and the rounding;
 - every other joint that is neither a wheel nor an arm joint is welded at its locked
   position (``RemoveJoint`` + ``WeldFrames``), so its body stays in the dynamics;
 - position, velocity and effort limits are read from the file, in the package's
@@ -42,15 +46,29 @@ from pydrake.multibody.tree import (
 from ..errors import one_line
 
 __all__ = [
+    "ANGLE_TOLERANCE",
+    "CoupledJoint",
+    "LENGTH_TOLERANCE",
     "LoadedRobot",
     "ModelFileWarning",
+    "align_wheel_axes",
+    "couplings",
     "RobotConfig",
     "default_model_file",
     "load_robot",
+    "parse_model_file",
+    "weld_joint",
 ]
 
 _PACKAGE_DIR = Path(__file__).resolve().parent.parent
-_AXIS_TOL = 1e-9  # wheel axes parallel to y, wheels on one axle line
+#: The loader's geometric tolerances: a wheel axis within ``ANGLE_TOLERANCE`` rad of the
+#: base's y axis is taken as parallel to it (angles written with four or five digits,
+#: such as ``-1.5708``, are 3.7e-6 rad off), wheel centres within ``LENGTH_TOLERANCE``
+#: m of one axle line are on it, and so is the axle midpoint above a planar joint's
+#: origin; each such rounding beyond ``_EXACT`` is one :class:`ModelFileWarning`.
+ANGLE_TOLERANCE = 1e-4
+LENGTH_TOLERANCE = 1e-4
+_EXACT = 1e-9  # below this a geometric check holds exactly (to the file's precision)
 
 
 def default_model_file() -> Path:
@@ -64,6 +82,16 @@ def default_model_file() -> Path:
 
 class ModelFileWarning(UserWarning):
     """A problem Drake's parser found (and repaired) in a model file."""
+
+
+@dataclass
+class CoupledJoint:
+    """A joint that moves with another: ``q = multiplier * q_leader + offset`` (as URDF's
+    ``<mimic joint multiplier offset>``)."""
+
+    joint: str = ""
+    multiplier: float = 1.0
+    offset: float = 0.0
 
 
 @dataclass
@@ -82,6 +110,12 @@ class RobotConfig:
         locked_joints: positions of joints that are neither wheels nor arm joints
             (m or rad); every such joint is locked, where not named here at 0 clamped
             into its limits.
+        coupled_joints: joints that move with an arm joint, for a coupling the file does
+            not state with ``<mimic>``: leader -> its followers, each a joint name
+            (equal positions) or a :class:`CoupledJoint` (``!CoupledJoint {joint,
+            multiplier, offset}`` in YAML).  A leader and its followers (the file's
+            ``<mimic>`` joints included) are one coordinate of the model, named after the
+            leader; a follower of a locked joint is locked with it.
     """
 
     base_body: str = "platform"
@@ -92,6 +126,7 @@ class RobotConfig:
     end_effector_frame: str = "end_effector"
     wheel_radius: float | None = None
     locked_joints: dict[str, float] = field(default_factory=dict)
+    coupled_joints: dict[str, list[str | CoupledJoint]] = field(default_factory=dict)
 
 
 @dataclass
@@ -126,6 +161,13 @@ class LoadedRobot:
     velocity_limits: np.ndarray
     effort_limits: np.ndarray
     warnings: list = field(default_factory=list)
+    #: follower -> (leader, multiplier, offset) of the joints that move with an arm joint
+    followers: dict = field(default_factory=dict)
+    #: the coupling over the plant's velocities: v_plant = coupling @ v (package order)
+    coupling: np.ndarray | None = None
+    #: the plant's positions: q_plant = coupling_q @ q + coupling_offset
+    coupling_q: np.ndarray | None = None
+    coupling_offset: np.ndarray | None = None
 
 
 class _Collect(logging.Filter):
@@ -142,7 +184,10 @@ class _Collect(logging.Filter):
         return True
 
 
-def _parse(plant, model_file: Path, strict: bool) -> list[str]:
+def parse_model_file(plant, model_file: Path, strict: bool) -> list[str]:
+    """Add the file's models to ``plant``: Drake's parser warnings as one line each
+    (``strict``: any of them is a ``ValueError``); a file Drake cannot parse is a one-line
+    ``ValueError``."""
     parser = Parser(plant)
     if strict:
         parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
@@ -203,6 +248,61 @@ def _urdf_efforts(model_file: Path) -> dict:
     return efforts
 
 
+def _urdf_mimics(model_file: Path) -> dict:
+    """``<mimic joint multiplier offset>`` of each joint of a URDF file: follower ->
+    (leader, multiplier, offset)."""
+    if model_file.suffix.lower() != ".urdf":
+        return {}
+    mimics = {}
+    for joint in ET.parse(model_file).getroot().findall("joint"):
+        mimic = joint.find("mimic")
+        if mimic is not None and mimic.get("joint"):
+            mimics[joint.get("name")] = (mimic.get("joint"), float(mimic.get("multiplier", 1)),
+                                         float(mimic.get("offset", 0)))
+    return mimics
+
+
+def couplings(model_file, cfg) -> dict:
+    """Follower -> (leader, multiplier, offset) of every coupled joint: the file's
+    ``<mimic>`` joints and ``cfg.coupled_joints``, a follower of a follower resolved to
+    its first leader (``q_f = m q_leader + o``)."""
+    direct = dict(_urdf_mimics(Path(model_file)))
+    for leader, followers in cfg.coupled_joints.items():
+        for follower in followers:
+            if isinstance(follower, str):
+                follower = CoupledJoint(joint=follower)
+            elif isinstance(follower, dict):
+                follower = CoupledJoint(**follower)
+            m, o = float(follower.multiplier), float(follower.offset)
+            if not (math.isfinite(m) and m != 0 and math.isfinite(o)):
+                raise ValueError(f"coupled_joints: '{follower.joint}' needs a finite non-zero "
+                                 f"multiplier and a finite offset, got {m}, {o}")
+            if follower.joint in direct and direct[follower.joint][0] != leader:
+                raise ValueError(f"coupled_joints: '{follower.joint}' already follows "
+                                 f"'{direct[follower.joint][0]}'")
+            if follower.joint == leader:
+                raise ValueError(f"coupled_joints: '{leader}' cannot follow itself")
+            direct[follower.joint] = (leader, m, o)
+    resolved = {}
+    for follower in direct:
+        leader, m, o = direct[follower]
+        seen = {follower}
+        while leader in direct:  # q_f = m (m2 q_l2 + o2) + o
+            if leader in seen:
+                raise ValueError(f"coupled joints form a loop through '{leader}'")
+            seen.add(leader)
+            up, m2, o2 = direct[leader]
+            leader, m, o = up, m * m2, m * o2 + o
+        resolved[follower] = (leader, m, o)
+    return resolved
+
+
+def _leader_limits(lower, upper, m, o) -> tuple[float, float]:
+    """The range of the leader that keeps ``q_f = m q + o`` within ``[lower, upper]``."""
+    a, b = (lower - o) / m, (upper - o) / m
+    return (a, b) if m > 0 else (b, a)
+
+
 def _locked_pose(joint, position) -> RigidTransform:
     """X_FM of a one-dof joint at a position."""
     if isinstance(joint, RevoluteJoint):
@@ -210,9 +310,60 @@ def _locked_pose(joint, position) -> RigidTransform:
     return RigidTransform(position * joint.translation_axis())
 
 
-def _wheels(plant, base, cfg):
-    """The two wheel joints (a wheel about -y re-added about +y), the axle midpoint in the
-    base frame and the half track."""
+def wheel_axis_angle(axis_B) -> float:
+    """The angle between a wheel axis (in the base frame) and the base's y axis (either
+    sense), rad."""
+    axis_B = np.asarray(axis_B, dtype=float)
+    return float(math.atan2(np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])),
+                            abs(axis_B[1])))
+
+
+def align_wheel_axis(plant, joint, X_BF):
+    """The revolute wheel ``joint`` (before Finalize) re-added about the axis of its frame
+    F that is exactly parallel to the base's y axis (``X_BF``: F in the base frame), with
+    its limits, damping and actuator; the joint turns the same way."""
+    axis_B = X_BF.rotation().multiply(joint.revolute_axis())
+    axis_F = X_BF.rotation().inverse().multiply([0.0, math.copysign(1.0, axis_B[1]), 0.0])
+    actuators = [plant.get_joint_actuator(a) for a in plant.GetJointActuatorIndices()
+                 if plant.get_joint_actuator(a).joint().index() == joint.index()]
+    kept = [(a.name(), a.effort_limit()) for a in actuators]
+    for actuator in actuators:
+        plant.RemoveJointActuator(actuator)
+    replacement = RevoluteJoint(
+        joint.name(), joint.frame_on_parent(), joint.frame_on_child(), axis_F,
+        joint.position_lower_limits()[0], joint.position_upper_limits()[0],
+        joint.default_damping())
+    replacement.set_velocity_limits(joint.velocity_lower_limits(),
+                                    joint.velocity_upper_limits())
+    plant.RemoveJoint(joint)
+    joint = plant.AddJoint(replacement)
+    for name, effort in kept:
+        plant.AddJointActuator(name, joint, effort)
+    return joint
+
+
+def align_wheel_axes(plant, wheel_joints) -> None:
+    """Re-add each named wheel joint of ``plant`` (before Finalize) whose axis the loader
+    takes as parallel to its parent's y axis exactly about that axis (as
+    :func:`load_robot` does), so that another plant of the same file turns its wheels
+    about the same axes."""
+    for name in wheel_joints:
+        joint = plant.GetJointByName(name)
+        X_BF = _pose_in_body(joint.frame_on_parent())
+        angle = wheel_axis_angle(X_BF.rotation().multiply(joint.revolute_axis()))
+        if _EXACT < angle <= ANGLE_TOLERANCE:
+            align_wheel_axis(plant, joint, X_BF)
+
+
+def _note(notes, message):
+    """A geometric rounding the loader accepted: one line for the file's warnings."""
+    notes.append(message)
+
+
+def _wheels(plant, base, cfg, notes):
+    """The two wheel joints (a wheel within ``ANGLE_TOLERANCE`` of the y axis re-added
+    exactly about it, one about -y re-added about +y), the axle midpoint in the base frame
+    and the half track; each rounding accepted is a line added to ``notes``."""
     wheels, centres = [], []
     for n in cfg.wheel_joints:
         joint = plant.GetJointByName(n)
@@ -227,17 +378,29 @@ def _wheels(plant, base, cfg):
             raise ValueError(f"wheel joint '{n}' must have '{cfg.base_body}' as parent")
         X_BF = _pose_in_body(joint.frame_on_parent())
         axis_B = X_BF.rotation().multiply(joint.revolute_axis())
-        if np.linalg.norm(np.cross(axis_B, [0.0, 1.0, 0.0])) > _AXIS_TOL:
+        angle = wheel_axis_angle(axis_B)
+        if angle > ANGLE_TOLERANCE:
             raise ValueError(f"wheel joint '{n}' must turn about an axis parallel to the y axis"
-                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)})")
+                             f" of '{cfg.base_body}' (its axis there is {np.round(axis_B, 9)},"
+                             f" {angle:.3g} rad off, beyond {ANGLE_TOLERANCE:g} rad)")
+        if angle > _EXACT:
+            _note(notes, f"wheel joint '{n}' turns {angle:.3g} rad off the y axis of "
+                         f"'{cfg.base_body}': taken as parallel to it (within "
+                         f"{ANGLE_TOLERANCE:g} rad)")
+            joint = align_wheel_axis(plant, joint, X_BF)
         if axis_B[1] < 0:  # re-add about +y: a positive angle rolls forward
             joint = _flipped(plant, joint)
         wheels.append(joint)
         centres.append(X_BF.translation())
     right, left = centres
-    if abs(right[0] - left[0]) > _AXIS_TOL or abs(right[2] - left[2]) > _AXIS_TOL:
+    offset = max(abs(right[0] - left[0]), abs(right[2] - left[2]))
+    if offset > LENGTH_TOLERANCE:
         raise ValueError(f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' "
                          f"must lie on one axle line parallel to y (centres {right}, {left})")
+    if offset > _EXACT:
+        _note(notes, f"wheel joints '{cfg.wheel_joints[0]}' and '{cfg.wheel_joints[1]}' are "
+                     f"{offset:.3g} m off one axle line parallel to y: taken as on it (within "
+                     f"{LENGTH_TOLERANCE:g} m)")
     if not right[1] < left[1]:
         raise ValueError(f"the right wheel '{cfg.wheel_joints[0]}' must be at negative y of "
                          f"the left one '{cfg.wheel_joints[1]}'")
@@ -282,7 +445,7 @@ def _wheel_radius(plant, scene_graph, wheels, midpoint, cfg):
     return float(radius), source
 
 
-def _base_joint(plant, base, base_joint, midpoint, radius, cfg):
+def _base_joint(plant, base, base_joint, midpoint, radius, cfg, notes):
     """The planar joint of P: the file's, or one added at the floor under the axle
     midpoint (a FixedOffsetFrame on the base, the base's axes)."""
     if base_joint is None:
@@ -300,14 +463,19 @@ def _base_joint(plant, base, base_joint, midpoint, radius, cfg):
                          f"'{cfg.base_body}' must come from the world")
     # the file's planar joint: its child frame is P, the axle midpoint on its z axis
     p_P = _pose_in_body(base_joint.frame_on_child()).inverse().multiply(midpoint)
-    if abs(p_P[0]) > _AXIS_TOL or abs(p_P[1]) > _AXIS_TOL:
+    offset = max(abs(p_P[0]), abs(p_P[1]))
+    if offset > LENGTH_TOLERANCE:
         raise ValueError(f"the wheel-axle midpoint must lie above the origin of the planar "
                          f"joint '{base_joint.name()}' (it is at x = {p_P[0]:.6g}, "
                          f"y = {p_P[1]:.6g})")
+    if offset > _EXACT:
+        _note(notes, f"the wheel-axle midpoint is {offset:.3g} m off the vertical through the "
+                     f"origin of the planar joint '{base_joint.name()}': taken as on it "
+                     f"(within {LENGTH_TOLERANCE:g} m)")
     return base_joint, False
 
 
-def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
+def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg, followers=()):
     """The arm joints are the movable joints from the base to the end-effector frame, in
     order (fixed joints between them; others only if locked)."""
     chain = []  # movable joints from the end-effector body inwards
@@ -333,7 +501,7 @@ def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
     total = 3 + sum(plant.get_joint(i).num_positions() for i in plant.GetJointIndices()
                     if i != base_joint.index())
     for n in chain:
-        if n not in arm_names and n not in cfg.locked_joints:
+        if n not in arm_names and n not in cfg.locked_joints and n not in followers:
             raise ValueError(f"joint '{n}' moves the end-effector but is not in arm_joints (the "
                              f"model has {total} positions: list it in arm_joints, or in "
                              f"locked_joints to lock it)")
@@ -342,14 +510,19 @@ def _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg):
                          f"{', '.join(n for n in chain if n in arm_names)}")
 
 
-def _lock_joints(plant, keep, cfg) -> dict:
+def _lock_joints(plant, keep, cfg, followers=None) -> dict:
     """Weld every movable joint not in ``keep`` at its locked position (its actuator
-    goes with it); name -> position."""
-    locked = {}
+    goes with it), a follower of a locked joint (``followers``: name -> (leader,
+    multiplier, offset)) at its leader's position mapped; name -> position."""
+    locked, followers = {}, followers or {}
+    later = []
     for index in list(plant.GetJointIndices()):
         joint = plant.get_joint(index)
         n = joint.name()
         if n in keep or isinstance(joint, WeldJoint):
+            continue
+        if n in followers and n not in cfg.locked_joints:
+            later.append(n)
             continue
         if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
             raise ValueError(f"joint '{n}' ({joint.type_name()}) is neither a wheel nor an arm "
@@ -362,14 +535,30 @@ def _lock_joints(plant, keep, cfg) -> dict:
                                  f"[{lower:g}, {upper:g}]")
         else:
             position = float(min(max(0.0, lower), upper))
-        for a in list(plant.GetJointActuatorIndices()):
-            if plant.get_joint_actuator(a).joint().index() == index:
-                plant.RemoveJointActuator(plant.get_joint_actuator(a))
-        frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
-        plant.RemoveJoint(joint)
-        plant.WeldFrames(frame_F, frame_M, _locked_pose(joint, position))
+        weld_joint(plant, joint, position)
+        locked[n] = position
+    for n in later:  # followers of locked joints
+        leader, m, o = followers[n]
+        joint = plant.GetJointByName(n)
+        position = m * locked[leader] + o
+        lower, upper = joint.position_lower_limits()[0], joint.position_upper_limits()[0]
+        if not lower <= position <= upper:
+            raise ValueError(f"joint '{n}' follows locked '{leader}' to {position:g}, outside "
+                             f"its limits [{lower:g}, {upper:g}]")
+        weld_joint(plant, joint, position)
         locked[n] = position
     return locked
+
+
+def weld_joint(plant, joint, position: float) -> None:
+    """Replace a revolute or prismatic ``joint`` (before Finalize) by a weld at
+    ``position``; its actuators go with it (``RemoveJoint`` + ``WeldFrames``)."""
+    for a in list(plant.GetJointActuatorIndices()):
+        if plant.get_joint_actuator(a).joint().index() == joint.index():
+            plant.RemoveJointActuator(plant.get_joint_actuator(a))
+    frame_F, frame_M = joint.frame_on_parent(), joint.frame_on_child()
+    plant.RemoveJoint(joint)
+    plant.WeldFrames(frame_F, frame_M, _locked_pose(joint, position))
 
 
 def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_graph=None,
@@ -402,7 +591,7 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
     plant = MultibodyPlant(time_step=0.0)
     scene_graph = scene_graph if scene_graph is not None else SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    messages = _parse(plant, model_file, strict)
+    messages = parse_model_file(plant, model_file, strict)
     if warn:
         for message in messages:
             where = "" if str(model_file) in message else f"{model_file}: "
@@ -427,21 +616,53 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
             raise ValueError(f"locked_joints: joint '{n}' not found in {name}")
         if n in cfg.wheel_joints or n in cfg.arm_joints:
             raise ValueError(f"locked_joints: '{n}' is a wheel or arm joint and cannot be locked")
+    coupled = couplings(model_file, cfg)
+    for leader in cfg.coupled_joints:
+        if leader not in cfg.arm_joints:
+            raise ValueError(f"coupled_joints: leader '{leader}' must be one of arm_joints")
+    for follower, (leader, _, _) in coupled.items():
+        for n in (follower, leader):
+            joint = _joint(plant, n, name, "coupled joint")
+            if n in cfg.wheel_joints:
+                raise ValueError(f"wheel joint '{n}' cannot be coupled to another joint")
+            if not isinstance(joint, (RevoluteJoint, PrismaticJoint)):
+                raise ValueError(f"coupled joint '{n}' must be revolute or prismatic")
+        if follower in cfg.arm_joints:
+            raise ValueError(f"joint '{follower}' moves with '{leader}': list only '{leader}' "
+                             f"in arm_joints")
+        if leader in cfg.arm_joints and follower in cfg.locked_joints:
+            raise ValueError(f"locked_joints: '{follower}' moves with arm joint '{leader}' and "
+                             f"cannot be locked")
+    #: the joints that move with an arm joint (the others follow a locked joint)
+    followers = {f: c for f, c in coupled.items() if c[0] in cfg.arm_joints}
+    # the parser's coupler constraints of <mimic>: the model has the coupling in its
+    # coordinates (and a plant with constraints cannot remove joints)
+    for constraint in list(plant.GetConstraintIds()):
+        plant.RemoveConstraint(constraint)
 
-    wheels, midpoint, half_track = _wheels(plant, base, cfg)
+    notes = []
+    wheels, midpoint, half_track = _wheels(plant, base, cfg, notes)
     inboard = _inboard_joints(plant)  # after _wheels, which may re-add a wheel joint
     radius, source = _wheel_radius(plant, scene_graph, wheels, midpoint, cfg)
     base_joint, added = _base_joint(plant, base, inboard.get(base.index()), midpoint, radius,
-                                    cfg)
-    _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg)
-    locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints}, cfg)
+                                    cfg, notes)
+    if warn:
+        for message in notes:
+            warnings.warn(f"{model_file}: {message}", ModelFileWarning, stacklevel=3)
+    messages = [*messages, *notes]
+    _check_arm_chain(plant, inboard, base, ee_frame, base_joint, cfg, followers)
+    locked = _lock_joints(plant, {base_joint.name(), *cfg.wheel_joints, *cfg.arm_joints,
+                                  *followers}, cfg, coupled)
     plant.Finalize()
     arm = [plant.GetJointByName(n) for n in cfg.arm_joints]
     nq = 5 + len(arm)
-    if plant.num_positions() != nq or plant.num_velocities() != nq:
+    n_plant = nq + len(followers)
+    if plant.num_positions() != n_plant or plant.num_velocities() != n_plant:
+        coupled_part = f" + {len(followers)} coupled" if followers else ""
         raise ValueError(
             f"model has {plant.num_positions()} positions; expected planar base + 2 wheels"
-            f" + {len(arm)} arm joints = {nq} (a body not attached to '{cfg.base_body}'?)")
+            f" + {len(arm)} arm joints{coupled_part} = {n_plant} (a body not attached to "
+            f"'{cfg.base_body}'?)")
 
     # indices, limits and damping in the package's coordinates
     ordered = [*wheels, *arm]
@@ -461,10 +682,38 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
                        else efforts.get(j.name(), math.inf) for j in ordered])
     damping = np.r_[base_joint.default_damping_vector(),
                     [j.default_damping_vector()[0] for j in ordered]]
+    coupling = coupling_q = coupling_offset = None
+    if followers:
+        # v_plant = S v, q_plant = S_q q + offset; a group's limits are the tightest of its
+        # members' mapped to the leader, its damping S^T diag(d) S (diagonal)
+        coupling, coupling_q = np.zeros((n_plant, nq)), np.zeros((n_plant, nq))
+        coupling_offset = np.zeros(n_plant)
+        coupling[v_index, np.arange(nq)] = 1.0
+        coupling_q[q_index, np.arange(nq)] = 1.0
+        for follower, (leader, m, o) in followers.items():
+            joint, k = plant.GetJointByName(follower), 5 + cfg.arm_joints.index(leader)
+            coupling[joint.velocity_start(), k] = m
+            coupling_q[joint.position_start(), k] = m
+            coupling_offset[joint.position_start()] = o
+            lo, hi = _leader_limits(joint.position_lower_limits()[0],
+                                    joint.position_upper_limits()[0], m, o)
+            position_lower[k] = max(position_lower[k], lo)
+            position_upper[k] = min(position_upper[k], hi)
+            rate = min(-joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])
+            velocity[k - 3] = min(abs(velocity[k - 3]), abs(rate) / abs(m))
+            force = (actuated[follower].effort_limit() if follower in actuated
+                     else efforts.get(follower, math.inf))
+            effort[k - 3] = min(abs(effort[k - 3]), abs(force) / abs(m))
+            damping[k] += m * m * joint.default_damping_vector()[0]
+            if not position_lower[k] <= position_upper[k]:
+                raise ValueError(f"the joints coupled to '{leader}' have no common range "
+                                 f"(with '{follower}': [{position_lower[k]:g}, "
+                                 f"{position_upper[k]:g}])")
     return LoadedRobot(
         plant=plant, base_body=base, base_joint=base_joint, base_joint_added=added,
         wheel_joints=wheels, arm_joints=arm, ee_frame=ee_frame, wheel_radius=radius,
         wheel_radius_source=source, half_track=half_track, locked_joints=locked,
         q_index=q_index, v_index=v_index, position_lower=position_lower,
         position_upper=position_upper, damping=damping, velocity_limits=np.abs(velocity),
-        effort_limits=np.abs(effort), warnings=messages)
+        effort_limits=np.abs(effort), warnings=messages, followers=followers,
+        coupling=coupling, coupling_q=coupling_q, coupling_offset=coupling_offset)
