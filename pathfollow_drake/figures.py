@@ -232,8 +232,10 @@ def plot_limits(result, model=None):
     """A run with limits.  Per joint, on the left: the commanded
     torque (wide, light) under the applied torque (thin, dark) with the effort limit
     (dashed red); on the right: its rate with its velocity limit (dashed red); below, the progress
-    scale ``kappa`` and each limited coordinate's distance to its nearer stop (m and rad
-    apart; the stop is the red line at 0)."""
+    scale ``kappa`` (shaded where the plan holds a rate at its hard bound) and each
+    limited coordinate's distance to its nearer stop (m and rad apart; the stop is the
+    red line at 0, the braking zone, where the planner's rate bound falls to zero,
+    shaded)."""
     limits = result.limits
     units = _units(result, model)
     nz = len(units)
@@ -284,22 +286,47 @@ def plot_limits(result, model=None):
     axes[nz].set_title("rate $z$", fontsize="small")
     ax = extra[0]
     ax.plot(t, result.progress_scale, lw=1.0, label="$\\kappa$")
+    active = _bound_active(result)
+    if active.any():  # when the plan holds some rate at its bound
+        ax.fill_between(t, -0.05, 1.05, where=active, color="r", alpha=0.12, lw=0,
+                        label="a bound active")
     ax.set_ylabel("$\\kappa$ [1]")
     ax.set_ylim(-0.05, 1.05)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize="x-small")
     for ax, unit in zip(extra[1:], groups):
-        data = []
+        data, braking = [], 0.0
         for i in (i for i in stopped if q_units[i] == unit):
             margin = np.minimum(result.q[:, i] - lower[i], upper[i] - result.q[:, i])
             ax.plot(t, margin, lw=1.0, label=limits.q_names[i] if limits.q_names else f"q[{i}]")
             data.append(margin)
+            if i >= 3 and np.isfinite(limits.velocity[i - 3]):
+                braking = max(braking, limits.velocity[i - 3] * limits.brake_time)
+        if braking > 0:  # where the planner's bound of a rate falls to zero at the stop
+            ax.axhspan(0.0, braking, color="orange", alpha=0.15, lw=0,
+                       label="braking zone")
         ax.axhline(0.0, color="r", ls="--", lw=0.8, label="stop")
         ax.set_ylabel(f"to stop [{unit}]")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize="x-small")
         _floor(ax, np.concatenate(data + [np.zeros(1)]), unit)
     return fig
+
+
+def _bound_active(result) -> np.ndarray:
+    """Per log sample, whether some planned rate is at its hard bound: the velocity
+    limit, or a stop's rate bound (distance left over ``brake_time``), as the planner's
+    ``kernels.rate_bounds`` has them."""
+    limits = result.limits
+    q = result.q[:, 3:]
+    T = limits.brake_time
+    v = limits.velocity
+    hi = np.minimum(v, np.maximum((limits.upper[3:] - q) / T, 0.0))
+    lo = np.maximum(-v, np.minimum((limits.lower[3:] - q) / T, 0.0))
+    tol = 1e-9 * (1.0 + np.abs(result.z_ref))
+    at = ((result.z_ref >= hi - tol) & np.isfinite(hi)) | \
+        ((result.z_ref <= lo + tol) & np.isfinite(lo))
+    return at.any(axis=1)
 
 
 #: The extra figure of a run with limits.
