@@ -305,7 +305,8 @@ def test_speed_slider_at_zero_stops_s_d(meshcat, limited):
     if limited:
         kappa = logs(built, context, "progress_scale")[1][:, 0]
         assert kappa[before].min() < 0.9  # the progress scaling was at work
-        assert np.all(np.diff(s_d[before]) > 0)
+        # the profile waits while the feedback needs every rate, then moves on
+        assert np.all(np.diff(s_d[before]) >= 0) and s_d[before][-1] > s_d[0] + 0.01
     else:
         np.testing.assert_allclose(s_d[before], built.s0 + scenario.desired.speed * t[before],
                                    rtol=0, atol=1e-12)  # Eq. 55
@@ -381,7 +382,10 @@ def test_live_speed_change_equals_a_change_made_by_other_means(meshcat, case):
     t, s_live = s_desired(built, context)
     _, s_plain = s_desired(plain, plain_context)
     i_read = int(np.argmin(np.abs(t - t_read)))
-    assert abs(s_live[i_read] - s_plain[i_read]) < 1e-9
+    # the plain run draws nothing in Meshcat, so its steps end elsewhere; with rate
+    # limits the planner's hard bounds switch joints in and out of the solution, which
+    # turns those step boundaries into differences of some 1e-7 m
+    assert abs(s_live[i_read] - s_plain[i_read]) < (1e-6 if case != "dynamic" else 1e-9)
     assert abs(s_live[-1] - s_plain[-1]) > 0.02
 
 

@@ -24,3 +24,9 @@ desired: {speed: 0.05}
 gains: {Kk: 5, Kd: [0.08, 0.08, 70, 37, 31, 25, 20, 0.35, 0.25, 0.007],
         K: [0.004, 0.004, 3.5, 1.85, 1.55, 1.25, 1.0, 0.0175, 0.0125, 0.00035], Lambda: 5}
 controller: {boundary_layer: 0.05}
+# The file gives the wheels no velocity limit (the planner would weigh them as a 1 m/s
+# base, 19.7 rad/s); this base drives at 0.1 m/s at most (2 rad/s on 0.0508 m wheels).
+limits:
+  joints:
+    - {joint: joint_right_wheel, velocity: 2.0}
+    - {joint: joint_left_wheel, velocity: 2.0}
