@@ -847,7 +847,8 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
        the task; the task scale is the progress: ``kappa_max``, the largest progress the
        bounds (at ``velocity_margin`` of the velocity limits) allow, drives
        ``kappa' = r (kappa_max - kappa)``, and the plan uses ``min(kappa, kappa_max)``
-       (``progress``) within the full limits, so ``L z_ref = w`` holds whenever the
+       (``progress``) within the same bounds (the rest of each velocity limit absorbs
+       the tracking error of a dynamic plant), so ``L z_ref = w`` holds whenever the
        bounds leave a solution; only when even zero progress leaves none (the feedback
        alone exceeds them) is the whole ``z`` scaled into them (``scale < 1``, Theorem 1
        suspended meanwhile);
@@ -900,7 +901,8 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
             return out
         kappa_max = max(s_max, 0.0)
         progress = min(kappa, kappa_max)
-        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity, 1.0, brake)
+        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity,
+                                               options[OPTION_VELOCITY_MARGIN], brake)
         s, W, zs, kinds, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0,
                                                      lo, hi, kind_lo, kind_hi, progress)
         if not ok:

@@ -157,3 +157,36 @@ def test_a_run_with_auto_gains_uses_and_reports_them():
     result = simulate(scenario, duration=0.05)
     assert result.summary["gains"] == gains_line(expected)
     assert "\n" not in result.summary["gains"]
+
+
+VENDOR_RUNS = [(robot, path, plant)
+               for robot in ("vendor_mobile_manipulator", "vendor_telescoping_arm")
+               for path in ("", "_helix")
+               for plant in ("kinematic", "dynamic", "contact")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot, path, plant", VENDOR_RUNS)
+def test_both_vendor_robots_follow_a_line_and_a_helix_on_every_plant(robot, path, plant):
+    """Each vendor-style robot, its file loaded without edit, on its line and its helix,
+    on the kinematic, dynamic and contact plants with the computed gains: the path error
+    below 5 mm after the first second, every stop kept within 1 mm and every rate
+    within 1 % of its limit (2 % on the contact plant, whose wheels slip and shake the
+    base), the applied efforts within their limits exactly."""
+    scenario, model = _scenario(f"{robot}{path}.yaml")
+    if plant == "contact":
+        scenario = _on_contact(scenario, FETCH_CASTERS if robot.startswith("vendor_mobile")
+                               else ())
+    elif plant == "kinematic":
+        scenario = dataclasses.replace(scenario, plant=KinematicPlantConfig())
+    else:
+        scenario = dataclasses.replace(scenario, plant=DynamicPlantConfig())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        result = simulate(scenario, duration=1.6)
+    after = result.t >= 1.0
+    assert np.linalg.norm(result.e_xi[after], axis=1).max() < 5e-3
+    lim = result.limits
+    assert np.all(result.q >= lim.lower - 1e-3) and np.all(result.q <= lim.upper + 1e-3)
+    assert np.all(np.abs(result.z) <= (1.02 if plant == "contact" else 1.01) * lim.velocity)
+    assert np.all(np.abs(result.tau) <= lim.effort)

@@ -543,10 +543,11 @@ def test_planner_with_limits_carries_tau_and_kappa(model):
     nz = 5
     lp = linprog(np.r_[np.zeros(nz), -1.0],
                  A_eq=np.c_[L, -feedback], b_eq=np.zeros(3),
-                 bounds=[(-v, v) for v in limits.velocity] + [(0.0, 1.0)], method="highs")
+                 bounds=[(-0.95 * v, 0.95 * v) for v in limits.velocity] + [(0.0, 1.0)],
+                 method="highs")  # the plan keeps velocity_margin = 0.95 of the limits
     assert lp.success
     z_ref = planner.GetOutputPort("z_ref").Eval(context)
-    assert np.all(np.abs(z_ref) <= limits.velocity + 1e-12)
+    assert np.all(np.abs(z_ref) <= 0.95 * limits.velocity + 1e-12)
     a = np.linalg.lstsq(feedback[:, None], L @ z_ref, rcond=None)[0][0]
     np.testing.assert_allclose(L @ z_ref, a * feedback, rtol=0, atol=1e-12)
     assert 0.85 * lp.x[-1] < a <= lp.x[-1] + 1e-12
