@@ -138,24 +138,35 @@ def _mmt(A, B):
 
 # ---------------------------------------------------------------------- linear algebra
 @njit(cache=True)
-def cholesky_solve(A, b):
-    """``x = A^-1 b`` for a small SPD ``A`` by Cholesky; ``(x, ok)``, ``ok`` False if
-    ``A`` is not positive definite."""
+def cholesky(A, relative):
+    """The Cholesky factor of a small SPD ``A``, ``(L, ok)``; ``ok`` False when a pivot is
+    not above ``relative`` times its diagonal entry (0: not positive definite)."""
     n = A.shape[0]
     Lc = np.zeros((n, n))
-    x = np.empty(n)
     for j in range(n):
         d = A[j, j]
         for k in range(j):
             d -= Lc[j, k] * Lc[j, k]
-        if not d > 0.0:
-            return x, False
+        if not d > relative * A[j, j]:
+            return Lc, False
         Lc[j, j] = math.sqrt(d)
         for i in range(j + 1, n):
             v = A[i, j]
             for k in range(j):
                 v -= Lc[i, k] * Lc[j, k]
             Lc[i, j] = v / Lc[j, j]
+    return Lc, True
+
+
+@njit(cache=True)
+def cholesky_solve(A, b):
+    """``x = A^-1 b`` for a small SPD ``A`` by Cholesky; ``(x, ok)``, ``ok`` False if
+    ``A`` is not positive definite."""
+    n = A.shape[0]
+    x = np.empty(n)
+    Lc, ok = cholesky(A, 0.0)
+    if not ok:
+        return x, False
     for i in range(n):  # L u = b
         v = b[i]
         for k in range(i):
@@ -734,21 +745,7 @@ def _largest_scale(a, b, lo, hi, saturated, cap):
 def _full_rank(A):
     """Whether the SPD ``A`` has full rank to working precision: every Cholesky pivot
     above ``1e-12`` of its diagonal entry."""
-    n = A.shape[0]
-    Lc = np.zeros((n, n))
-    for j in range(n):
-        d = A[j, j]
-        for k in range(j):
-            d -= Lc[j, k] * Lc[j, k]
-        if not d > 1e-12 * A[j, j]:
-            return False
-        Lc[j, j] = math.sqrt(d)
-        for i in range(j + 1, n):
-            v = A[i, j]
-            for k in range(j):
-                v -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = v / Lc[j, j]
-    return True
+    return cholesky(A, 1e-12)[1]
 
 
 @njit(cache=True)
