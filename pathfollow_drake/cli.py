@@ -181,6 +181,8 @@ def _run(args) -> int:
     print(f"results in {out}/: {', '.join(written)}")
     if getattr(args, "viewer", None) is not None:
         _keep_viewer_open(args.viewer)
+    if getattr(args, "stopped", None) is not None:  # the outputs of the run so far, and why
+        return _fail(args.stopped)
     return 0
 
 
@@ -236,6 +238,8 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
     if args.realtime:
         print("Live tuning: sliders for the gains, the desired speed v_d and offsets "
               "d2_d, d3_d, 'push' and 'stop' in the viewer's Controls panel")
+    from .monitor import SimulationStopped
+
     with KernelCompiles() as compiles:
         progress = _run_progress(duration, compiles)
         try:
@@ -244,6 +248,10 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
                               progress=lambda t, wall: progress.update(t),
                               tuning=args.realtime,
                               realtime_rate=1.0 if args.realtime else 0.0)
+        except SimulationStopped as err:  # a stalled or stopped run: its outputs, then why
+            if err.result is None:
+                raise
+            result, args.stopped = err.result, err
         finally:
             progress.close()
     s = result.summary

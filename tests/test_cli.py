@@ -299,3 +299,27 @@ def test_a_file_larger_than_1_mb_is_refused_at_once(tmp_path):
     assert proc.returncode == 1 and time.monotonic() - start < 30
     assert proc.stderr.strip() == (f"pathfollow-drake: error: scenario file {path} is 10.0 "
                                    "MB, larger than the 1 MB a scenario file may be")
+
+
+def test_a_stalled_run_writes_its_outputs_and_exits_with_the_reason(tmp_path):
+    """An unreachable line run anyway (reachability: warn): the run stops as stalled, the
+    command line writes that run's outputs and exits non-zero with the same one line."""
+    scenario = tmp_path / "unreachable.yaml"
+    scenario.write_text(
+        "name: unreachable\nduration: 3.0\nplant: !KinematicPlantConfig {}\n"
+        "path: {type: StraightLine, r0: [1.0, 0.1, 3.0], direction: [1.0, 1.0, 0.05]}\n"
+        "limits:\n  reachability: warn\n  joints:\n"
+        "    - {joint: wheel_right_joint, velocity: 17.4}\n"
+        "    - {joint: wheel_left_joint, velocity: 17.4}\n"
+        "    - {joint: q1, velocity: 2.0}\n"
+        "    - {joint: q2, lower: 0.0, upper: 0.8, velocity: 0.5}\n"
+        "    - {joint: q3, velocity: 2.0}\n")
+    out = tmp_path / "out"
+    proc = cli("run", "--scenario", str(scenario), "--out", str(out))
+    assert proc.returncode == 1
+    errors = [line for line in proc.stderr.splitlines() if "error:" in line]
+    assert len(errors) == 1 and "progress stalled at s = " in errors[0]
+    assert "Traceback" not in proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stalled"] is True and summary["duration_s"] < 3.0
+    assert (out / "log.npz").is_file() and (out / "limits.png").is_file()
