@@ -31,6 +31,7 @@ from .path_source import DEFAULT_PROJECTION_GAIN
 from .limits import LimitsConfig
 from .plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig, PlantKind
 from .robot import BodyOverride, RobotConfig
+from .yaml_files import check_name
 
 __all__ = [
     "ChainPiece",
@@ -151,6 +152,10 @@ class GainsConfig:
             raise ValueError(f"gains.bandwidth must be >= 0, got {self.bandwidth}")
         for name, size in (("Kk", 3), ("Kd", nz), ("K", nz), ("Lambda", nz)):
             value = getattr(self, name)
+            if isinstance(value, str) or (isinstance(value, list)
+                                          and any(isinstance(v, str) for v in value)):
+                raise ValueError(f"gains.{name} must be numbers, got {value!r} (YAML reads "
+                                 "a number like 1e7 as text: write 1.0e7)")
             if np.ndim(value) == 1 and len(value) != size:  # or one number for every entry
                 raise ValueError(f"gains.{name} must have {size} entries, got {len(value)}")
             as_gain_matrix(value, size, f"gains.{name}", allow_zero=name == "K")
@@ -362,8 +367,7 @@ class Scenario:
         check_finite(self)
         if not self.duration > 0:
             raise ValueError(f"duration must be positive, got {self.duration}")
-        if not self.name or any(c in self.name for c in "/\\") or self.name in (".", ".."):
-            raise ValueError(f"name must be a plain name (no path), got '{self.name}'")
+        check_name(self.name, "scenario")
         for name, value, size in (("q0", self.q0, model.nq), ("z0", self.z0, model.nz)):
             if value is None:
                 continue  # z0: zeros of the model's size
@@ -491,7 +495,7 @@ def load_typed(schema, named_file, text: str, kind: str):
     an unknown field, a value that does not fit its field (the field named), or a
     ``name`` that is a path rather than a name.
     """
-    from .yaml_files import check_name, check_text_file, locate_field
+    from .yaml_files import check_text_file, locate_field
 
     names = list(yaml_load(filename=str(named_file)).keys())
     path = None

@@ -139,7 +139,8 @@ def test_a_scenario_with_drake_configs_pickles_for_dask_workers():
     ("path.r0", [1.0, float("inf"), 0.15], r"path.r0\[1\] must be a finite number"),
     ("simulator.max_step_size", float("nan"), "simulator.max_step_size must be a finite"),
     ("simulation.min_sigma_L", -1.0, "simulation.min_sigma_L must be >= 0"),
-    ("name", "../elsewhere", "name must be a plain name"),
+    ("name", "../elsewhere", "must be a name, not a path"),
+    ("gains.Kd", ["1", "e", "7"], "write 1.0e7"),
 ])
 def test_every_numeric_field_is_checked_where_it_is_defined(field, value, message):
     scenario = load_scenario("paper")
