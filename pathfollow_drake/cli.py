@@ -255,6 +255,8 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
         finally:
             progress.close()
     s = result.summary
+    if "gains" in s:  # gains: {auto: true}: the computed gains, to paste into a scenario
+        print(f"computed {s['gains']}")
     print(f"{s['scenario']}: {s['duration_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
           f"({s['realtime_factor']:.2f}x real time), final |e_xi| = "
           f"{np.linalg.norm(s['final_e_xi']):.3g} m")

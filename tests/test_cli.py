@@ -323,3 +323,18 @@ def test_a_stalled_run_writes_its_outputs_and_exits_with_the_reason(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["stalled"] is True and summary["duration_s"] < 3.0
     assert (out / "log.npz").is_file() and (out / "limits.png").is_file()
+
+
+def test_auto_gains_are_printed_on_one_line_to_paste(tmp_path):
+    scenario = tmp_path / "auto.yaml"
+    scenario.write_text("name: auto\nduration: 0.05\ngains: {auto: true}\nnominal: {}\n")
+    proc = cli("run", "--scenario", str(scenario), "--out", str(tmp_path / "out"))
+    assert proc.returncode == 0, proc.stderr
+    lines = [line for line in proc.stdout.splitlines() if line.startswith("computed gains:")]
+    assert len(lines) == 1
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert lines[0] == f"computed {summary['gains']}"
+    from pydrake.common.yaml import yaml_load
+
+    pasted = yaml_load(data=summary["gains"])["gains"]  # the line reads back as YAML
+    assert set(pasted) == {"Kk", "Kd", "K", "Lambda"} and len(pasted["Kd"]) == 5
