@@ -238,7 +238,7 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
     if args.realtime:
         print("Live tuning: sliders for the gains, the desired speed v_d and offsets "
               "d2_d, d3_d, 'push' and 'stop' in the viewer's Controls panel")
-    from .monitor import SimulationStopped
+    from .monitor import SimulationStalled
 
     with KernelCompiles() as compiles:
         progress = _run_progress(duration, compiles)
@@ -248,9 +248,7 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
                               progress=lambda t, wall: progress.update(t),
                               tuning=args.realtime,
                               realtime_rate=1.0 if args.realtime else 0.0)
-        except SimulationStopped as err:  # a stalled or stopped run: its outputs, then why
-            if err.result is None:
-                raise
+        except SimulationStalled as err:  # the path cannot be followed: the run so far
             result, args.stopped = err.result, err
         finally:
             progress.close()
