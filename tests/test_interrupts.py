@@ -171,7 +171,9 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
     3 s before the kill are on disk and pandas.read_parquet reads the table; a rerun
     completes it with every id once, each row bit-identical to an uninterrupted study."""
     study_file = tmp_path / "tiny.yaml"
-    study_file.write_text(STUDY.format(count=16, duration=1.0))
+    # long enough that the rows finished in the 3 s after a progress line (one every 5 s
+    # without a terminal) leave most of the study to run on an idle machine
+    study_file.write_text(STUDY.format(count=48, duration=1.5))
     out = tmp_path / "out"
     cmd = Command("study", str(study_file), "--out", str(out))
 
@@ -187,7 +189,7 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
     cmd.finish()
     table = pd.read_parquet(out / TABLE)
     assert len(table) >= reported, (reported, cmd.lines)
-    assert len(table) < 16, "the study finished before the kill: make its runs longer"
+    assert len(table) < 48, "the study finished before the kill: make its runs longer"
     rerun = Command("study", str(study_file), "--out", str(out))
     assert rerun.finish() == 0, rerun.lines
     assert any(f"{len(table)} in the table" in line for line in rerun.text("out")), rerun.lines
