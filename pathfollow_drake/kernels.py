@@ -898,8 +898,6 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
             return out
         kappa_max = max(s_max, 0.0)
         progress = min(kappa, kappa_max)
-        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity,
-                                               options[OPTION_VELOCITY_MARGIN], brake)
         s, W, zs, kinds, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0,
                                                      lo, hi, kind_lo, kind_hi, progress)
         if not ok:
