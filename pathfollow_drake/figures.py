@@ -11,7 +11,8 @@ What the figures promise:
   the unit of its joint type (rad/s and N m for a revolute joint and a wheel, m/s and N
   for a prismatic joint), read from the robot model;
 - an axis never zooms in below its floor (:data:`FLOORS`: 1 mm for positions and path
-  errors, 1 mm/s or 1 mrad/s for rates, 0.1 N or N m for efforts), so numerical chatter
+  errors, 0.1 degree for the orientation error, 1 mm/s or 1 mrad/s for rates, 0.1 N or
+  N m for efforts), so numerical chatter
   never looks like motion; no offset text (``1e-5 + 4.499e-1``) is used;
 - the 3D path view has equal scales on its three axes;
 - every line style has a legend entry;
@@ -31,8 +32,8 @@ __all__ = ["FIGURES", "FLOORS", "LIMITS_FIGURE", "PlainFigure", "SLIP_FIGURE", "
            "plot_study", "plot_velocity_errors", "save_figures"]
 
 #: The smallest span (in the unit) an axis shows: smaller variations are drawn inside it.
-FLOORS = {"m": 1e-3, "rad": 1e-3, "m/s": 1e-3, "rad/s": 1e-3, "N": 0.1, "N m": 0.1,
-          "mm/s": 1.0, "1": 0.05}
+FLOORS = {"m": 1e-3, "rad": 1e-3, "deg": 0.1, "m/s": 1e-3, "rad/s": 1e-3, "N": 0.1,
+          "N m": 0.1, "mm/s": 1.0, "1": 0.05}
 
 _WIDE = 6  # joints beyond which the per-joint figures use two columns
 
@@ -160,14 +161,24 @@ def plot_path(result, path=None):
 
 
 def plot_path_errors(result):
-    """Fig. 6: ``e_xi = xi - xi_d`` (each axis at least 1 mm tall)."""
-    fig, axes, _ = _joint_axes(3, "Path following errors")
+    """Fig. 6: ``e_xi = xi - xi_d`` (each axis at least 1 mm tall); with an orientation
+    task (``result.e_R`` set) a fourth panel below: the orientation error angle ``e_R``
+    in degrees (at least 0.1 degree tall)."""
+    e_R = getattr(result, "e_R", None)
+    fig, axes, _ = _joint_axes(3 if e_R is None else 4, "Path following errors")
     for ax, column, label in zip(axes, result.e_xi.T,
                                  ("$e_s$ [m]", "$e_{d_2}$ [m]", "$e_{d_3}$ [m]")):
         ax.plot(result.t, column, lw=1.0)
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         _floor(ax, column, "m")
+    if e_R is not None:
+        ax = axes[3]
+        degrees = np.degrees(e_R)
+        ax.plot(result.t, degrees, lw=1.0, color="C1")
+        ax.set_ylabel("$e_R$ [deg]")
+        ax.grid(True, alpha=0.3)
+        _floor(ax, degrees, "deg")
     return fig
 
 

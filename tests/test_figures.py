@@ -174,3 +174,43 @@ def test_a_notebook_shows_the_figures_without_pyplot(limited):
     ``_repr_png_``) with no backend loaded."""
     png = plot_path_errors(limited)._repr_png_()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def _orientation_result(e_R):
+    """A :class:`Result` of 201 samples over 2 s with the given ``e_R`` (or None) and a
+    known ``e_xi``; the other arrays are zeros of their shapes."""
+    from pathfollow_drake.results import Result
+
+    t = np.linspace(0.0, 2.0, 201)
+    n = t.size
+    e_xi = np.column_stack([0.01 * np.exp(-t), -0.02 * np.exp(-2 * t), 0.005 * np.cos(t)])
+    zeros3, zeros5 = np.zeros((n, 3)), np.zeros((n, 5))
+    result = Result(t=t, q=np.zeros((n, 8)), z=zeros5, p=zeros3, xi=e_xi, xi_d=zeros3,
+                    e_xi=e_xi, z_ref=zeros5, e_z=zeros5, sigma=zeros5, tau=zeros5,
+                    d1=np.zeros(n), singularity_margin=np.ones(n), sigma_min_L=np.ones(n))
+    result.e_R = e_R
+    return result
+
+
+def test_path_errors_show_the_orientation_error_in_degrees_only_with_one():
+    """With ``e_R`` the figure gets a fourth panel drawing exactly ``degrees(e_R)`` in
+    degrees; without it the figure is the three panels of ``e_xi``, unchanged."""
+    t = np.linspace(0.0, 2.0, 201)
+    e_R = 0.3 * np.exp(-5.0 * t) + 1e-4  # rad: 17.2 degrees decaying to 0.0057
+    fig = plot_path_errors(_orientation_result(e_R))
+    axes = _axes(fig)
+    assert len(axes) == 4
+    assert [ax.get_ylabel() for ax in axes] == ["$e_s$ [m]", "$e_{d_2}$ [m]",
+                                                "$e_{d_3}$ [m]", "$e_R$ [deg]"]
+    (line,) = axes[3].get_lines()
+    np.testing.assert_array_equal(line.get_xdata(), t)
+    np.testing.assert_allclose(line.get_ydata(), e_R * 180.0 / np.pi, rtol=1e-15)
+    assert axes[3].get_xlabel() == "t [s]" and axes[2].get_xlabel() == ""
+    # a small, flat orientation error keeps its panel at least 0.1 degree tall
+    flat = _axes(plot_path_errors(_orientation_result(np.full_like(t, 1e-5))))[3]
+    assert np.diff(flat.get_ylim())[0] >= 0.1 * (1 - 1e-12)
+    plain = _axes(plot_path_errors(_orientation_result(None)))
+    assert len(plain) == 3 and plain[2].get_xlabel() == "t [s]"
+    for with_e_R, without in zip(axes[:3], plain):
+        np.testing.assert_array_equal(with_e_R.get_lines()[0].get_ydata(),
+                                      without.get_lines()[0].get_ydata())
