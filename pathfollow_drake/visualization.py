@@ -1,5 +1,6 @@
-"""Meshcat: the robot from ``models/``, the desired path, the projected point r(s) and the
-end-effector trace, live and as a recording exportable with ``Meshcat.StaticHtml()``.
+"""Meshcat: the robot from ``models/``, the desired path, the projected point r(s), the
+end-effector trace and, with an orientation task, the desired tool frame, live and as a
+recording exportable with ``Meshcat.StaticHtml()``.
 
 The caller creates the ``Meshcat`` and passes it in; nothing here opens a browser.
 """
@@ -7,7 +8,7 @@ The caller creates the ``Meshcat`` and passes it in; nothing here opens a browse
 import numpy as np
 from pydrake.geometry import (Box, Capsule, Cylinder, Ellipsoid, MeshcatVisualizer,
                               MeshcatVisualizerParams, Rgba, Role, SceneGraph, Sphere)
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
@@ -15,13 +16,15 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from .path_source import frame_from_vector
 
-__all__ = ["PathMarkers", "add_visualization", "draw_path", "frame_camera", "start_recording",
-           "stop_recording"]
+__all__ = ["DesiredFrameTriad", "PathMarkers", "add_visualization", "draw_path",
+           "frame_camera", "start_recording", "stop_recording"]
 
 PREFIX = "pathfollow"
 PATH_RGBA = Rgba(0.1, 0.6, 0.2, 1.0)
 TRACE_RGBA = Rgba(0.85, 0.1, 0.1, 0.9)
 PROJECTION_RGBA = Rgba(0.1, 0.3, 0.9, 1.0)
+TRIAD_RGBA = (Rgba(0.9, 0.1, 0.1, 0.9), Rgba(0.1, 0.75, 0.1, 0.9), Rgba(0.1, 0.2, 0.9, 0.9))
+MARKER_RATE = 32.0  # Hz: the markers' publish rate, the recording's frames per second
 CAMERA_FOV_DEG = 75.0  # Meshcat's default perspective camera (vertical field of view)
 CAMERA_ELEVATION_DEG = 30.0
 
@@ -107,7 +110,7 @@ class PathMarkers(LeafSystem):
     replays the growing trace.
     """
 
-    def __init__(self, meshcat, duration, trace_points=200, rate=32.0, keep_alive=()):
+    def __init__(self, meshcat, duration, trace_points=200, rate=MARKER_RATE, keep_alive=()):
         LeafSystem.__init__(self)
         self._meshcat = meshcat
         self._keep_alive = keep_alive  # e.g. the plant a MultibodyPositionToGeometryPose uses
@@ -131,6 +134,49 @@ class PathMarkers(LeafSystem):
             self._meshcat.SetTransform(path, RigidTransform(self._p.Eval(context)), t)
             self._meshcat.SetProperty(path, "visible", True, t)
             self._shown += 1
+
+
+class DesiredFrameTriad(LeafSystem):
+    """Draws the desired end-effector frame ``R_d`` at the projected point r(s) as a
+    triad: its x, y, z axes as red, green, blue cylinders ``length`` long (Drake's
+    ``AddFrameTriadIllustration`` colours).
+
+    .. pydrake_system::
+
+        name: DesiredFrameTriad
+        input_ports:
+        - frame
+        - R_d
+
+    ``frame`` is the controller's ``frame`` port (r(s) its first three entries), ``R_d``
+    its desired rotation in the world (row-major 3x3).  The triad's pose is set at
+    ``rate`` Hz, with the simulation time, so a recording replays it moving along the
+    path.
+    """
+
+    def __init__(self, meshcat, length=0.12, radius=0.004, rate=MARKER_RATE):
+        LeafSystem.__init__(self)
+        self._meshcat = meshcat
+        self.DeclareVectorInputPort("frame", 16)
+        self.DeclareVectorInputPort("R_d", 9)
+        self.path = f"{PREFIX}/desired_frame"
+        # a cylinder's axis is its z: turn it onto each axis, centred halfway along it
+        turns = (RotationMatrix.MakeYRotation(np.pi / 2),
+                 RotationMatrix.MakeXRotation(-np.pi / 2), RotationMatrix())
+        for axis, turn, rgba, unit in zip("xyz", turns, TRIAD_RGBA, np.eye(3)):
+            meshcat.SetObject(f"{self.path}/{axis}-axis", Cylinder(radius, length), rgba)
+            meshcat.SetTransform(f"{self.path}/{axis}-axis",
+                                 RigidTransform(turn, 0.5 * length * unit))
+        self.DeclarePeriodicPublishEvent(1.0 / rate, 0.0, self._publish)
+
+    def pose(self, context) -> RigidTransform:
+        """The triad's pose in the world at ``context``: ``R_d`` at r(s)."""
+        r = self.get_input_port(0).Eval(context)[:3]
+        R_d = np.reshape(self.get_input_port(1).Eval(context), (3, 3))  # row-major
+        return RigidTransform(RotationMatrix(R_d), r)
+
+    def _publish(self, context):
+        self._meshcat.SetTransform(self.path, self.pose(context), context.get_time())
 
 
 def add_visualization(builder, plant, model, path, controller, meshcat, duration,
@@ -175,13 +221,18 @@ def add_visualization(builder, plant, model, path, controller, meshcat, duration
         meshcat, duration, keep_alive=(visual,) if visual is not None else ()))
     builder.Connect(plant.GetOutputPort("ee_position"), markers.GetInputPort("ee_position"))
     builder.Connect(controller.GetOutputPort("frame"), markers.GetInputPort("frame"))
+    meshcat.Delete(f"{PREFIX}/desired_frame")
+    if controller.HasOutputPort("R_d"):  # an orientation task: the desired tool frame
+        triad = builder.AddNamedSystem("desired_frame_triad", DesiredFrameTriad(meshcat))
+        builder.Connect(controller.GetOutputPort("frame"), triad.GetInputPort("frame"))
+        builder.Connect(controller.GetOutputPort("R_d"), triad.GetInputPort("R_d"))
     return markers
 
 
 def start_recording(meshcat, live=True):
     """Record what follows (transforms and properties) for playback."""
     meshcat.DeleteRecording()
-    meshcat.StartRecording(frames_per_second=32.0, set_visualizations_while_recording=live)
+    meshcat.StartRecording(frames_per_second=MARKER_RATE, set_visualizations_while_recording=live)
 
 
 def stop_recording(meshcat):
