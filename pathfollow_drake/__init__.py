@@ -16,6 +16,8 @@ _EXPORTS = {
     "controller": ["ContinuousLaw", "SampledIntegralLaw", "SlidingModeController",
                    "ZeroOrderHoldLaw"],
     "limits": ["JointLimitOverride", "JointLimits", "LimitOptions", "LimitsConfig"],
+    "orientation": ["AxisOrientation", "FullOrientation", "OrientationConfig",
+                    "OrientationTask"],
     "path_following": ["ControllerGains", "ProjectionOptions", "VelocityCommand"],
     "path_source": ["BishopPathSource"],
     "planner": ["KinematicPlanner", "desired_profile"],
@@ -89,6 +91,10 @@ __all__ = [
     "Variation",
     "load_study",
     "run_study",
+    "AxisOrientation",
+    "FullOrientation",
+    "OrientationConfig",
+    "OrientationTask",
 ]
 
 

@@ -30,15 +30,23 @@ import numpy as np
 from numba import njit
 
 __all__ = [
+    "angular_jacobian_dot",
+    "bishop_angular_velocity",
+    "bishop_angular_velocity_rate",
     "cholesky_solve",
     "ee_jacobian_dot",
     "drive_rates",
     "ee_velocity",
+    "frame_rotation",
+    "free_orientation",
     "heading_rate_times",
     "j_star_dot",
     "joint_limit_push",
     "kinematic_plan",
     "line_state",
+    "orientation_error",
+    "orientation_rate",
+    "orientation_rows",
     "path_coordinates",
     "path_jacobian_rate",
     "path_state",
@@ -49,6 +57,8 @@ __all__ = [
     "reduced_inertia",
     "reduced_terms",
     "reference_forces",
+    "rotation_log",
+    "rotation_log_rate",
     "sliding_mode_rows",
     "sliding_mode_tau",
     "sliding_mode_torque",
@@ -578,7 +588,20 @@ SATURATED_NONE, SATURATED_VELOCITY, SATURATED_STOP = 0, 1, 2
 #: ``e_xi`` (3), ``sigma_min(L)``, ``kappa'``, the scale, ``ok``, the progress the plan
 #: uses (``min(kappa, kappa_max)``), the number of saturated joints.
 PLAN_E_XI, PLAN_SIGMA_MIN, PLAN_KAPPA_DOT, PLAN_SCALE, PLAN_OK = 0, 3, 4, 5, 6
-PLAN_PROGRESS, PLAN_SATURATED, PLAN_TAIL = 7, 8, 9
+#: ... then the orientation error angle (rad) and the desired end-effector rotation
+#: (9, row-major; the identity without an orientation task).
+PLAN_PROGRESS, PLAN_SATURATED, PLAN_E_R, PLAN_R_D, PLAN_TAIL = 7, 8, 9, 10, 19
+#: Kinds of orientation task (the ``ORIENT_KIND`` entry of :func:`kinematic_plan`'s
+#: ``orientation`` vector): none, the whole rotation (3 rows), one tool axis (2 rows).
+ORIENTATION_FREE, ORIENTATION_FULL, ORIENTATION_AXIS = 0, 1, 2
+#: Layout of the ``orientation`` vector: the kind, 1 when the reference frame is the
+#: path's Bishop frame ``[T N1 N2]`` (0: the world), the gain ``Ko`` (1/s), the desired
+#: rotation relative to the reference frame (9, row-major; kind full), the tool axis in
+#: the end-effector frame (3), its desired direction in the reference frame (3) and an
+#: orthonormal pair ``c1, c2`` normal to that direction with ``c1 x c2 = direction``
+#: (6; kind axis).
+ORIENT_KIND, ORIENT_PATH, ORIENT_GAIN, ORIENT_ROTATION = 0, 1, 2, 3
+ORIENT_AXIS, ORIENT_DIRECTION, ORIENT_BASIS, ORIENT_SIZE = 12, 15, 18, 24
 
 
 @njit(cache=True)
@@ -805,6 +828,218 @@ def saturate_in_null_space(L, W_inv, x_rate, feedback, z0, lo, hi, kind_lo, kind
     return best_s, best_W, best_zs, best_kinds, True
 
 
+# ---------------------------------------------------------------------- orientation
+@njit(cache=True)
+def _skew(w):
+    """``[w]x``: the matrix of ``v -> w x v``."""
+    out = np.zeros((3, 3))
+    out[0, 1], out[0, 2], out[1, 2] = -w[2], w[1], -w[0]
+    out[1, 0], out[2, 0], out[2, 1] = w[2], -w[1], w[0]
+    return out
+
+
+@njit(cache=True)
+def bishop_angular_velocity(frame):
+    """``k1 N2 - k2 N1``: the angular velocity of the Bishop frame ``[T N1 N2]`` per unit
+    ``s'`` (``T' = s' (k1 N1 + k2 N2)``, ``N_i' = -k_i s' T``, Eqs. 12-13: no spin about
+    ``T``)."""
+    return frame[12] * frame[9:12] - frame[13] * frame[6:9]
+
+
+@njit(cache=True)
+def bishop_angular_velocity_rate(frame):
+    """``d/ds (k1 N2 - k2 N1) = k1' N2 - k2' N1`` (the ``k1 k2 T`` terms of
+    ``N_i' = -k_i T`` cancel), ``k_i' = dk_i/ds``."""
+    return frame[14] * frame[9:12] - frame[15] * frame[6:9]
+
+
+@njit(cache=True)
+def frame_rotation(frame):
+    """The rotation matrix ``[T N1 N2]`` (columns) of a frame vector."""
+    R = np.empty((3, 3))
+    for k in range(3):
+        R[k, 0] = frame[3 + k]
+        R[k, 1] = frame[6 + k]
+        R[k, 2] = frame[9 + k]
+    return R
+
+
+@njit(cache=True)
+def rotation_log(R):
+    """``log(R)`` as a rotation vector ``theta u`` (``|theta| <= pi``), through the unit
+    quaternion of ``R`` (Shepperd's branch on the largest of ``w, x, y, z``): accurate
+    at every angle, 0 and pi included."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    q = np.empty(4)  # w, x, y, z
+    if tr >= R[0, 0] and tr >= R[1, 1] and tr >= R[2, 2]:
+        r = math.sqrt(1.0 + tr)
+        q[0] = 0.5 * r
+        q[1] = (R[2, 1] - R[1, 2]) / (2.0 * r)
+        q[2] = (R[0, 2] - R[2, 0]) / (2.0 * r)
+        q[3] = (R[1, 0] - R[0, 1]) / (2.0 * r)
+    else:
+        i = 0
+        if R[1, 1] > R[i, i]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0))
+        q[1 + i] = 0.5 * r
+        q[0] = (R[k, j] - R[j, k]) / (2.0 * r)
+        q[1 + j] = (R[j, i] + R[i, j]) / (2.0 * r)
+        q[1 + k] = (R[k, i] + R[i, k]) / (2.0 * r)
+    if q[0] < 0.0:
+        q = -q
+    v = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    out = np.zeros(3)
+    if v == 0.0:
+        return out
+    factor = 2.0 * math.atan2(v, q[0]) / v
+    for k in range(3):
+        out[k] = factor * q[1 + k]
+    return out
+
+
+@njit(cache=True)
+def rotation_log_rate(y, u):
+    """``y'`` of ``y = log(R)`` when ``R' = [u]x R``: ``J_l^-1(y) u`` with the inverse
+    left Jacobian of SO(3), ``I - [y]x / 2 + (1 / theta^2 - (1 + cos theta) /
+    (2 theta sin theta)) [y]x^2`` (its series ``1/12 + theta^2 / 720`` near 0)."""
+    theta2 = y[0] * y[0] + y[1] * y[1] + y[2] * y[2]
+    theta = math.sqrt(theta2)
+    if theta < 1e-4:
+        c = 1.0 / 12.0 + theta2 / 720.0
+    else:
+        c = 1.0 / theta2 - (1.0 + math.cos(theta)) / (2.0 * theta * math.sin(theta))
+    yu = _cross(y, u)
+    return u - 0.5 * yu + c * _cross(y, yu)
+
+
+@njit(cache=True)
+def _rotation_between(a, b):
+    """The smallest rotation taking the unit vector ``a`` to the unit vector ``b``
+    (Rodrigues; about any axis normal to ``a`` when ``b = -a``)."""
+    axis = _cross(a, b)
+    sine = math.sqrt(_dot(axis, axis))
+    cosine = _dot(a, b)
+    if sine < 1e-12:
+        if cosine > 0.0:
+            return np.eye(3)
+        other = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        axis = _cross(a, other)
+        axis = axis / math.sqrt(_dot(axis, axis))
+        K = _skew(axis)
+        return np.eye(3) + 2.0 * _mm(K, K)
+    K = _skew(axis / sine)
+    return np.eye(3) + sine * K + (1.0 - cosine) * _mm(K, K)
+
+
+@njit(cache=True)
+def _reference_rotation(frame, orientation):
+    """The reference frame's rotation: ``[T N1 N2]`` (path) or the identity (world)."""
+    if orientation[ORIENT_PATH] > 0.0:
+        return frame_rotation(frame)
+    return np.eye(3)
+
+
+@njit(cache=True)
+def orientation_error(R_E, frame, orientation):
+    """``(y, G, R_d, angle)``: the orientation error of the end-effector rotation ``R_E``
+    (world) and the map ``G`` of the angular velocity error to its rate.
+
+    - full: ``R_d = R_F R_rel`` (``R_F`` the reference frame, ``R_rel`` the desired
+      rotation relative to it), ``y = log(R_d^T R_E)`` (3), ``G = R_d^T``:
+      ``(R_d^T R_E)' = [G (w_E - w_d)]x R_d^T R_E``, so ``y' = J_l^-1(y) G (w_E - w_d)``
+      (:func:`rotation_log_rate`); ``angle = |y|``.
+    - axis: the tool axis ``a = R_E a_E`` and its desired direction ``d = R_F d_F``;
+      ``y_i = b_i^T a`` (2) with ``b_i = R_F c_i`` the pair normal to ``d``, the
+      components of the cross product ``d x a = y1 b2 - y2 b1``;
+      ``y' = G (w_E - w_d)`` with rows ``G_i = (a x b_i)^T``; ``angle`` between ``a`` and
+      ``d``; ``R_d`` the end-effector rotation turned by the smallest rotation that takes
+      ``a`` to ``d``.
+    """
+    R_F = _reference_rotation(frame, orientation)
+    if int(orientation[ORIENT_KIND]) == ORIENTATION_FULL:
+        R_rel = np.ascontiguousarray(orientation[ORIENT_ROTATION:ORIENT_ROTATION + 9])
+        R_d = _mm(R_F, R_rel.reshape((3, 3)))
+        y = rotation_log(_mtm(R_d, R_E))
+        return y, np.ascontiguousarray(R_d.T), R_d, math.sqrt(_dot(y, y))
+    a = _mv(R_E, np.ascontiguousarray(orientation[ORIENT_AXIS:ORIENT_AXIS + 3]))
+    d = _mv(R_F, np.ascontiguousarray(orientation[ORIENT_DIRECTION:ORIENT_DIRECTION + 3]))
+    y = np.empty(2)
+    G = np.empty((2, 3))
+    for i in range(2):
+        c = np.ascontiguousarray(orientation[ORIENT_BASIS + 3 * i:ORIENT_BASIS + 3 * i + 3])
+        b = _mv(R_F, c)
+        y[i] = _dot(b, a)
+        G[i] = _cross(a, b)
+    da = _cross(d, a)
+    angle = math.atan2(math.sqrt(_dot(da, da)), _dot(d, a))
+    return y, G, _mm(_rotation_between(a, d), R_E), angle
+
+
+@njit(cache=True)
+def orientation_rate(y, G, R_E, frame, orientation, w_E, s_dot):
+    """``(y', G')`` of :func:`orientation_error` along a motion with end-effector angular
+    velocity ``w_E`` and path rate ``s'``: the reference frame turns at
+    ``w_F = s' (k1 N2 - k2 N1)`` (path; 0 for the world).  Full: ``y' = J_l^-1(y) G
+    (w_E - w_F)``, ``G' = (R_d^T)' = -G [w_F]x``; axis: ``y' = G (w_E - w_F)``,
+    ``G_i' = (a' x b_i + a x b_i')^T`` with ``a' = w_E x a``, ``b_i' = w_F x b_i``."""
+    if orientation[ORIENT_PATH] > 0.0:
+        w_F = s_dot * bishop_angular_velocity(frame)
+    else:
+        w_F = np.zeros(3)
+    u = _mv(G, w_E - w_F)
+    if int(orientation[ORIENT_KIND]) == ORIENTATION_FULL:
+        return rotation_log_rate(y, u), -_mm(G, _skew(w_F))
+    R_F = _reference_rotation(frame, orientation)
+    a = _mv(R_E, np.ascontiguousarray(orientation[ORIENT_AXIS:ORIENT_AXIS + 3]))
+    a_dot = _cross(w_E, a)
+    G_dot = np.empty((2, 3))
+    for i in range(2):
+        c = np.ascontiguousarray(orientation[ORIENT_BASIS + 3 * i:ORIENT_BASIS + 3 * i + 3])
+        b = _mv(R_F, c)
+        G_dot[i] = _cross(a_dot, b) + _cross(a, _cross(w_F, b))
+    return u, G_dot
+
+
+@njit(cache=True)
+def angular_jacobian_dot(Jw, qdot):
+    """``d/dt Jw`` along ``qdot``, walking the chain base -> tip: column j (a joint's
+    axis in the world, 0 for a prismatic joint) turns with joint j's parent,
+    ``w_j x Jw_j``, ``w_j = sum_{k < j} Jw_k qdot_k``."""
+    n = Jw.shape[1]
+    out = np.empty((3, n))
+    w0 = w1 = w2 = 0.0
+    for j in range(n):
+        u0, u1, u2 = Jw[0, j], Jw[1, j], Jw[2, j]
+        out[0, j] = w1 * u2 - w2 * u1
+        out[1, j] = w2 * u0 - w0 * u2
+        out[2, j] = w0 * u1 - w1 * u0
+        w0 += u0 * qdot[j]
+        w1 += u1 * qdot[j]
+        w2 += u2 * qdot[j]
+    return out
+
+
+@njit(cache=True)
+def free_orientation():
+    """The ``orientation`` vector of :func:`kinematic_plan` without an orientation task."""
+    return np.zeros(ORIENT_SIZE)
+
+
+@njit(cache=True)
+def orientation_rows(orientation):
+    """The number of task rows an ``orientation`` vector adds: 0, 3 (full) or 2 (axis)."""
+    kind = int(orientation[ORIENT_KIND])
+    if kind == ORIENTATION_FULL:
+        return 3
+    if kind == ORIENTATION_AXIS:
+        return 2
+    return 0
+
+
 @njit(cache=True)
 def unlimited_table(nz):
     """The ``(limits, options)`` of :func:`kinematic_plan` for the paper's Eq. 27:
@@ -819,8 +1054,18 @@ def unlimited_table(nz):
 
 
 @njit(cache=True)
+def _task_sigma_min(L):
+    """The smallest singular value of the task matrix: :func:`smallest_singular_value`
+    for the 3 rows of ``L``, the symmetric eigensolver for a stacked task."""
+    A = _mmt(L, L)
+    if L.shape[0] == 3:
+        return smallest_singular_value(A)
+    return math.sqrt(max(np.linalg.eigvalsh(A)[0], 0.0))
+
+
+@njit(cache=True)
 def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profile, kappa,
-                   Kk, gamma, limits, options):
+                   Kk, gamma, limits, options, R_E, orientation):
     """Eq. 27 and its extensions, with the exact rate, in one pass; as one vector
     ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok, progress, saturated)``
     (``2 n_z + PLAN_TAIL``, layout in ``PLAN_*``).
@@ -864,6 +1109,19 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     ``kappa = 1`` this is the paper's Eq. 27,
     ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``, and its rate, operation for
     operation; away from every bound the limited plan is step 3 alone.
+
+    Orientation (``orientation``, layout ``ORIENT_*``; :func:`free_orientation`: none,
+    and then ``R_E`` is not read): the rows of the orientation error ``y`` of the
+    end-effector rotation ``R_E`` (:func:`orientation_error`) are stacked under ``L``,
+    ``[L; G (Jw Gbar - b L_s)] z = [w; G b gamma d1 / margin - Ko y]`` with
+    ``b = k1 N2 - k2 N1`` (the Bishop frame turns at ``s' b``, and
+    ``s' = L_s z + gamma d1 / margin``, ``L_s`` the first row of ``L``, Eq. 20), so that
+    ``G (w_E - w_d) = -Ko y``: ``y' = -Ko y`` (full: ``J_l^-1(y) y = y``), the
+    orientation's Theorem 1.  The stacked task goes through steps 3-5 whole (its rows have
+    no feed-forward of their own: the frame's rate enters through ``L_s``); the rate adds
+    ``(G M)' = G' M + G M'``, ``M' = Jw' Gbar - s' b_s L_s - b L_s'``
+    (:func:`angular_jacobian_dot`, :func:`bishop_angular_velocity_rate`,
+    :func:`orientation_rate`).  ``sigma_min`` is then that of the stacked task.
     """
     nz = Gbar.shape[1]
     out = np.zeros(2 * nz + PLAN_TAIL)
@@ -871,6 +1129,40 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     F = projection_matrix(frame, margin)  # Eq. 24-25
     L = _mm(F, Js)  # Eq. 26
     e_xi = xi - profile[0:3]
+    tail = 2 * nz
+    for k in range(3):  # R_d: the identity without an orientation task
+        out[tail + PLAN_R_D + 4 * k] = 1.0
+    n_o = orientation_rows(orientation)
+    x_rate, feedback = profile[3:6], -_mv(Kk, e_xi)
+    # the orientation rows' parts (empty without an orientation task)
+    y, Gb, w_o, b = np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(3)
+    G, Jo, M, c = np.zeros((0, 3)), np.zeros((3, nz)), np.zeros((3, nz)), 0.0
+    if n_o > 0:  # the stacked task [L; L_o] z = [w; w_o]
+        y, G, R_d, angle = orientation_error(R_E, frame, orientation)
+        Jo = _mm(Jw, Gbar)  # w_E = Jw Gbar z
+        b = bishop_angular_velocity(frame) if orientation[ORIENT_PATH] > 0.0 else np.zeros(3)
+        M = Jo.copy()
+        for i in range(3):
+            for j in range(nz):
+                M[i, j] -= b[i] * L[0, j]
+        c = gamma * d1 / margin  # s' = L_s z + c (Eq. 20, stabilised)
+        Gb = _mv(G, b)
+        w_o = c * Gb - orientation[ORIENT_GAIN] * y
+        L_task = np.empty((3 + n_o, nz))
+        L_task[:3] = L
+        L_task[3:] = _mm(G, M)
+        x_rate = np.zeros(3 + n_o)
+        x_rate[:3] = profile[3:6]
+        fb = np.empty(3 + n_o)
+        fb[:3] = feedback
+        fb[3:] = w_o
+        feedback = fb
+        out[tail + PLAN_E_R] = angle
+        for i in range(3):
+            for j in range(3):
+                out[tail + PLAN_R_D + 3 * i + j] = R_d[i, j]
+    else:
+        L_task = L
     W_inv = limits[LIMIT_W_INV]
     lower, upper, velocity = limits[LIMIT_LOWER], limits[LIMIT_UPPER], limits[LIMIT_VELOCITY]
     if options[OPTION_COST_GAIN] > 0.0:
@@ -889,29 +1181,28 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     kappa_max, progress, scale = 1.0, kappa, 1.0
     brake = options[OPTION_BRAKE_TIME]
     if bounded:
-        feedback = -_mv(Kk, e_xi)
         lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity,
                                                options[OPTION_VELOCITY_MARGIN], brake)
-        s_max, _, _, _, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0, lo,
+        s_max, _, _, _, ok = saturate_in_null_space(L_task, W_inv, x_rate, feedback, z0, lo,
                                                     hi, kind_lo, kind_hi, 1.0)
         if not ok:
             return out
         kappa_max = max(s_max, 0.0)
         progress = min(kappa, kappa_max)
-        s, W, zs, kinds, ok = saturate_in_null_space(L, W_inv, profile[3:6], feedback, z0,
+        s, W, zs, kinds, ok = saturate_in_null_space(L_task, W_inv, x_rate, feedback, z0,
                                                      lo, hi, kind_lo, kind_hi, progress)
         if not ok:
             return out
         if s < 0.0:  # even no progress breaks a bound: scale the whole task (SNS again)
             progress = 0.0
             scale, W, zs, kinds, ok = saturate_in_null_space(
-                L, W_inv, feedback, np.zeros(3), z0, lo, hi, kind_lo, kind_hi, 1.0)
+                L_task, W_inv, feedback, np.zeros(3 + n_o), z0, lo, hi, kind_lo, kind_hi,
+                1.0)
             if not ok:
                 return out
             if scale < 0.0:  # no plan keeps the bounds: hold still (the run says why)
-                tail = 2 * nz
                 out[tail + PLAN_E_XI:tail + PLAN_E_XI + 3] = e_xi
-                out[tail + PLAN_SIGMA_MIN] = smallest_singular_value(_mmt(L, L))
+                out[tail + PLAN_SIGMA_MIN] = _task_sigma_min(L_task)
                 out[tail + PLAN_KAPPA_DOT] = options[OPTION_KAPPA_RATE] * (kappa_max - kappa)
                 out[tail + PLAN_OK] = 1.0
                 out[tail + PLAN_SATURATED] = nz
@@ -919,7 +1210,13 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
         else:
             progress = min(s, progress)
     rate = progress * profile[3:6]  # xi_d'
-    u, A, y, ok = weighted_solution(L, W, scale * (rate - _mv(Kk, e_xi)), zs)
+    w = scale * (rate - _mv(Kk, e_xi))
+    if n_o > 0:
+        w_task = np.empty(3 + n_o)
+        w_task[:3] = w
+        w_task[3:] = scale * w_o
+        w = w_task
+    u, A, y_sol, ok = weighted_solution(L_task, W, w, zs)
     if not ok:
         return out
     kappa_dot = options[OPTION_KAPPA_RATE] * (kappa_max - kappa)
@@ -928,6 +1225,29 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     z_ref = u
     zz = z if use_z else z_ref
     L_dot, xi_dot = path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, zz, gamma)
+    w_dot = scale * (accel - _mv(Kk, xi_dot - rate))
+    if n_o > 0:  # the orientation rows' rates: (G M)' and w_o'
+        s_dot = xi_dot[0]
+        y_dot, G_dot = orientation_rate(y, G, R_E, frame, orientation, _mv(Jo, zz), s_dot)
+        M_dot = _mm(angular_jacobian_dot(Jw, _mv(Gbar, zz)), Gbar)
+        b_dot = s_dot * bishop_angular_velocity_rate(frame) if orientation[ORIENT_PATH] > 0.0 \
+            else np.zeros(3)
+        for i in range(3):
+            for j in range(nz):
+                M_dot[i, j] -= b_dot[i] * L[0, j] + b[i] * L_dot[0, j]
+        L_task_dot = np.empty((3 + n_o, nz))
+        L_task_dot[:3] = L_dot
+        L_task_dot[3:] = _mm(G_dot, M) + _mm(G, M_dot)
+        margin_dot = -(frame[14] * s_dot * xi[1] + frame[12] * xi_dot[1]
+                       + frame[15] * s_dot * xi[2] + frame[13] * xi_dot[2])
+        c_dot = gamma * (-gamma * d1 - c * margin_dot) / margin  # d1' = -gamma d1
+        w_o_dot = c_dot * Gb + c * (_mv(G_dot, b) + _mv(G, b_dot)) \
+            - orientation[ORIENT_GAIN] * y_dot
+        wt_dot = np.empty(3 + n_o)
+        wt_dot[:3] = w_dot
+        wt_dot[3:] = scale * w_o_dot
+        w_dot = wt_dot
+        L_dot = L_task_dot
     z0_dot = dz0 * zz
     saturated = 0
     for i in range(nz):
@@ -937,13 +1257,11 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
         elif kinds[i] == SATURATED_VELOCITY:
             z0_dot[i] = 0.0
             saturated += 1
-    u_dot, ok = weighted_solution_rate(L, W, A, y, u, L_dot,
-                                       scale * (accel - _mv(Kk, xi_dot - rate)), z0_dot)
+    u_dot, ok = weighted_solution_rate(L_task, W, A, y_sol, u, L_dot, w_dot, z0_dot)
     out[0:nz] = z_ref
     out[nz:2 * nz] = u_dot
-    tail = 2 * nz
     out[tail + PLAN_E_XI:tail + PLAN_E_XI + 3] = e_xi
-    out[tail + PLAN_SIGMA_MIN] = smallest_singular_value(_mmt(L, L))
+    out[tail + PLAN_SIGMA_MIN] = _task_sigma_min(L_task)
     out[tail + PLAN_KAPPA_DOT] = kappa_dot
     out[tail + PLAN_SCALE] = scale
     out[tail + PLAN_OK] = 1.0 if ok else 0.0

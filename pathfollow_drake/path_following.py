@@ -12,6 +12,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from .controller import (ContinuousLaw, LawMode, SampledIntegralLaw, SlidingModeController,
                          ZeroOrderHoldLaw, law_mode)
 from .limits import JointLimits
+from .orientation import OrientationTask
 from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
 from .paths import Path
 from .planner import KinematicPlanner, desired_profile
@@ -112,6 +113,8 @@ class PathFollowingController(Diagram):
         - sigma_min_L
         - frame
         - progress_scale (with limits)
+        - e_R (with an orientation task)
+        - R_d (with an orientation task)
 
     Connect ``state``, ``ee_position`` and ``ee_velocity`` from any robot with the ports
     of :class:`MobileManipulatorPlant` and ``control`` back to its generalized forces.
@@ -134,6 +137,10 @@ class PathFollowingController(Diagram):
       itself, with progress scaling), the controller's integral stops winding up at the
       effort limits (with ``anti_windup``); ``control`` stays the commanded torque;
     - ``projection``: :class:`ProjectionOptions` of the path source;
+    - ``orientation`` (:class:`~pathfollow_drake.orientation.FullOrientation` or
+      :class:`~pathfollow_drake.orientation.AxisOrientation`, optional): the tool's
+      orientation as well (the planner's stacked task); ``e_R`` is its error angle
+      (rad), ``R_d`` the desired end-effector rotation (9, row-major);
     - ``tunable_profile=True``: the planner evaluates the desired profile itself too
       (without limits as well), so its speed and offsets ``v_d``, ``d2_d``, ``d3_d`` are
       live parameters of the planner (:class:`KinematicPlanner`, ``set_gain``); otherwise,
@@ -150,7 +157,8 @@ class PathFollowingController(Diagram):
                  desired: PiecewisePolynomial | None = None,
                  limits: JointLimits | None = None,
                  projection: ProjectionOptions | None = None,
-                 tunable_profile: bool = False, **keywords):
+                 tunable_profile: bool = False, orientation: OrientationTask | None = None,
+                 **keywords):
         Diagram.__init__(self)
         gains, law, projection = _from_keywords(gains, law, projection, keywords)
         if not isinstance(law, (ContinuousLaw, ZeroOrderHoldLaw, SampledIntegralLaw,
@@ -167,6 +175,7 @@ class PathFollowingController(Diagram):
         self.s0 = float(s0)
         self.desired = desired
         self.limits = limits
+        self.orientation = orientation
         self.gains, self.law, self.projection = gains, law, projection
         source = builder.AddNamedSystem("path_source", BishopPathSource(
             path, s0=s0, projection_gain=projection.gain,
@@ -176,17 +185,17 @@ class PathFollowingController(Diagram):
         if plans:  # the planner scales the profile itself
             planner = builder.AddNamedSystem("planner", KinematicPlanner(
                 nominal, Kk=gains.Kk, kinematic=kinematic, limits=limits, profile=desired,
-                projection_gain=gamma))
+                projection_gain=gamma, orientation=orientation))
         elif tunable_profile:  # the planner owns the profile, with its live speed and offsets
             planner = builder.AddNamedSystem("planner", KinematicPlanner(
                 nominal, Kk=gains.Kk, kinematic=kinematic, profile=desired,
-                projection_gain=gamma))
+                projection_gain=gamma, orientation=orientation))
         else:
             profile = builder.AddNamedSystem(
                 "desired", TrajectorySource(desired, output_derivative_order=2))
             planner = builder.AddNamedSystem(
                 "planner", KinematicPlanner(nominal, Kk=gains.Kk, kinematic=kinematic,
-                                            projection_gain=gamma))
+                                            projection_gain=gamma, orientation=orientation))
             builder.Connect(profile.get_output_port(), planner.GetInputPort("desired"))
         builder.Connect(source.GetOutputPort("path_state"), planner.GetInputPort("path_state"))
         builder.ExportInput(planner.GetInputPort("state"), "state")
@@ -218,5 +227,8 @@ class PathFollowingController(Diagram):
         builder.ExportOutput(source.GetOutputPort("frame"), "frame")
         if plans:
             builder.ExportOutput(planner.GetOutputPort("progress_scale"), "progress_scale")
+        if orientation is not None:
+            builder.ExportOutput(planner.GetOutputPort("e_R"), "e_R")
+            builder.ExportOutput(planner.GetOutputPort("R_d"), "R_d")
         builder.BuildInto(self)
         self.set_name("path_following_controller")

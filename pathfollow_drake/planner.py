@@ -13,7 +13,10 @@ from .laws import as_gain_matrix
 from .limits import JointLimits
 from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_D1,
                           PATH_STATE_MARGIN, PATH_STATE_SIZE, PATH_STATE_XI)
+from .orientation import OrientationTask
 from .robot import MobileManipulatorModel
+
+_IDENTITY = np.eye(3)
 
 __all__ = ["KinematicPlanner", "desired_profile"]
 
@@ -77,6 +80,8 @@ class KinematicPlanner(LeafSystem):
         - e_xi
         - sigma_min_L
         - progress_scale (with limits)
+        - e_R (with an orientation task)
+        - R_d (with an orientation task)
 
     - ``state``: the robot's ``(q, z)``; with ``kinematic=True`` only ``q`` (the robot
       is velocity controlled, ``z = z_ref``).
@@ -89,6 +94,12 @@ class KinematicPlanner(LeafSystem):
       derivative along the actual motion; ``e_xi = xi - xi_d``; ``sigma_min_L`` the
       smallest singular value of ``L = F J*`` (Eq. 26); ``progress_scale`` (with
       ``limits`` only) is the progress the plan uses, ``min(kappa, kappa_max)``.
+    - ``orientation`` (an :class:`~pathfollow_drake.orientation.OrientationTask`,
+      optional): the end-effector's rotation or one tool axis as well; its rows are
+      stacked under those of ``L`` (:func:`~pathfollow_drake.kernels.kinematic_plan`),
+      ``e_R`` is the orientation error angle (rad) and ``R_d`` the desired end-effector
+      rotation in the world (9, row-major).  A robot with fewer rates than the stacked
+      task has rows is refused.
     - ``projection_gain``: the ``gamma`` of the :class:`BishopPathSource` that feeds it,
       so that the rate of ``s`` in ``z_ref_dot`` is the source's stabilised Eq. 20.
 
@@ -138,9 +149,15 @@ class KinematicPlanner(LeafSystem):
 
     def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False,
                  limits: JointLimits | None = None, profile: PiecewisePolynomial | None = None,
-                 projection_gain: float = DEFAULT_PROJECTION_GAIN, speed: float | None = None):
+                 projection_gain: float = DEFAULT_PROJECTION_GAIN, speed: float | None = None,
+                 orientation: OrientationTask | None = None):
         LeafSystem.__init__(self)
         self.model = model
+        if orientation is not None:
+            orientation.check(model.nz)
+        self.orientation = orientation
+        self._orientation = (orientation.vector() if orientation is not None
+                             else kernels.free_orientation())
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
         self.parameter_index = {"Kk": self.DeclareNumericParameter(BasicVector(self.Kk.ravel()))}
         self.kinematic = bool(kinematic)
@@ -190,6 +207,12 @@ class KinematicPlanner(LeafSystem):
             self._plan.Eval(c)[e_xi]), plan)
         self.DeclareVectorOutputPort("sigma_min_L", 1, lambda c, o: o.SetAtIndex(
             0, self._plan.Eval(c)[tail + kernels.PLAN_SIGMA_MIN]), plan)
+        if orientation is not None:  # the orientation error angle and the desired rotation
+            self.DeclareVectorOutputPort("e_R", 1, lambda c, o: o.SetAtIndex(
+                0, self._plan.Eval(c)[tail + kernels.PLAN_E_R]), plan)
+            R_d = slice(tail + kernels.PLAN_R_D, tail + kernels.PLAN_R_D + 9)
+            self.DeclareVectorOutputPort("R_d", 9, lambda c, o: o.SetFromVector(
+                self._plan.Eval(c)[R_d]), plan)
         if self.limits is not None:  # the progress the plan uses: min(kappa, kappa_max)
             self.DeclareVectorOutputPort("progress_scale", 1, lambda c, o: o.SetAtIndex(
                 0, self._plan.Eval(c)[tail + kernels.PLAN_PROGRESS]), plan)
@@ -266,12 +289,16 @@ class KinematicPlanner(LeafSystem):
             profile, kappa = self._desired.Eval(context), 1.0
         v = self._path_state.Eval(context)  # frame, d1, xi, margin
         limits, options = self._table
-        # Eq. 27 (extended with limits) and its exact rate (kernels.kinematic_plan)
+        R_E = _IDENTITY if self.orientation is None else model.ee_rotation(x[: model.nq])
+        # Eq. 27 (extended with limits and the orientation rows) and its exact rate
         out = kernels.kinematic_plan(
             Jw, Jv, Gb, x[3:model.nq], x[model.nq:], not self.kinematic, v[:FRAME_SIZE],
             v[PATH_STATE_XI], v[PATH_STATE_D1], v[PATH_STATE_MARGIN], profile, kappa,
-            self._Kk(context), self.projection_gain, limits, options)
+            self._Kk(context), self.projection_gain, limits, options, R_E, self._orientation)
         if out[2 * model.nz + kernels.PLAN_OK] == 0.0:
+            if self.orientation is not None:
+                raise ValueError("the stacked task [L; L_o] (position and orientation) lost "
+                                 "rank: its L W^-1 L^T is singular (Eq. 27)")
             raise ValueError("L = F J* lost rank: L W^-1 L^T is singular (Eq. 27)")
         value.set_value(out)
 

@@ -17,6 +17,9 @@ class RunWarning(UserWarning):
     floor, a joint beyond its stop) or a path the robot cannot follow whole: one line,
     once per run."""
 
+#: The part of a run counted as its transient in the summary's ``*_after_transient``.
+TRANSIENT_FRACTION = 0.5
+
 LOG_FIELDS = ("t", "q", "z", "p", "xi", "xi_d", "e_xi", "z_ref", "e_z", "sigma", "tau", "d1",
               "tau_command", "progress_scale")
 
@@ -58,12 +61,19 @@ class Result:
     #: then of the left) in m/s and wheel normal forces (N, 2) in N
     slip: np.ndarray | None = None
     normal_forces: np.ndarray | None = None
+    #: with an orientation task only: the orientation error angle (N) in rad and the
+    #: desired end-effector rotation in the world (N, 3, 3)
+    e_R: np.ndarray | None = None
+    R_d: np.ndarray | None = None
 
     def arrays(self) -> dict:
-        """The log.npz arrays by name (plus ``slip``, ``normal_forces`` on the contact plant)."""
+        """The log.npz arrays by name (plus ``slip``, ``normal_forces`` on the contact
+        plant, ``e_R``, ``R_d`` with an orientation task)."""
         arrays = {name: getattr(self, name) for name in LOG_FIELDS}
         if self.slip is not None:
             arrays.update(slip=self.slip, normal_forces=self.normal_forces)
+        if self.e_R is not None:
+            arrays.update(e_R=self.e_R, R_d=self.R_d)
         return arrays
 
 
@@ -99,6 +109,9 @@ def make_result(built, context, scenario, wall: float, watch) -> Result:
         progress_scale=kappa, limits=limits, scenario=scenario, path=built.path)
     for name in built.plant_logs:  # what the plant kind logs beyond the common signals
         setattr(r, name, data(name))
+    if "e_R" in built.loggers:  # an orientation task
+        r.e_R = data("e_R")[:, 0]
+        r.R_d = data("R_d").reshape(-1, 3, 3)
     simulated = float(context.get_time())
     r.summary = {
         "scenario": scenario.name,
@@ -113,6 +126,11 @@ def make_result(built, context, scenario, wall: float, watch) -> Result:
         "min_singularity_margin": float(min(watch.min_margin, r.singularity_margin.min())),
         "min_sigma_L": float(min(watch.min_sigma_L, r.sigma_min_L.min())),
     }
+    if r.e_R is not None:  # rad; the transient: the first half of the run
+        late = r.t >= TRANSIENT_FRACTION * scenario.duration
+        r.summary["final_e_R"] = float(r.e_R[-1])
+        r.summary["max_e_R_after_transient"] = float(np.max(r.e_R[late])) if late.any() \
+            else float(r.e_R[-1])
     if limits is not None:
         r.summary.update(limits_summary(r, limits))
     return r

@@ -29,6 +29,7 @@ from . import paths as _paths
 from .errors import one_line
 from .path_source import DEFAULT_PROJECTION_GAIN
 from .limits import LimitsConfig
+from .orientation import OrientationConfig
 from .plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig, PlantKind
 from .robot import BodyOverride, RobotConfig
 from .yaml_files import check_name
@@ -326,6 +327,9 @@ class Scenario:
       fixed 1 ms).  A fixed step must not exceed the log period.
     - ``path``, ``desired``, ``gains``, ``controller``, ``nominal``, ``simulation`` (the
       run's stop thresholds), ``disturbance``: see their classes.
+    - ``orientation``: the tool's orientation along the path
+      (:class:`~pathfollow_drake.orientation.OrientationConfig`; default ``mode: free``,
+      the end-effector's position alone).
     - ``limits``: effort, velocity and position limits in the loop
       (:class:`~pathfollow_drake.limits.LimitsConfig`): on by default where the model
       file has limits, with per-joint overrides; the package's robot file has none.
@@ -354,6 +358,7 @@ class Scenario:
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
     disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    orientation: OrientationConfig = field(default_factory=OrientationConfig)
     contact: ContactConfig | None = None
 
     def __post_init__(self):
@@ -378,6 +383,7 @@ class Scenario:
         self.simulation.check()
         self.limits.check()
         self.disturbance.check(model.nz)
+        self.orientation.check(model.nz)
         check_simulator_config(self.simulator)
         self.plant.check(self, model)
 

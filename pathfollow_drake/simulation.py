@@ -59,13 +59,15 @@ def _models(scenario: Scenario):
 
 def _controller(scenario: Scenario, nominal, path: Path, s0: float, limits, tunable_profile):
     d, g, c = scenario.desired, scenario.gains, scenario.controller
+    orientation = scenario.orientation.task(nominal, path, scenario.q0, s0)
     desired = desired_profile(s0, speed=d.speed, length=path.length, d2=d.d2, d3=d.d3,
                               stop_time=d.stop_time)
     return PathFollowingController(
         nominal, path, s0, Kk=g.Kk, Kd=g.Kd, K=g.K, Lambda=g.Lambda, desired=desired,
         boundary_layer=c.boundary_layer, sample_period=c.sample_period,
         projection_gain=c.projection_gain, limits=limits, hold=c.hold,
-        tunable_profile=tunable_profile, **scenario.plant.controller_options(scenario))
+        tunable_profile=tunable_profile, orientation=orientation,
+        **scenario.plant.controller_options(scenario))
 
 
 def _add_disturbance(builder, scenario: Scenario, model, plant, tuning: bool):
@@ -107,6 +109,9 @@ def _add_loggers(builder, plant, controller, plant_logs: dict, log_rate: float) 
         log("actuation", plant.GetOutputPort("actuation"))
     if controller.HasOutputPort("progress_scale"):
         log("progress_scale", controller.GetOutputPort("progress_scale"))
+    if controller.HasOutputPort("e_R"):  # an orientation task
+        log("e_R", controller.GetOutputPort("e_R"))
+        log("R_d", controller.GetOutputPort("R_d"))
     for name, port in plant_logs.items():
         log(name, port)
     return loggers

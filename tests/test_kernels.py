@@ -110,7 +110,8 @@ def _plan(Jw, Jv, Gb, q, z, frame, xi, d1, margin, desired, Kk, gamma):
     """kernels.kinematic_plan in the paper's case: W = I, no limits, kappa = 1."""
     limits, options = kernels.unlimited_table(5)
     return kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, frame, xi, d1, margin,
-                                  desired, 1.0, Kk, gamma, limits, options)
+                                  desired, 1.0, Kk, gamma, limits, options, np.eye(3),
+                                  kernels.free_orientation())
 
 
 # an arc (k1, k2 constant) and a helix (the Bishop curvatures turn: dk1, dk2 != 0) through

@@ -59,7 +59,8 @@ def planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits):
     _, Jw, Jv, Gb = model.kinematics(q)
     table, options = limits.plan_table()
     out = kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, path_state_vector(
-        frame, d1, xi, margin)[:16], xi, d1, margin, profile, kappa, Kk, 0.0, table, options)
+        frame, d1, xi, margin)[:16], xi, d1, margin, profile, kappa, Kk, 0.0, table, options,
+        np.eye(3), kernels.free_orientation())
     tail = 2 * model.nz
     assert out[tail + kernels.PLAN_OK] == 1.0
     return (out[:5], out[5:10], out[tail + kernels.PLAN_KAPPA_DOT],

@@ -587,6 +587,16 @@ class MobileManipulatorModel:
         self._set_q(q)
         return self.plant.EvalBodyPoseInWorld(self._context, self.plant.GetBodyByName(name))
 
+    def ee_rotation(self, q) -> np.ndarray:
+        """R_WE(q): the end-effector frame's rotation in the world (3 x 3, read-only),
+        once per q."""
+        return self._memoized(q, "R_E", self._compute_ee_rotation)
+
+    def _compute_ee_rotation(self):
+        R = np.array(self.ee_frame.CalcPoseInWorld(self._context).rotation().matrix())
+        R.setflags(write=False)
+        return R
+
     def ee_pose(self, q) -> RigidTransform:
         """Pose X_WE of the end-effector frame."""
         self._set_q(q)
