@@ -1134,9 +1134,6 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
         out[tail + PLAN_R_D + 4 * k] = 1.0
     n_o = orientation_rows(orientation)
     x_rate, feedback = profile[3:6], -_mv(Kk, e_xi)
-    # the orientation rows' parts (empty without an orientation task)
-    y, Gb, w_o, b = np.zeros(0), np.zeros(0), np.zeros(0), np.zeros(3)
-    G, Jo, M, c = np.zeros((0, 3)), np.zeros((3, nz)), np.zeros((3, nz)), 0.0
     if n_o > 0:  # the stacked task [L; L_o] z = [w; w_o]
         y, G, R_d, angle = orientation_error(R_E, frame, orientation)
         Jo = _mm(Jw, Gbar)  # w_E = Jw Gbar z
