@@ -124,6 +124,8 @@ class RunMonitor:
         self._path_state = controller.path_source.GetOutputPort("path_state")
         self._ctrl_context = controller.GetMyContextFromRoot(root_context)
         self._rank = controller.GetOutputPort("sigma_min_L")
+        self._task = ("the stacked task [L; L_o] (position and orientation)"
+                      if controller.HasOutputPort("e_R") else "L")
         self._thresholds = thresholds
         self._plant_check = plant_check
         self._nz = rates  # the trailing entries of the plant's state that are rates
@@ -147,9 +149,9 @@ class RunMonitor:
                 f"{limits.min_singularity_margin:g} at t = {t:.3f} s")
         elif not sigma >= limits.min_sigma_L:
             self.why = self.blow_up(t) or (
-                f"L lost rank (a kinematic singularity of the arm along the path): smallest "
-                f"singular value {sigma:.3g} fell below {limits.min_sigma_L:g} at "
-                f"t = {t:.3f} s")
+                f"{self._task} lost rank (a kinematic singularity of the arm along the "
+                f"path): smallest singular value {sigma:.3g} fell below "
+                f"{limits.min_sigma_L:g} at t = {t:.3f} s")
         elif self._plant_check is not None:
             self.why = self._plant_check(t)
         if not self.why and self._watch_stall:

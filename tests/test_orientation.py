@@ -172,13 +172,18 @@ def _quiet_simulate(scenario, **kwargs):
         return simulate(scenario, **kwargs)
 
 
-@pytest.mark.parametrize("file, frame", [(LINE_DOWN, "world"), (HELIX_TOOL, "path")])
+@pytest.mark.parametrize("file, frame", [(LINE_DOWN, "world"), (HELIX_TOOL, "path"),
+                                         (LINE_DOWN, "axis")])
 def test_kinematic_plant_orientation_error_decays_as_exp_minus_Ko_t(file, frame):
     """z = z_ref, no limit in the plan: the orientation angle is ``e_R(0) exp(-Ko t)``
     to 1e-6 relative (a tight RK5), the position error ``e_xi(0) exp(-Kk t)`` as
-    Theorem 1 says, in the world's frame and the path's (which turns along the helix)."""
+    Theorem 1 says, in the world's frame and the path's (which turns along the helix);
+    for an axis task the error is the cross product of the two axes, ``sin(e_R)``."""
     scenario = _vendor(file, KinematicPlantConfig(), simulator=SimulatorConfig(**TIGHT))
     scenario.limits.enforce = False
+    if frame == "axis":  # the gripper's x axis down, its spin free
+        scenario.orientation = OrientationConfig(mode="axis", frame="world", axis=[1, 0, 0],
+                                                 direction=[0, 0, -1], gain=5.0)
     if frame == "path":  # the held rotation turned by 0.2 rad: an initial error
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -193,7 +198,10 @@ def test_kinematic_plant_orientation_error_decays_as_exp_minus_Ko_t(file, frame)
     r = _quiet_simulate(scenario, duration=0.5, log_rate=1000.0)
     Ko, Kk = scenario.orientation.gain, scenario.gains.Kk
     assert r.e_R[0] > 0.09  # 5.8 and 11.5 degrees
-    predicted = r.e_R[0] * np.exp(-Ko * r.t)
+    if frame == "axis":
+        predicted = np.arcsin(np.sin(r.e_R[0]) * np.exp(-Ko * r.t))
+    else:
+        predicted = r.e_R[0] * np.exp(-Ko * r.t)
     np.testing.assert_allclose(r.e_R, predicted, rtol=1e-6, atol=0)
     e0 = r.e_xi[0]
     for i in range(0, len(r.t), 50):
@@ -287,3 +295,17 @@ def test_bad_orientation_section_is_refused_naming_the_field(field, value, words
     config = dataclasses.replace(OrientationConfig(), **{field: value})
     with pytest.raises(ValueError, match=words):
         config.check()
+
+
+def test_rank_loss_of_the_stacked_task_stops_the_run_naming_it():
+    """The package's robot asked to turn its tool's z axis vertical: its arm tilts the
+    tool about one horizontal axis only (q3's), so the two rows of the axis task have
+    rank 1 and the stacked task rank 4 of 5, and the run stops as a rank loss does,
+    naming the stacked task."""
+    scenario = load_scenario("paper")
+    scenario.plant = KinematicPlantConfig()
+    scenario.orientation = OrientationConfig(mode="axis", frame="world", axis=[0, 0, 1],
+                                             direction=[0, 0, 1])
+    with pytest.raises(ValueError, match=r"the stacked task \[L; L_o\].* lost rank") as err:
+        simulate(scenario, duration=0.1)
+    assert "\n" not in str(err.value)
