@@ -185,11 +185,10 @@ def _orientation_result(e_R):
     n = t.size
     e_xi = np.column_stack([0.01 * np.exp(-t), -0.02 * np.exp(-2 * t), 0.005 * np.cos(t)])
     zeros3, zeros5 = np.zeros((n, 3)), np.zeros((n, 5))
-    result = Result(t=t, q=np.zeros((n, 8)), z=zeros5, p=zeros3, xi=e_xi, xi_d=zeros3,
-                    e_xi=e_xi, z_ref=zeros5, e_z=zeros5, sigma=zeros5, tau=zeros5,
-                    d1=np.zeros(n), singularity_margin=np.ones(n), sigma_min_L=np.ones(n))
-    result.e_R = e_R
-    return result
+    return Result(t=t, q=np.zeros((n, 8)), z=zeros5, p=zeros3, xi=e_xi, xi_d=zeros3,
+                  e_xi=e_xi, z_ref=zeros5, e_z=zeros5, sigma=zeros5, tau=zeros5,
+                  d1=np.zeros(n), singularity_margin=np.ones(n), sigma_min_L=np.ones(n),
+                  e_R=e_R, R_d=None if e_R is None else np.tile(np.eye(3), (n, 1, 1)))
 
 
 def test_path_errors_show_the_orientation_error_in_degrees_only_with_one():

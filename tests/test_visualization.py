@@ -4,18 +4,24 @@ path as the run's logs have it."""
 
 import base64
 import re
+import warnings
+from pathlib import Path
 
 import msgpack
 import numpy as np
 import pytest
+from pydrake.common.eigen_geometry import Quaternion
 from pydrake.geometry import Meshcat, MeshcatParams
-from pydrake.math import RollPitchYaw
+from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from pathfollow_drake.visualization import (MARKER_RATE, DesiredFrameTriad, start_recording,
-                                            stop_recording)
+from pathfollow_drake import simulate
+from pathfollow_drake.robot import ModelFileWarning
+from pathfollow_drake.visualization import MARKER_RATE, DesiredFrameTriad
+
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(scope="module")
@@ -68,8 +74,6 @@ def test_triad_axes_are_the_columns_of_R_d_at_r(meshcat):
 def test_no_triad_without_an_orientation_task(meshcat):
     """A run without an orientation task (its controller has no ``R_d``) draws no triad,
     and removes the one an earlier run on the same Meshcat left."""
-    from pathfollow_drake import simulate
-
     DesiredFrameTriad(meshcat)  # an earlier run's triad
     assert meshcat.HasPath("pathfollow/desired_frame/x-axis")
     simulate("paper-ideal", duration=0.05, meshcat=meshcat)
@@ -78,3 +82,29 @@ def test_no_triad_without_an_orientation_task(meshcat):
     tracks = _recorded_tracks(meshcat.StaticHtml())
     assert "/drake/pathfollow/projection" in tracks  # the recording is read
     assert not [path for path in tracks if "desired_frame" in path]
+
+
+def test_replay_moves_the_triad_as_the_run_logs_it(meshcat):
+    """The recording holds the triad's pose at every marker frame (32 Hz): at r(s) of the
+    logged arc length (the path's own frame) with the logged ``R_d``, moving along the
+    path."""
+    duration, per_frame = 0.25, 5  # the log at 5 samples per recorded frame
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)  # the file's finger inertia
+        result = simulate(str(DATA / "vendor_mobile_manipulator_helix_tool.yaml"),
+                          duration=duration, meshcat=meshcat,
+                          log_rate=per_frame * MARKER_RATE)
+    tracks = _recorded_tracks(meshcat.StaticHtml())["/drake/pathfollow/desired_frame"]
+    positions, quaternions = dict(tracks[".position"]), dict(tracks[".quaternion"])
+    frames = round(duration * MARKER_RATE)
+    assert sorted(positions) == sorted(quaternions) == list(range(frames + 1))
+    for k in range(frames + 1):
+        i = per_frame * k
+        assert result.t[i] == pytest.approx(k / MARKER_RATE, abs=1e-12)
+        np.testing.assert_allclose(positions[k], result.path.frame(result.xi[i, 0]).r,
+                                   atol=1e-12)
+        x, y, z, w = quaternions[k]  # three.js order
+        R = RotationMatrix(Quaternion(w, x, y, z)).matrix()
+        np.testing.assert_allclose(R, result.R_d[i], atol=1e-12)
+    moved = np.linalg.norm(positions[frames] - positions[0])
+    assert moved > 0.5 * 0.25 * duration  # about v_d t along the helix
