@@ -99,7 +99,7 @@ class KinematicPlanner(LeafSystem):
       stacked under those of ``L`` (:func:`~pathfollow_drake.kernels.kinematic_plan`),
       ``e_R`` is the orientation error angle (rad) and ``R_d`` the desired end-effector
       rotation in the world (9, row-major).  A robot with fewer rates than the stacked
-      task has rows is refused.
+      task has rows is refused.  Its gain ``Ko`` is a numeric parameter, as ``Kk``.
     - ``projection_gain``: the ``gamma`` of the :class:`BishopPathSource` that feeds it,
       so that the rate of ``s`` in ``z_ref_dot`` is the source's stabilised Eq. 20.
 
@@ -160,6 +160,9 @@ class KinematicPlanner(LeafSystem):
                              else kernels.free_orientation())
         self.Kk = as_gain_matrix(Kk, 3, "Kk")
         self.parameter_index = {"Kk": self.DeclareNumericParameter(BasicVector(self.Kk.ravel()))}
+        if orientation is not None:  # the orientation gain, live as Kk is
+            self.parameter_index["Ko"] = self.DeclareNumericParameter(
+                BasicVector([orientation.gain]))
         self.kinematic = bool(kinematic)
         self.projection_gain = float(projection_gain)
         n_state = model.nq if kinematic else model.nq + model.nz
@@ -235,7 +238,8 @@ class KinematicPlanner(LeafSystem):
 
     def set_gain(self, context, name: str, value):
         """Set gain ``name`` in this system's ``context``: ``Kk`` as the constructor
-        takes it; with an owned profile also ``v_d`` (m/s, >= 0), ``d2_d``, ``d3_d`` (m)."""
+        takes it; with an owned profile also ``v_d`` (m/s, >= 0), ``d2_d``, ``d3_d`` (m);
+        with an orientation task ``Ko`` (1/s, > 0)."""
         if name not in self.parameter_index:
             raise ValueError(f"KinematicPlanner has no gain '{name}'")
         if name == "Kk":
@@ -245,12 +249,14 @@ class KinematicPlanner(LeafSystem):
                 raise ValueError(f"{name} must be one finite number, got {value}")
             if name == "v_d" and value < 0:
                 raise ValueError(f"v_d must be >= 0, got {value}")
+            if name == "Ko" and not value > 0:
+                raise ValueError(f"Ko must be positive, got {value}")
             vector = [float(value)]
         context.get_mutable_numeric_parameter(self.parameter_index[name]).SetFromVector(vector)
 
     def get_gain(self, context, name: str):
         """Gain ``name`` in ``context``: ``Kk`` as a 3x3 matrix, ``v_d``, ``d2_d``,
-        ``d3_d`` as numbers."""
+        ``d3_d`` and ``Ko`` as numbers."""
         if name not in self.parameter_index:
             raise ValueError(f"KinematicPlanner has no gain '{name}'")
         value = context.get_numeric_parameter(self.parameter_index[name]).value()
@@ -289,12 +295,17 @@ class KinematicPlanner(LeafSystem):
             profile, kappa = self._desired.Eval(context), 1.0
         v = self._path_state.Eval(context)  # frame, d1, xi, margin
         limits, options = self._table
-        R_E = _IDENTITY if self.orientation is None else model.ee_rotation(x[: model.nq])
+        R_E, orientation = _IDENTITY, self._orientation
+        if self.orientation is not None:
+            R_E = model.ee_rotation(x[: model.nq])
+            orientation = orientation.copy()
+            orientation[kernels.ORIENT_GAIN] = context.get_numeric_parameter(
+                self.parameter_index["Ko"]).GetAtIndex(0)
         # Eq. 27 (extended with limits and the orientation rows) and its exact rate
         out = kernels.kinematic_plan(
             Jw, Jv, Gb, x[3:model.nq], x[model.nq:], not self.kinematic, v[:FRAME_SIZE],
             v[PATH_STATE_XI], v[PATH_STATE_D1], v[PATH_STATE_MARGIN], profile, kappa,
-            self._Kk(context), self.projection_gain, limits, options, R_E, self._orientation)
+            self._Kk(context), self.projection_gain, limits, options, R_E, orientation)
         if out[2 * model.nz + kernels.PLAN_OK] == 0.0:
             if self.orientation is not None:
                 raise ValueError("the stacked task [L; L_o] (position and orientation) lost "

@@ -43,6 +43,7 @@ class Tunable:
 #: (and a ``set_gain``/``get_gain`` name in its system).
 TUNABLES = (
     Tunable("Kk", "planner", 1.0, 300.0, 1.0),                 # Eq. 27
+    Tunable("Ko", "planner", 0.1, 50.0, 0.1),                  # the orientation rows
     Tunable("Kd", "controller", 1.0, 1000.0, 1.0),             # Eq. 34
     Tunable("K", "controller", 0.0, 100.0, 0.5),               # Eq. 34
     Tunable("Lambda", "controller", 0.01, 10.0, 0.01),         # Eq. 35

@@ -71,7 +71,8 @@ KINEMATIC = {"plant": KinematicPlantConfig(), "gains": {"Kk": [2.0, 2.0, 2.0]}}
 def test_controls_appear_with_the_gains_as_starting_values(meshcat):
     scenario = load_scenario("paper")
     built, _, _ = start(scenario, meshcat)
-    assert built.tuning.slider_names == [t.name for t in TUNABLES]
+    # every slider but the orientation gain's (no orientation task)
+    assert built.tuning.slider_names == [t.name for t in TUNABLES if t.name != "Ko"]
     assert set(meshcat.GetButtonNames()) >= {"push", "stop"}
     g = scenario.gains
     d = scenario.desired
@@ -84,6 +85,36 @@ def test_controls_appear_with_the_gains_as_starting_values(meshcat):
     assert built.tuning.slider_names == ["Kk", "v_d", "d2_d", "d3_d"]
     assert built.tuning.push_force is None
     assert "push" not in meshcat.GetButtonNames()
+
+
+def test_ko_slider_sets_the_decay_rate_of_the_orientation_error(meshcat):
+    """The vendor-style robot holding its gripper down on the kinematic plant: its
+    orientation error decays as exp(-Ko t) with the scenario's Ko = 5, then, from the
+    slider's read, as exp(-1 (t - t_r))."""
+    import warnings
+    from pathlib import Path as FilePath
+
+    scenario = load_scenario(str(FilePath(__file__).parent / "data"
+                                 / "vendor_mobile_manipulator_line_down.yaml"))
+    scenario = dataclasses.replace(scenario, plant=KinematicPlantConfig())
+    scenario.limits.enforce = False
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        built, simulator, context = start(scenario, meshcat, log_rate=1000.0)
+    assert "Ko" in built.tuning.slider_names
+    assert meshcat.GetSliderValue("Ko") == pytest.approx(5.0, rel=1e-12)
+    built.tuning.advance_to(simulator, 0.22)
+    meshcat.SetSliderValue("Ko", 1.0)
+    built.tuning.advance_to(simulator, 0.6)
+    t, e_R = logs(built, context, "e_R")
+    e_R = e_R[:, 0]
+    t_read = 5 * built.tuning.period  # the first read after the change, 0.25 s
+    i_read = int(np.argmin(np.abs(t - t_read)))
+    assert abs(t[i_read] - t_read) < 1e-9
+    before, after = t <= t_read, t >= t_read
+    np.testing.assert_allclose(e_R[before], e_R[0] * np.exp(-5.0 * t[before]), rtol=1e-4)
+    np.testing.assert_allclose(e_R[after], e_R[i_read] * np.exp(-1.0 * (t[after] - t_read)),
+                               rtol=1e-4)
 
 
 def test_kk_slider_sets_the_decay_rate_of_the_kinematic_level(meshcat):
