@@ -22,6 +22,8 @@ TOPICS = [
     ("The robot", ["MobileManipulatorModel", "RobotConfig", "BodyOverride",
                    "ModelFileWarning", "default_model_file"]),
     ("Limits", ["LimitsConfig", "JointLimitOverride", "JointLimits"]),
+    ("Orientation", ["OrientationConfig", "OrientationTask", "FullOrientation",
+                     "AxisOrientation"]),
     ("Plants", ["ContactConfig", "ContactPlantConfig", "DynamicPlantConfig",
                 "KinematicPlantConfig"]),
     ("Studies", ["Study", "Variation", "load_study", "run_study"]),
