@@ -1237,7 +1237,7 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
         L_task_dot[3:] = _mm(G_dot, M) + _mm(G, M_dot)
         margin_dot = -(frame[14] * s_dot * xi[1] + frame[12] * xi_dot[1]
                        + frame[15] * s_dot * xi[2] + frame[13] * xi_dot[2])
-        c_dot = gamma * (-gamma * d1 - c * margin_dot) / margin  # d1' = -gamma d1
+        c_dot = (-gamma * gamma * d1 - c * margin_dot) / margin  # d1' = -gamma d1
         w_o_dot = c_dot * Gb + c * (_mv(G_dot, b) + _mv(G, b_dot)) \
             - orientation[ORIENT_GAIN] * y_dot
         wt_dot = np.empty(3 + n_o)

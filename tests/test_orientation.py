@@ -240,10 +240,13 @@ def test_vendor_robot_holds_its_tool_along_a_helix_and_a_line(file, plant):
     assert angle == pytest.approx(r.e_R[-1], abs=1e-9)
 
 
-def test_stacked_z_ref_dot_is_the_time_derivative_of_z_ref():
+@pytest.mark.parametrize("offset", [0.0, 0.005], ids=["on", "off_projection"])
+def test_stacked_z_ref_dot_is_the_time_derivative_of_z_ref(offset):
     """With the orientation rows (path frame, along the helix) z_ref_dot equals the
     central difference of z_ref along the closed loop's motion (x +- h x', t +- h): the
-    rates of ``Jw Gbar``, of the frame's ``k1 N2 - k2 N1`` and of the SO(3) error."""
+    rates of ``Jw Gbar``, of the frame's ``k1 N2 - k2 N1`` and of the SO(3) error; also
+    with s moved 5 mm off the foot of the projection (the rows' ``gamma d1 / margin``
+    terms)."""
     scenario = _vendor(HELIX_TOOL, DynamicPlantConfig())
     scenario.limits.enforce = False  # no active set to switch
     scenario.orientation = dataclasses.replace(scenario.orientation, from_initial=False,
@@ -255,6 +258,13 @@ def test_stacked_z_ref_dot_is_the_time_derivative_of_z_ref():
     context = simulator.get_mutable_context()
     built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0)
     simulator.AdvanceTo(0.05)
+    if offset:
+        source_context = built.controller.path_source.GetMyMutableContextFromRoot(context)
+        s = source_context.get_continuous_state_vector()[0]
+        source_context.SetContinuousState([s + offset])
+        d1 = built.controller.GetOutputPort("d1").Eval(
+            built.controller.GetMyContextFromRoot(context))[0]
+        assert d1 == pytest.approx(-offset, abs=5e-4)  # a curved path: about the offset
     x = context.get_continuous_state_vector().CopyToVector()
     t = context.get_time()
     xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
