@@ -1067,7 +1067,8 @@ def _task_sigma_min(L):
 def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profile, kappa,
                    Kk, gamma, limits, options, R_E, orientation):
     """Eq. 27 and its extensions, with the exact rate, in one pass; as one vector
-    ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok, progress, saturated)``
+    ``(z_ref, z_ref', e_xi, sigma_min(L), kappa', scale, ok, progress, saturated, e_R,
+    R_d)``
     (``2 n_z + PLAN_TAIL``, layout in ``PLAN_*``).
 
     The plan, in this order:
@@ -1226,6 +1227,7 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     if n_o > 0:  # the orientation rows' rates: (G M)' and w_o'
         s_dot = xi_dot[0]
         y_dot, G_dot = orientation_rate(y, G, R_E, frame, orientation, _mv(Jo, zz), s_dot)
+        # (Jw Gbar)' = Jw' Gbar: Gbar' has only x, y rows, whose Jw columns are 0
         M_dot = _mm(angular_jacobian_dot(Jw, _mv(Gbar, zz)), Gbar)
         b_dot = s_dot * bishop_angular_velocity_rate(frame) if orientation[ORIENT_PATH] > 0.0 \
             else np.zeros(3)
