@@ -12,8 +12,8 @@ What the figures promise:
   for a prismatic joint), read from the robot model;
 - an axis never zooms in below its floor (:data:`FLOORS`: 1 mm for positions and path
   errors, 0.1 degree for the orientation error, 1 mm/s or 1 mrad/s for rates, 0.1 N or
-  N m for efforts), so numerical chatter
-  never looks like motion; no offset text (``1e-5 + 4.499e-1``) is used;
+  N m for efforts), so numerical chatter never looks like motion; no offset text
+  (``1e-5 + 4.499e-1``) is used;
 - the 3D path view has equal scales on its three axes;
 - every line style has a legend entry;
 - one panel per input or rate of any robot, in two columns beyond six joints.
