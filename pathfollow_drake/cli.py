@@ -255,9 +255,11 @@ def _simulate_and_write(scenario, args, staging: Path, out: Path) -> list:
     s = result.summary
     if "gains" in s:  # gains: {auto: true}: the computed gains, to paste into a scenario
         print(f"computed {s['gains']}")
+    orientation = (f", final e_R = {np.degrees(s['final_e_R']):.3g} deg"
+                   if "final_e_R" in s else "")
     print(f"{s['scenario']}: {s['duration_s']:.2f} s simulated in {s['wall_time_s']:.1f} s "
           f"({s['realtime_factor']:.2f}x real time), final |e_xi| = "
-          f"{np.linalg.norm(s['final_e_xi']):.3g} m")
+          f"{np.linalg.norm(s['final_e_xi']):.3g} m{orientation}")
     (staging / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     np.savez_compressed(staging / "log.npz", **result.arrays())
     figures = [p.name for p in save_figures(result, staging, path=result.path)]

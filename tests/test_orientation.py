@@ -319,3 +319,25 @@ def test_rank_loss_of_the_stacked_task_stops_the_run_naming_it():
     with pytest.raises(ValueError, match=r"the stacked task \[L; L_o\].* lost rank") as err:
         simulate(scenario, duration=0.1)
     assert "\n" not in str(err.value)
+
+
+def test_run_writes_the_orientation_logs_and_summary(tmp_path, capsys):
+    """``pathfollow-drake run`` on the line-pointing-down scenario: log.npz has ``e_R``
+    and ``R_d``, summary.json the final and largest-after-transient angle (those of the
+    logs), and the last line says the final angle in degrees."""
+    import json
+
+    from pathfollow_drake.cli import main
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["run", "--scenario", str(LINE_DOWN), "--duration", "0.4",
+                     "--out", str(tmp_path / "run")]) == 0
+    log = np.load(tmp_path / "run" / "log.npz")
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert log["e_R"].shape == (len(log["t"]),) and log["R_d"].shape == (len(log["t"]), 3, 3)
+    np.testing.assert_allclose(log["R_d"][-1] @ log["R_d"][-1].T, np.eye(3), atol=1e-12)
+    assert summary["final_e_R"] == log["e_R"][-1]
+    assert summary["max_e_R_after_transient"] == log["e_R"][log["t"] >= 0.2].max()
+    last = capsys.readouterr().out.strip().splitlines()
+    assert f"final e_R = {np.degrees(log['e_R'][-1]):.3g} deg" in "\n".join(last[-2:])
