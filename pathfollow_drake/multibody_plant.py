@@ -9,8 +9,10 @@ wheels and casters over a ground half-space with friction, and wraps it with :cl
 the package's controller connects to it unchanged.
 
 While a wheel slips, its torque loop feels only the wheel's own spin inertia, not the
-robot reflected through perfect rolling (Eq. 7): :func:`check_wheel_loop` refuses wheel
-gains that would diverge at the plant's step before a run, and the ``tipping`` output
+robot reflected through perfect rolling (Eq. 7).  With ``feedback_gains`` the velocity
+feedback of the law runs in Drake's PD-controlled actuators, which SAP integrates
+implicitly (stable for any gain); on the explicit loop :func:`check_wheel_loop` refuses
+wheel gains that would diverge at the plant's step before a run.  The ``tipping`` output
 feeds a monitor that stops a run whose base tilts or whose wheel leaves the ground.
 """
 
@@ -42,13 +44,20 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import (
     BodyIndex,
+    PdControllerGains,
     PrismaticJoint,
     RevoluteJoint,
     RpyFloatingJoint,
     WeldJoint,
 )
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
-from pydrake.systems.primitives import Demultiplexer, MatrixGain, PassThrough, Saturation
+from pydrake.systems.primitives import (
+    Demultiplexer,
+    MatrixGain,
+    Multiplexer,
+    PassThrough,
+    Saturation,
+)
 
 from .drake_logging import filter_package_messages
 from .errors import one_line
@@ -252,16 +261,18 @@ def wheel_spin_inertia(model: MobileManipulatorModel) -> float:
 
 
 def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
-                     sample_period: float | None = None) -> float:
-    """Refuse wheel damping gains that diverge on the contact plant at its step.
+                     sample_period: float | None = None, explicit: str | None = None) -> float:
+    """Refuse wheel damping gains that diverge on the contact plant's explicit loop at its
+    step (the whole law on the actuation input; with implicit feedback the loop is
+    stable for any gain, :class:`~pathfollow_drake.plants.ContactPlantConfig`).
 
     The loop ``I_wheel w' = -Kd_wheel w`` of a slipping wheel, stepped at ``h``, is stable
     while ``a = Kd_wheel h / I_wheel`` stays below 2 when the law is evaluated at every
     step (``sample_period`` None: the continuous-time controller, or a sampled one that
     does not hold its output), below 1 when the law is sampled, held and acts one sample
     late (``h`` is then the longer of the step and the sample period).  Returns ``a``;
-    raises a one-line ``ValueError`` naming the gain, the step, and a gain and a step
-    that would work.
+    raises a one-line ``ValueError`` naming the gain, the step, a gain and a step that
+    would work, and ``explicit``: why the loop is the explicit one.
     """
     kd = float(np.max(np.diag(as_gain_matrix(Kd, model.nz, "Kd"))[:2]))  # the wheels' gains
     inertia = wheel_spin_inertia(model)
@@ -274,8 +285,10 @@ def check_wheel_loop(model: MobileManipulatorModel, Kd, time_step: float,
         raise ValueError(
             f"wheel loop unstable on the contact plant: Kd_wheel = {kd:g} at h = "
             f"{h * 1e3:g} ms gives Kd h / I_wheel = {a:.3g} (I_wheel = {inertia:.4g} kg m^2), "
-            f"above {bound:g} ({kind}); use Kd_wheel < {bound * inertia / h:.3g} at this "
-            f"step or a step h < {bound * inertia / kd * 1e3:.3g} ms")
+            f"above {bound:g} ({kind}, explicit loop"
+            f"{': ' + explicit if explicit else ''}); use Kd_wheel < "
+            f"{bound * inertia / h:.3g} at this step or a step h < "
+            f"{bound * inertia / kd * 1e3:.3g} ms")
     return a
 
 
@@ -645,6 +658,7 @@ class MultibodyRobot(Diagram):
         name: MultibodyRobot
         input_ports:
         - control
+        - z_ref (implicit feedback)
         - disturbance (optional)
         output_ports:
         - state
@@ -664,13 +678,27 @@ class MultibodyRobot(Diagram):
     the adapter's ``kinematics``; ``contact_results`` and ``query_object`` of the plant
     and its SceneGraph, for ``ContactVisualizer`` and ``MeshcatVisualizer``;
     ``multibody_state`` the plant's own state; ``actuation`` the torques the actuators
-    apply, in ``z`` order: ``control`` clipped to ``effort_limits``).  Attributes:
-    ``plant``, ``scene_graph``, ``adapter``, ``model``, ``contact`` (its
-    :class:`~pathfollow_drake.plants.ContactPlantConfig`), ``effort_limits``.
+    apply, in ``z`` order).
+
+    Without ``feedback_gains`` (the explicit loop) ``control`` clipped to
+    ``effort_limits`` is the plant's actuation and ``actuation``.  With
+    ``feedback_gains`` ``D`` (n_z, the diagonal of the law's ``Kd``) the actuators are
+    Drake's PD-controlled joint actuators with damping ``D`` and no position gain, their
+    desired velocities the input ``z_ref``: the feed-forward is
+    ``control - D (z_ref - z)`` at the current state, unclipped, SAP adds
+    ``D (z_ref - z+)`` at the velocity ``z+`` after the step (implicitly, stable for any
+    gain) and clamps the total to the actuators' effort limits (the smaller of the
+    file's and ``effort_limits``); ``actuation`` is the plant's net actuation.  A
+    coupled joint (``<mimic>``, ``robot.coupled_joints``) follows its leader by Drake's
+    coupler constraint: the leader's actuator carries the feedback of the group's rate,
+    as the law's torque acts on it; a follower's actuator, if the file has one, gets no
+    gain and no input.  Attributes: ``plant``, ``scene_graph``, ``adapter``, ``model``,
+    ``contact`` (its :class:`~pathfollow_drake.plants.ContactPlantConfig`),
+    ``effort_limits``, ``feedback_gains`` (None for the explicit loop).
     """
 
     def __init__(self, model: MobileManipulatorModel, contact, q0=None, effort_limits=None,
-                 position_limits=None, strict: bool | None = None):
+                 position_limits=None, strict: bool | None = None, feedback_gains=None):
         Diagram.__init__(self)
         contact = _as_plant_config(contact)
         contact.check()
@@ -722,6 +750,10 @@ class MultibodyRobot(Diagram):
         if plant.num_actuators() == 0:
             for name in [*cfg.wheel_joints, *cfg.arm_joints]:  # the package's order
                 plant.AddJointActuator(f"{name}_actuator", plant.GetJointByName(name))
+        effort = effort_vector(effort_limits, model.nz)
+        gains = _feedback_gains(feedback_gains, model.nz)
+        if gains is not None:
+            _arm_actuators(plant, [*cfg.wheel_joints, *cfg.arm_joints], gains, effort)
         ground = ProximityProperties()
         AddContactMaterial(point_stiffness=contact.ground_stiffness,
                            friction=CoulombFriction(contact.friction, contact.friction),
@@ -743,24 +775,28 @@ class MultibodyRobot(Diagram):
         builder.Connect(plant.get_state_output_port(), adapter.GetInputPort("multibody_state"))
         builder.Connect(plant.get_contact_results_output_port(),
                         adapter.GetInputPort("contact_results"))
-        actuation = builder.AddNamedSystem("actuation", MatrixGain(adapter.actuation_matrix))
-        builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
         builder.Connect(adapter.GetOutputPort("generalized_force"),
                         plant.get_applied_generalized_force_input_port())
-        effort = effort_vector(effort_limits, model.nz)
-        if effort is None:
-            applied = builder.AddNamedSystem("actuators", PassThrough(model.nz))
-        else:  # the actuators saturate, as on the reduced plant
-            applied = builder.AddNamedSystem("actuators", Saturation(-effort, effort))
-        builder.Connect(applied.get_output_port(), actuation.get_input_port())
-        builder.ExportInput(applied.get_input_port(), "control")
-        builder.ExportOutput(applied.get_output_port(), "actuation")
-        self.effort_limits = effort
-        builder.ExportInput(adapter.GetInputPort("disturbance"), "disturbance")
         # the outputs read at every step, split from one evaluation of the adapter
         split = builder.AddNamedSystem(
             "kinematics", Demultiplexer([model.nq + model.nz, 3, 3]))
         builder.Connect(adapter.GetOutputPort("kinematics"), split.get_input_port())
+        self.feedback_gains = gains
+        if gains is None:
+            actuation = builder.AddNamedSystem("actuation",
+                                               MatrixGain(adapter.actuation_matrix))
+            builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
+            if effort is None:
+                applied = builder.AddNamedSystem("actuators", PassThrough(model.nz))
+            else:  # the actuators saturate, as on the reduced plant
+                applied = builder.AddNamedSystem("actuators", Saturation(-effort, effort))
+            builder.Connect(applied.get_output_port(), actuation.get_input_port())
+            builder.ExportInput(applied.get_input_port(), "control")
+            builder.ExportOutput(applied.get_output_port(), "actuation")
+        else:
+            self._implicit_feedback(builder, plant, adapter, split.get_output_port(0), gains)
+        self.effort_limits = effort
+        builder.ExportInput(adapter.GetInputPort("disturbance"), "disturbance")
         for k, name in enumerate(("state", "ee_position", "ee_velocity")):
             builder.ExportOutput(split.get_output_port(k), name)
         for name in ("positions", "slip", "normal_forces", "tipping"):
@@ -770,6 +806,35 @@ class MultibodyRobot(Diagram):
         builder.ExportOutput(plant.get_state_output_port(), "multibody_state")
         self.scene_graph = scene_graph
         builder.BuildInto(self)
+
+    def _implicit_feedback(self, builder, plant, adapter, state_port, gains):
+        """The velocity feedback in the actuators: ``control`` (the law's ``tau``, Eq. 34)
+        less ``D (z_ref - z)`` at the current state is the feed-forward, ``z_ref`` the
+        desired velocity of PD actuators of damping ``D`` (``_arm_actuators``), so the
+        actuators apply ``tau + D (z - z+)`` with ``z+`` the velocity after the step,
+        clamped to their effort limits; ``actuation`` is the plant's net actuation."""
+        model, A = self.model, adapter.actuation_matrix
+        nq, nz = model.nq, model.nz
+        # u_ff = A (tau - D z_ref + D z) from [tau; z_ref; (q, z)]
+        AD = A * gains
+        feed = np.hstack([A, -AD, np.zeros((A.shape[0], nq)), AD])
+        inputs = builder.AddNamedSystem("feedback_inputs", Multiplexer([nz, nz, nq + nz]))
+        feedforward = builder.AddNamedSystem("feedforward", MatrixGain(feed))
+        builder.Connect(inputs.get_output_port(), feedforward.get_input_port())
+        builder.Connect(feedforward.get_output_port(), plant.get_actuation_input_port())
+        builder.Connect(state_port, inputs.get_input_port(2))
+        builder.ExportInput(inputs.get_input_port(0), "control")
+        builder.ExportInput(inputs.get_input_port(1), "z_ref")
+        for instance, desired in _desired_state_gains(plant, A).items():
+            # xd = [qd, vd] of the instance's actuators: qd unused (no position gain)
+            gain = builder.AddNamedSystem(f"desired_state_{int(instance)}",
+                                          MatrixGain(desired))
+            builder.ConnectInput("z_ref", gain.get_input_port())
+            builder.Connect(gain.get_output_port(),
+                            plant.get_desired_state_input_port(instance))
+        applied = builder.AddNamedSystem("actuation", MatrixGain(A.T))
+        builder.Connect(plant.get_net_actuation_output_port(), applied.get_input_port())
+        builder.ExportOutput(applied.get_output_port(), "actuation")
 
     def _set_defaults(self, q):
         plant, model = self.plant, self.model
@@ -831,9 +896,54 @@ class MultibodyRobot(Diagram):
                          0.0 - P[2]])
 
 
+def _feedback_gains(gains, nz: int) -> np.ndarray | None:
+    if gains is None:
+        return None
+    D = np.asarray(gains, dtype=float)
+    if D.shape != (nz,) or not np.all(np.isfinite(D)) or np.any(D < 0):
+        raise ValueError(f"feedback_gains must be {nz} finite gains >= 0 (diag Kd), got "
+                         f"{np.array2string(np.ravel(D), separator=', ')}")
+    return D
+
+
+def _arm_actuators(plant, joints, gains, effort) -> None:
+    """The actuators of ``joints`` as Drake's PD-controlled actuators with no position
+    gain and damping ``gains`` (SAP's implicit velocity feedback), their effort limits
+    the smaller of the file's and ``effort`` (Drake clamps feedback plus feed-forward to
+    it)."""
+    for k, name in enumerate(joints):
+        joint = plant.GetJointByName(name)
+        for index in plant.GetJointActuatorIndices():
+            actuator = plant.get_mutable_joint_actuator(index)
+            if actuator.joint().index() != joint.index():
+                continue
+            if gains[k] > 0:
+                actuator.set_controller_gains(PdControllerGains(p=0.0, d=float(gains[k])))
+            if effort is not None and effort[k] < actuator.effort_limit():
+                actuator.set_effort_limit(float(effort[k]))
+
+
+def _desired_state_gains(plant, A) -> dict:
+    """Per model instance with actuators, the matrix from ``z_ref`` (the package's order)
+    to the desired state ``[qd, vd]`` of its actuators (in JointActuatorIndex order;
+    ``A`` maps the package's ``tau`` onto the actuation vector, signs included)."""
+    out = {}
+    for index in plant.GetJointActuatorIndices():
+        instance = plant.get_joint_actuator(index).model_instance()
+        if instance in out:
+            continue
+        actuators = plant.GetJointActuatorIndices(instance)
+        desired = np.zeros((2 * len(actuators), A.shape[1]))
+        for row, a in enumerate(actuators):
+            desired[len(actuators) + row] = A[plant.get_joint_actuator(a).input_start()]
+        out[instance] = desired
+    return out
+
+
 def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None,
                         name: str = "plant", effort_limits=None,
-                        position_limits=None, strict: bool | None = None) -> MultibodyRobot:
+                        position_limits=None, strict: bool | None = None,
+                        feedback_gains=None) -> MultibodyRobot:
     """Add the robot of ``model``'s file as a contact plant to ``builder``.
 
     Parameters
@@ -853,9 +963,14 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
         Default configuration in the package's coordinates (the base on the floor, at
         rest); ``set_state`` sets ``(q, z)`` in a context.
     effort_limits : array, optional
-        The actuators' limits (``n_z``, ``inf`` where none): ``control`` is clipped to
-        them (a ``Saturation``) before it reaches the plant, and ``actuation`` is what
-        the plant gets.
+        The actuators' limits (``n_z``, ``inf`` where none): on the explicit loop
+        ``control`` is clipped to them (a ``Saturation``) before it reaches the plant,
+        and ``actuation`` is what the plant gets; with ``feedback_gains`` they are the
+        actuators' effort limits, which bound feedback plus feed-forward.
+    feedback_gains : array, optional
+        ``n_z`` damping gains (the diagonal of the law's ``Kd``): the velocity feedback
+        in the actuators, implicit in SAP, with the input ``z_ref`` as the desired
+        velocity (see :class:`MultibodyRobot`); None (default): the explicit loop.
     position_limits : (lower, upper), optional
         Stops over ``q`` (``inf`` where none): the arm joints' stops become Drake's joint
         position limits (SAP enforces them as constraints); the file's own limits stay
@@ -876,7 +991,8 @@ def add_multibody_robot(builder, model: MobileManipulatorModel, contact, q0=None
     ``contact.friction``.
     """
     robot = MultibodyRobot(model, contact, q0=q0, effort_limits=effort_limits,
-                           position_limits=position_limits, strict=strict)
+                           position_limits=position_limits, strict=strict,
+                           feedback_gains=feedback_gains)
     return builder.AddNamedSystem(name, robot)
 
 

@@ -173,9 +173,18 @@ class ContactPlantConfig:
       (sap, similar, lagged, tamsi), ``penetration_allowance``, ... .
       ``use_sampled_output_ports`` must stay false: the plant's outputs come from its
       current state, so its step and a sampled law's update share one evaluation.
-      With the law evaluated at every step ``Kd_wheel time_step / I_wheel`` must stay
-      below 2 (below 1 for a law sampled and held at ``controller.sample_rate``): a run
-      checks it first.
+    - ``implicit_feedback`` (default true): the velocity feedback of Eq. 34,
+      ``Kd (z_ref - z)``, runs in the actuators, as PD-controlled joint actuators of
+      Drake with damping gains ``diag(Kd)`` and desired velocities ``z_ref``, which
+      SAP integrates implicitly (stable for any gain at any step); the rest of the law
+      is their feed-forward, and the effort limits bound the total.  It applies where
+      the law is evaluated at every step (continuous time, or
+      ``controller: {sample_rate, hold: false}``), ``Kd`` is diagonal and the discrete
+      approximation is SAP's (``sap``, ``similar``, ``lagged``; ``tamsi`` ignores
+      actuator gains); elsewhere, and with ``implicit_feedback: false``, the whole law
+      is the actuation input (the explicit loop).  The explicit loop is stable only while
+      ``Kd_wheel time_step / I_wheel`` stays below 2 (below 1 for a law sampled and held
+      at ``controller.sample_rate``): a run checks it first.
     - ``friction``: Coulomb coefficient of the ground (and of wheels made from the
       wheel radius); Drake combines it with the file's wheel friction.
     - ``ground_stiffness``: point-contact stiffness of the floor, N/m (in series with
@@ -201,8 +210,8 @@ class ContactPlantConfig:
       height, m.
 
     The actuators saturate at the scenario's effort limits (``limits``), as on the
-    reduced plant; its joint stops are Drake's joint position limits.  The path source's ``s`` steps with the plant, so the whole loop is
-    discrete.
+    reduced plant; its joint stops are Drake's joint position limits.  The path
+    source's ``s`` steps with the plant, so the whole loop is discrete.
     """
 
     plant_config: MultibodyPlantConfig = field(default_factory=_default_multibody_config)
@@ -212,6 +221,7 @@ class ContactPlantConfig:
     replace_casters: bool = False
     max_tilt: float = 0.3
     max_wheel_lift: float = 0.01
+    implicit_feedback: bool = True
 
     @classmethod
     def from_contact_config(cls, contact) -> "ContactPlantConfig":
@@ -256,13 +266,45 @@ class ContactPlantConfig:
                                  f" got {list(caster)}")
         for name in ("ground_stiffness", "max_tilt", "max_wheel_lift"):
             _positive(f"plant.{name}", getattr(self, name))
+        if not isinstance(self.implicit_feedback, bool):
+            raise ValueError(f"plant.implicit_feedback must be true or false, got "
+                             f"{self.implicit_feedback!r}")
         if scenario is not None and model is not None:
             from .multibody_plant import check_wheel_loop
 
-            rate = scenario.controller.sample_rate
-            held = rate > 0 and scenario.controller.hold
-            check_wheel_loop(model, scenario.gains.Kd, self.time_step,
-                             1.0 / rate if held else None)
+            why = self.explicit_reason(scenario, model)
+            if why is not None:  # the explicit loop: its wheel loop must be stable
+                rate = scenario.controller.sample_rate
+                held = rate > 0 and scenario.controller.hold
+                check_wheel_loop(model, scenario.gains.Kd, self.time_step,
+                                 1.0 / rate if held else None, why)
+
+    def explicit_reason(self, scenario, model, Kd=None) -> str | None:
+        """Why the scenario's loop is the explicit one (the whole law on the actuation
+        input), or None: the velocity feedback is implicit in the actuators
+        (``implicit_feedback``).  ``Kd`` replaces the scenario's gain."""
+        from .laws import as_gain_matrix
+
+        if not self.implicit_feedback:
+            return "plant.implicit_feedback is false"
+        if self.plant_config.discrete_contact_approximation == "tamsi":
+            return "tamsi ignores the actuators' gains"
+        if scenario.controller.sample_rate > 0 and scenario.controller.hold:
+            return "the law is sampled and held"
+        Kd = as_gain_matrix(scenario.gains.Kd if Kd is None else Kd, model.nz, "Kd")
+        if np.any(Kd != np.diag(np.diag(Kd))):
+            return "Kd is not diagonal"
+        return None
+
+    def feedback_gains(self, scenario, model) -> np.ndarray | None:
+        """The actuators' damping gains ``diag(Kd)`` (n_z, the package's order) of the
+        implicit velocity feedback, or None for the explicit loop
+        (:meth:`explicit_reason`)."""
+        from .laws import as_gain_matrix
+
+        if self.explicit_reason(scenario, model) is not None:
+            return None
+        return np.diag(as_gain_matrix(scenario.gains.Kd, model.nz, "Kd")).copy()
 
     def stiffest_rate(self, scenario, model):
         """None: the plant is discrete (its wheel loop is checked by :meth:`check`)."""
@@ -281,11 +323,15 @@ class ContactPlantConfig:
         stops = (limits.lower, limits.upper) if limits is not None and limits.has_position \
             else None
         return add_multibody_robot(builder, model, self, q0=scenario.q0,
-                                   effort_limits=effort, position_limits=stops)
+                                   effort_limits=effort, position_limits=stops,
+                                   feedback_gains=self.feedback_gains(scenario, model))
 
     def connect(self, builder, controller, plant) -> None:
-        """The controller's torques drive the plant's actuators."""
+        """The controller's torques drive the plant's actuators, and with implicit
+        feedback its ``z_ref`` is their desired velocity."""
         builder.Connect(controller.GetOutputPort("control"), plant.GetInputPort("control"))
+        if plant.HasInputPort("z_ref"):
+            builder.Connect(controller.GetOutputPort("z_ref"), plant.GetInputPort("z_ref"))
 
     def log_ports(self, plant) -> dict:
         """Wheel slip and normal forces."""

@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import warnings
 
 from pathlib import Path
 
@@ -144,9 +145,10 @@ def test_wheel_loop_check():
     with pytest.raises(ValueError, match="sampled"):
         check_wheel_loop(MODEL, [200.0] * 5, 1e-4, sample_period=1e-4)
     check_wheel_loop(MODEL, [10.0, 10.0, 200.0, 200.0, 200.0], 1e-3, sample_period=1e-3)
+    explicit = load_scenario("paper-contact")
+    explicit.plant.implicit_feedback = False
     with pytest.raises(ValueError, match="wheel loop unstable"):
-        simulate(dataclasses.replace(load_scenario("paper-contact"), gains=GainsConfig()),
-                 duration=0.01)
+        simulate(dataclasses.replace(explicit, gains=GainsConfig()), duration=0.01)
     bad = load_scenario("paper-contact")
     bad.plant.plant_config.time_step = 0.0
     with pytest.raises(ValueError, match="plant.plant_config.time_step must be a positive"):
@@ -174,11 +176,15 @@ def both_plants():
 
 
 def test_contact_plant_follows_like_the_reduced_model(both_plants):
-    """Same gains on both plants: the end-effector paths agree within 5e-4 m at 5 s, the
+    """Same gains on both plants: the end-effector paths agree within 1 mm after the 1 s
+    transient and within 5e-4 m at 5 s, the
     final e_xi within 2e-4 m, and the contact plant's p(t) is its own (not the
     reduced model's p(q) of the adapter's q)."""
     contact, reduced = both_plants
     np.testing.assert_allclose(contact.t, reduced.t)
+    assert contact.scenario.plant.implicit_feedback  # the default: implicit feedback
+    after = contact.t > 1.0  # the start transient
+    assert np.linalg.norm(contact.p - reduced.p, axis=1)[after].max() < 1e-3
     assert np.linalg.norm(contact.p[-1] - reduced.p[-1]) < 5e-4
     assert np.abs(contact.e_xi[-1] - reduced.e_xi[-1]).max() < 2e-4
     assert np.linalg.norm(contact.e_xi[-1]) < 2 * np.linalg.norm(reduced.e_xi[-1])
@@ -396,3 +402,154 @@ def test_disturbance_is_a_generalized_force_on_the_joints():
     assert abs(held_by_control - 0.5) < 5e-3
     np.testing.assert_allclose(held_by_disturbance, held_by_control, atol=1e-9)
     assert fallen < 0.5 - 0.3  # about g t^2 / 2 = 0.44 m down
+
+
+# ------------------------------------------------------------ implicit velocity feedback
+def _contact_loop(scenario, t):
+    """The scenario's loop advanced to ``t``: (robot, its context, the controller's
+    context, the plant's context)."""
+    from pathfollow_drake import build_diagram
+
+    diagram = build_diagram(scenario)
+    robot = diagram.GetSubsystemByName("plant")
+    controller = diagram.GetSubsystemByName("path_following_controller")
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    robot.set_state(robot.GetMyMutableContextFromRoot(context), scenario.q0, scenario.z0)
+    simulator.AdvanceTo(t)
+    robot_context = robot.GetMyContextFromRoot(context)
+    return (robot, robot_context, controller.GetMyContextFromRoot(context),
+            robot.GetSubsystemContext(robot.plant, robot_context), controller, simulator)
+
+
+def _with_plant(scenario, **changes):
+    return dataclasses.replace(scenario, plant=dataclasses.replace(scenario.plant, **changes))
+
+
+def test_explicit_loop_is_the_law_on_the_actuation_input():
+    """``implicit_feedback: false``: no actuator has a gain, and 0.2 s into
+    ``paper-contact`` the plant's actuation input is exactly (bit for bit) the
+    controller's ``tau`` mapped onto the actuators."""
+    scenario = _with_plant(load_scenario("paper-contact"), implicit_feedback=False)
+    robot, _, ctrl_context, plant_context, controller, _ = _contact_loop(scenario, 0.2)
+    plant = robot.plant
+    assert robot.feedback_gains is None and not robot.HasInputPort("z_ref")
+    assert not any(plant.get_joint_actuator(i).has_controller()
+                   for i in plant.GetJointActuatorIndices())
+    tau = controller.GetOutputPort("control").Eval(ctrl_context)
+    u = plant.get_actuation_input_port().Eval(plant_context)
+    assert np.array_equal(u, robot.adapter.actuation_matrix @ tau)
+
+
+def test_implicit_feedback_total_is_the_law():
+    """Implicit feedback (the default): 0.2 s into ``paper-contact`` (z far from z_ref
+    after the start), read at one context, the actuators' PD part from the plant's own
+    gains, desired-state input and velocities, ``d (v_d - v)``, plus the feed-forward on
+    the actuation input equals the explicit law's ``tau`` (the controller's output) to
+    1e-9 in the package's coordinates; the plant's net actuation is the same sum at the
+    velocity after the step (SAP's implicit feedback), to 1e-9 too."""
+    scenario = load_scenario("paper-contact")
+    robot, robot_context, ctrl_context, plant_context, controller, simulator = \
+        _contact_loop(scenario, 0.2)
+    plant, A = robot.plant, robot.adapter.actuation_matrix
+    np.testing.assert_array_equal(robot.feedback_gains, scenario.gains.Kd)  # diag Kd
+    d, vd, v = np.zeros(A.shape[0]), np.zeros(A.shape[0]), np.zeros(A.shape[0])
+    velocities = plant.GetVelocities(plant_context)
+    instance = plant.get_joint_actuator(plant.GetJointActuatorIndices()[0]).model_instance()
+    xd = plant.get_desired_state_input_port(instance).Eval(plant_context)
+    actuators = plant.GetJointActuatorIndices(instance)
+    assert len(actuators) == A.shape[0]
+    for row, index in enumerate(actuators):
+        actuator = plant.get_joint_actuator(index)
+        k = actuator.input_start()
+        assert actuator.get_controller_gains().p == 0.0
+        d[k] = actuator.get_controller_gains().d
+        vd[k] = xd[len(actuators) + row]
+        v[k] = velocities[actuator.joint().velocity_start()]
+    u_ff = plant.get_actuation_input_port().Eval(plant_context)
+    tau = controller.GetOutputPort("control").Eval(ctrl_context).copy()
+    z_ref = controller.GetOutputPort("z_ref").Eval(ctrl_context)
+    z = robot.GetOutputPort("state").Eval(robot_context)[MODEL.nq:]
+    assert np.abs(z_ref - z).max() > 1e-3  # the feedback is at work
+    np.testing.assert_allclose(A.T @ (u_ff + d * (vd - v)), tau, rtol=0, atol=1e-9)
+    net = plant.get_net_actuation_output_port().Eval(plant_context).copy()
+    t = simulator.get_context().get_time()
+    simulator.AdvanceTo(t + scenario.plant.time_step)  # the plant's one step from here
+    v_next = np.zeros(A.shape[0])
+    velocities = plant.GetVelocities(plant_context)
+    for index in actuators:
+        actuator = plant.get_joint_actuator(index)
+        v_next[actuator.input_start()] = velocities[actuator.joint().velocity_start()]
+    np.testing.assert_allclose(net, u_ff + d * (vd - v_next), rtol=0, atol=1e-9)
+    assert np.abs(d * (v_next - v)).max() > 1e-6  # implicit and explicit differ here
+
+
+def test_effort_limits_bound_the_net_actuation():
+    """``paper-contact`` with wheel effort limits of 10 N m (the start asks 24 N m):
+    the feed-forward reaches the plant unclipped, and the net actuation Drake applies
+    (``Result.tau``, the plant's net actuation port) stays within the limits and
+    reaches them."""
+    from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+
+    wheels = MODEL.config.wheel_joints
+    limits = LimitsConfig(joints=[JointLimitOverride(joint=j, effort=10.0) for j in wheels])
+    scenario = dataclasses.replace(load_scenario("paper-contact"), limits=limits)
+    effort = np.array([10.0, 10.0, np.inf, np.inf, np.inf])
+    result = simulate(scenario, duration=0.1)
+    assert np.all(np.abs(result.tau) <= effort * (1 + 1e-12))
+    assert np.any(np.abs(result.tau_command) > effort)  # the limits bind
+    assert np.isclose(np.abs(result.tau[:, :2]).max(), 10.0, rtol=1e-9)
+    # 15 ms in, the law asks more than the limit of both wheels; feed-forward plus
+    # D (z_ref - z) is that unclipped law, and Drake clamps the total
+    robot, robot_context, ctrl_context, plant_context, controller, _ = \
+        _contact_loop(scenario, 0.015)
+    A = robot.adapter.actuation_matrix
+    u_ff = A.T @ robot.plant.get_actuation_input_port().Eval(plant_context)
+    net = A.T @ robot.plant.get_net_actuation_output_port().Eval(plant_context)
+    tau = controller.GetOutputPort("control").Eval(ctrl_context)
+    z_ref = controller.GetOutputPort("z_ref").Eval(ctrl_context)
+    z = robot.GetOutputPort("state").Eval(robot_context)[MODEL.nq:]
+    assert np.abs(tau[:2]).min() > 12.0
+    np.testing.assert_allclose(u_ff + robot.feedback_gains * (z_ref - z), tau, atol=1e-9)
+    assert np.all(np.abs(net) <= effort * (1 + 1e-12))
+    np.testing.assert_allclose(np.abs(net[:2]), 10.0, rtol=1e-9)
+    np.testing.assert_array_equal(robot.GetOutputPort("actuation").Eval(robot_context), net)
+
+
+def test_stiff_wheel_gain_is_stable_with_implicit_feedback():
+    """Wheel damping 100 times the explicit loop's bound at 1 ms (Kd h / I_wheel = 200):
+    refused on the explicit loop, and with implicit feedback 1 s of ``paper-contact``
+    runs, its rates stay bounded and the path error falls below its start."""
+    scenario = load_scenario("paper-contact")
+    bound = 2.0 * wheel_spin_inertia(MODEL) / scenario.plant.time_step
+    gains = dataclasses.replace(scenario.gains, Kd=[100 * bound] * 2 + [200.0] * 3)
+    stiff = dataclasses.replace(scenario, gains=gains)
+    with pytest.raises(ValueError, match="wheel loop unstable.*implicit_feedback is false"):
+        simulate(_with_plant(stiff, implicit_feedback=False), duration=0.01)
+    result = simulate(stiff, duration=1.0)
+    assert np.all(np.isfinite(result.z)) and np.abs(result.z[:, :2]).max() < 20.0
+    error = np.linalg.norm(result.e_xi, axis=1)
+    assert error[-1] < 0.5 * error[0]
+
+
+def test_light_wheel_robot_on_contact_follows_like_the_reduced_model():
+    """The telescoping-arm test robot (wheel spin inertia 5.1e-5 kg m^2) on its helix,
+    the gains of its reduced-model scenario, the contact plant at 1 ms with implicit
+    feedback and the law evaluated at every step: after the 0.3 s transient its
+    end-effector path stays within 1 mm of the reduced model's, and its path error
+    below 5 mm."""
+    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.robot import ModelFileWarning
+
+    reduced = load_scenario(Path(__file__).parent / "data" /
+                            "vendor_telescoping_arm_helix.yaml")
+    contact = dataclasses.replace(reduced, plant=ContactPlantConfig(), controller=(
+        dataclasses.replace(reduced.controller, sample_rate=1000.0, hold=False)))
+    with warnings.catch_warnings():  # the file as published: joint friction, ...
+        warnings.simplefilter("ignore", ModelFileWarning)
+        on_contact = simulate(contact, duration=1.0)
+        on_reduced = simulate(reduced, duration=1.0)
+    np.testing.assert_allclose(on_contact.t, on_reduced.t)
+    after = on_contact.t > 0.3
+    assert np.linalg.norm(on_contact.p - on_reduced.p, axis=1)[after].max() < 1e-3
+    assert np.linalg.norm(on_contact.e_xi, axis=1)[after].max() < 5e-3
