@@ -753,7 +753,7 @@ class MultibodyRobot(Diagram):
         effort = effort_vector(effort_limits, model.nz)
         gains = _feedback_gains(feedback_gains, model.nz)
         if gains is not None:
-            _arm_actuators(plant, [*cfg.wheel_joints, *cfg.arm_joints], gains, effort)
+            _pd_actuators(plant, [*cfg.wheel_joints, *cfg.arm_joints], gains, effort)
         ground = ProximityProperties()
         AddContactMaterial(point_stiffness=contact.ground_stiffness,
                            friction=CoulombFriction(contact.friction, contact.friction),
@@ -810,7 +810,7 @@ class MultibodyRobot(Diagram):
     def _implicit_feedback(self, builder, plant, adapter, state_port, gains):
         """The velocity feedback in the actuators: ``control`` (the law's ``tau``, Eq. 34)
         less ``D (z_ref - z)`` at the current state is the feed-forward, ``z_ref`` the
-        desired velocity of PD actuators of damping ``D`` (``_arm_actuators``), so the
+        desired velocity of PD actuators of damping ``D`` (``_pd_actuators``), so the
         actuators apply ``tau + D (z - z+)`` with ``z+`` the velocity after the step,
         clamped to their effort limits; ``actuation`` is the plant's net actuation."""
         model, A = self.model, adapter.actuation_matrix
@@ -906,7 +906,7 @@ def _feedback_gains(gains, nz: int) -> np.ndarray | None:
     return D
 
 
-def _arm_actuators(plant, joints, gains, effort) -> None:
+def _pd_actuators(plant, joints, gains, effort) -> None:
     """The actuators of ``joints`` as Drake's PD-controlled actuators with no position
     gain and damping ``gains`` (SAP's implicit velocity feedback), their effort limits
     the smaller of the file's and ``effort`` (Drake clamps feedback plus feed-forward to

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
@@ -531,25 +531,3 @@ def test_stiff_wheel_gain_is_stable_with_implicit_feedback():
     error = np.linalg.norm(result.e_xi, axis=1)
     assert error[-1] < 0.5 * error[0]
 
-
-def test_light_wheel_robot_on_contact_follows_like_the_reduced_model():
-    """The telescoping-arm test robot (wheel spin inertia 5.1e-5 kg m^2) on its helix,
-    the gains of its reduced-model scenario, the contact plant at 1 ms with implicit
-    feedback and the law evaluated at every step: after the 0.3 s transient its
-    end-effector path stays within 1 mm of the reduced model's, and its path error
-    below 5 mm."""
-    from pathfollow_drake.plants import ContactPlantConfig
-    from pathfollow_drake.robot import ModelFileWarning
-
-    reduced = load_scenario(Path(__file__).parent / "data" /
-                            "vendor_telescoping_arm_helix.yaml")
-    contact = dataclasses.replace(reduced, plant=ContactPlantConfig(), controller=(
-        dataclasses.replace(reduced.controller, sample_rate=1000.0, hold=False)))
-    with warnings.catch_warnings():  # the file as published: joint friction, ...
-        warnings.simplefilter("ignore", ModelFileWarning)
-        on_contact = simulate(contact, duration=1.0)
-        on_reduced = simulate(reduced, duration=1.0)
-    np.testing.assert_allclose(on_contact.t, on_reduced.t)
-    after = on_contact.t > 0.3
-    assert np.linalg.norm(on_contact.p - on_reduced.p, axis=1)[after].max() < 1e-3
-    assert np.linalg.norm(on_contact.e_xi, axis=1)[after].max() < 5e-3

@@ -322,11 +322,14 @@ def test_contact_and_reduced_paths_agree(scenario_file, casters):
         warnings.simplefilter("ignore", ModelFileWarning)
         on_contact, on_reduced = simulate(contact, duration=1.0), simulate(reduced, duration=1.0)
     np.testing.assert_allclose(on_contact.t, on_reduced.t)
+    model = load_quietly(scenario.model_file, scenario.robot)
+    # the velocity loops implicit in the actuators (the default where it applies)
+    np.testing.assert_array_equal(contact.plant.feedback_gains(contact, model),
+                                  np.asarray(scenario.gains.Kd, dtype=float))
     after = on_contact.t >= 0.25
     gap = np.linalg.norm(on_contact.p[after] - on_reduced.p[after], axis=1)
     assert gap.max() < 1e-3
     assert np.all(on_contact.normal_forces[after] > 10.0)
-    model = load_quietly(scenario.model_file, scenario.robot)
     if scenario_file == FETCH_STYLE:
         assert np.linalg.norm(model.P_in_base[:2]) > 1e-3  # the offset base origin
 
@@ -532,6 +535,59 @@ def test_coupled_group_moves_together_on_the_contact_plant():
     travel = x[members[0], -1] - x[members[0], 0]
     assert travel > 0.01
     assert np.abs(x[members[1:]] - x[members[0]]).max() < 1e-6
+
+
+def test_coupled_group_follows_its_desired_rate_with_implicit_feedback():
+    """Implicit feedback on a coupled group: a law ``tau = D* + Kd (z_ref - z)`` with
+    ``Kd = 1e5`` N s/m on the group's coordinate (``Kd h / Q*_group`` about 10 at 1 ms:
+    the explicit loop diverges) towards 0.05 m/s.  The leader's actuator alone carries
+    the group's feedback; after 0.2 s the leader moves at that rate to 1e-3 m/s, every
+    member with it (1e-6 m), and no follower's actuator has a gain."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+    from pathfollow_drake.plants import ContactPlantConfig
+
+    model = load_quietly(TELESCOPING, coupled_config())
+    q0 = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.05, 0.0, 0.0, 0.0]
+    Kd = np.r_[0.08, 0.08, 70.0, 1e5, 0.35, 0.25, 0.007]
+    z_ref = np.zeros(model.nz)
+    z_ref[3] = 0.05
+    assert Kd[3] * 1e-3 / model.Q_star(q0)[3, 3] > 5.0
+
+    class Law(LeafSystem):
+        def __init__(self):
+            LeafSystem.__init__(self)
+            self.state = self.DeclareVectorInputPort("state", model.nq + model.nz)
+            self.DeclareVectorOutputPort("control", model.nz, self.calc)
+
+        def calc(self, context, output):
+            x = self.state.Eval(context)
+            static = np.r_[0.0, 0.0, model.D_star(x[:model.nq])[2:]]
+            output.SetFromVector(static + Kd * (z_ref - x[model.nq:]))
+
+    builder = DiagramBuilder()
+    robot = add_multibody_robot(builder, model, ContactPlantConfig(), q0=q0,
+                                feedback_gains=Kd)
+    law = builder.AddSystem(Law())
+    builder.Connect(robot.GetOutputPort("state"), law.get_input_port())
+    builder.Connect(law.get_output_port(), robot.GetInputPort("control"))
+    source = builder.AddSystem(ConstantVectorSource(z_ref))
+    builder.Connect(source.get_output_port(), robot.GetInputPort("z_ref"))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.2)
+    plant = robot.plant
+    context = plant.GetMyContextFromRoot(simulator.get_context())
+    joints = [plant.GetJointByName(n) for n in ["joint_arm_l0", *FOLLOWERS]]
+    assert abs(joints[0].get_translation_rate(context) - 0.05) < 1e-3
+    positions = [j.get_translation(context) for j in joints]
+    assert np.abs(np.subtract(positions[1:], positions[0])).max() < 1e-6
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        if actuator.joint().name() in FOLLOWERS:
+            assert not actuator.has_controller()
 
 
 def test_coupled_prismatic_jacobian_rate():

@@ -49,18 +49,34 @@ def simulation_lines(record) -> list[str]:
     return lines
 
 
+def _bench_contact():
+    """``benchmarks/bench_contact.py`` as a module: its table is the README's too."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_contact", ROOT / "bench_contact.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def contact_lines(record) -> list[str]:
-    c, r = record["paper-contact"], record["paper-contact-reduced"]
-    return [".. list-table:: ``benchmarks/bench_contact.json``", "   :header-rows: 1", "",
-            "   * - scenario", "     - wall time (best of "
-            f"{record['repeat']})", "     - x real time", "     - final \\|e_xi\\|",
-            "   * - ``paper-contact``", f"     - {c['wall_time_s']:.1f} s",
-            f"     - {c['realtime_factor_best']:.2f}", f"     - {c['final_e_xi_norm']:.2e} m",
-            "   * - ``paper-contact-reduced``", f"     - {r['wall_time_s']:.1f} s",
-            f"     - {r['realtime_factor_best']:.2f}", f"     - {r['final_e_xi_norm']:.2e} m",
-            "", f"Speed ratio contact / reduced: "
-            f"{record['speed_ratio_contact_over_reduced']:.2f}; simulated time "
-            f"{record['duration_s']:g} s.", ""]
+    rows = _bench_contact().table_rows(record)
+    lines = [".. list-table:: ``benchmarks/bench_contact.json``", "   :header-rows: 1", ""]
+    for row in rows:
+        lines.append(f"   * - {row[0]}")
+        lines += [f"     - {cell}" for cell in row[1:]]
+    lines += ["", f"Best of {record['repeat']} alternating runs each, timed around "
+              f"``simulate``; machine: {record['machine']['cores']} cores, Python "
+              f"{record['machine']['python']}.  Targets:", ""]
+    for name, target in record["targets"].items():
+        measured = target.get("measured", target.get("measured_m"))
+        if isinstance(measured, float):
+            measured = f"{measured:.3g}"
+        elif isinstance(measured, dict):
+            measured = ", ".join(f"{k} {v:.3g}" for k, v in measured.items())
+        lines.append(f"- ``{name}``: {'met' if target['met'] else '**not met**'} "
+                     f"(measured {measured})")
+    return lines + [""]
 
 
 class BenchmarkRecords(SphinxDirective):
