@@ -187,11 +187,40 @@ def table_rows(record) -> list[list[str]]:
     return rows
 
 
+#: The targets of the record in words, with how their measured number reads.
+TARGETS = {
+    "paper_gains_within_1mm_after_5s": ("the paper's Kd within 1 mm of its twin after 5 s",
+                                        lambda m: f"{m * 1e3:.3f} mm"),
+    "current_gains_speed_ratio_at_least_0.8": ("paper-contact at least 0.8x its twin's speed",
+                                               lambda m: f"{m:.2f}x"),
+    "light_wheels_below_5mm_after_transient": ("light wheels below 5 mm after the transient",
+                                               lambda m: f"{m * 1e3:.2f} mm"),
+    "light_wheels_keeps_every_limit": (
+        "light wheels keep every limit",
+        lambda m: f"rates {m['max_rate_over_limit']:.2f}, efforts "
+                  f"{m['max_effort_over_limit']:.2f} of their limits, "
+                  f"{m['max_beyond_stop']:g} beyond a stop"),
+    "light_wheels_at_least_as_fast_as_twin": ("light wheels at least as fast as their twin",
+                                              lambda m: f"{m:.2f}x"),
+}
+
+
+def target_lines(record) -> list[str]:
+    """Each target of the record: what it asks, met or not, the measured number."""
+    lines = []
+    for name, target in record["targets"].items():
+        words, text = TARGETS[name]
+        measured = target.get("measured", target.get("measured_m"))
+        lines.append(f"{words}: {'met' if target['met'] else 'not met'} ({text(measured)})")
+    return lines
+
+
 def markdown_table(record) -> str:
-    """:func:`table_rows` as the README's Markdown table."""
+    """:func:`table_rows` as the README's Markdown table, then the targets."""
     rows = table_rows(record)
     lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
     lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
+    lines += ["", "Targets: " + "; ".join(target_lines(record)) + "."]
     return "\n".join(lines)
 
 

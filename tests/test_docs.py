@@ -230,3 +230,19 @@ def test_yaml_block_is_a_valid_scenario_or_study(code):
         from pathfollow_drake.scenarios import make_path
 
         assert make_path(value.path).length > 0
+
+
+def test_readme_contact_table_is_the_record():
+    """The README's contact table and targets are what ``bench_contact.py --table``
+    makes of ``benchmarks/bench_contact.json``: a number in the README is the record's,
+    and every target of the record is stated, met or not."""
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_contact", ROOT / "benchmarks" / "bench_contact.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    record = json.loads((ROOT / "benchmarks" / "bench_contact.json").read_text())
+    assert bench.markdown_table(record) in (ROOT / "README.md").read_text()
+    assert len(record["targets"]) == 5 and set(record["targets"]) == set(bench.TARGETS)

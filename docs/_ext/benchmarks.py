@@ -60,7 +60,8 @@ def _bench_contact():
 
 
 def contact_lines(record) -> list[str]:
-    rows = _bench_contact().table_rows(record)
+    module = _bench_contact()
+    rows = module.table_rows(record)
     lines = [".. list-table:: ``benchmarks/bench_contact.json``", "   :header-rows: 1", ""]
     for row in rows:
         lines.append(f"   * - {row[0]}")
@@ -68,14 +69,7 @@ def contact_lines(record) -> list[str]:
     lines += ["", f"Best of {record['repeat']} alternating runs each, timed around "
               f"``simulate``; machine: {record['machine']['cores']} cores, Python "
               f"{record['machine']['python']}.  Targets:", ""]
-    for name, target in record["targets"].items():
-        measured = target.get("measured", target.get("measured_m"))
-        if isinstance(measured, float):
-            measured = f"{measured:.3g}"
-        elif isinstance(measured, dict):
-            measured = ", ".join(f"{k} {v:.3g}" for k, v in measured.items())
-        lines.append(f"- ``{name}``: {'met' if target['met'] else '**not met**'} "
-                     f"(measured {measured})")
+    lines += [f"- {line}" for line in module.target_lines(record)]
     return lines + [""]
 
 
