@@ -11,7 +11,10 @@ Property 1), where ``w_i`` is the requested bandwidth ``w`` (default
   of the scheme's stability bound ``b`` (``monitor.EXPLICIT_STABILITY``): if
   ``lambda_max h > INTEGRATOR_MARGIN b``, every ``Kd_i`` is scaled down by the same
   factor;
-- contact plant: the law acts on the discrete plant at its step ``h`` (the longer of
+- contact plant with the velocity feedback implicit in the actuators
+  (``implicit_feedback``, where it applies): no bound of the step;
+- contact plant with the explicit loop: the law acts on the discrete plant at its step
+  ``h`` (the longer of
   the step and the sample period for a held law), and the loop of a slipping wheel
   feels only the wheel's spin inertia ``I_wheel``, so
   ``Kd_wheel <= WHEEL_MARGIN a_max I_wheel / h`` with ``a_max`` = 2 (law at every step)
@@ -89,8 +92,10 @@ def auto_gains(scenario, model):
         held = rate > 0 and scenario.controller.hold
         h = max(plant.time_step, 1.0 / rate) if held else plant.time_step
         a_max = WHEEL_LOOP_BOUND["sampled" if held else "continuous"]
-        Kd[:2] = np.minimum(Kd[:2], WHEEL_MARGIN * a_max * wheel_spin_inertia(model) / h)
-        Kd[2:] = np.minimum(Kd[2:], INTEGRATOR_MARGIN * a_max * inertia[2:] / h)
+        if plant.explicit_reason(scenario, model, Kd=np.diag(Kd)) is not None:
+            # the explicit loop: the step bounds it (an implicit one has no such bound)
+            Kd[:2] = np.minimum(Kd[:2], WHEEL_MARGIN * a_max * wheel_spin_inertia(model) / h)
+            Kd[2:] = np.minimum(Kd[2:], INTEGRATOR_MARGIN * a_max * inertia[2:] / h)
     else:
         bound = EXPLICIT_STABILITY.get(simulator.integration_scheme)
         explicit = bound is not None and not simulator.use_error_control

@@ -75,16 +75,23 @@ def test_dynamic_plant_gains_within_the_step_bound():
 
 
 def test_contact_plant_wheel_gains_within_the_wheel_loop_bound():
-    """On the contact plant at 1 ms the light wheels (I_wheel = 5.1e-5 kg m^2) bound
-    Kd_wheel: Kd h / I_wheel = 0.75 * 2 (check_wheel_loop accepts it), ten times that is
-    refused; the arm keeps bandwidth Q*_ii."""
+    """On the contact plant's explicit loop at 1 ms the light wheels (I_wheel =
+    5.1e-5 kg m^2) bound Kd_wheel: Kd h / I_wheel = 0.75 * 2 (check_wheel_loop accepts
+    it), ten times that is refused; the arm keeps bandwidth Q*_ii.  With the velocity
+    feedback implicit in the actuators (the default) no step bounds them: every joint
+    gets bandwidth Q*_ii, the wheels far beyond the explicit bound."""
     scenario, model = _scenario("vendor_telescoping_arm.yaml")
-    contact = _on_contact(scenario)
+    implicit = _on_contact(scenario)
+    Q = model.Q_star(np.asarray(scenario.q0, dtype=float))
+    free = auto_gains(implicit, model)
+    np.testing.assert_allclose(free.Kd, DEFAULT_BANDWIDTH * np.diag(Q), rtol=1e-5)
+    assert np.min(free.Kd[:2]) * 1e-3 / wheel_spin_inertia(model) > 10 * WHEEL_MARGIN * 2.0
+    contact = dataclasses.replace(implicit, plant=dataclasses.replace(
+        implicit.plant, implicit_feedback=False))
     gains = auto_gains(contact, model)
     a = np.asarray(gains.Kd[:2]) * 1e-3 / wheel_spin_inertia(model)
     np.testing.assert_allclose(a, WHEEL_MARGIN * 2.0, rtol=1e-5)
     assert check_wheel_loop(model, gains.Kd, 1e-3) == pytest.approx(1.5, rel=1e-5)
-    Q = model.Q_star(np.asarray(scenario.q0, dtype=float))
     np.testing.assert_allclose(gains.Kd[2:], DEFAULT_BANDWIDTH * np.diag(Q)[2:], rtol=1e-5)
     with pytest.raises(ValueError, match="wheel loop unstable"):
         check_wheel_loop(model, [10 * k for k in gains.Kd], 1e-3)
