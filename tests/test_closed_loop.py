@@ -25,6 +25,8 @@ from pathfollow_drake.planner import desired_profile
 from pathfollow_drake.plants import KinematicPlantConfig
 from pathfollow_drake.simulation import SimulationStopped, _build
 
+from motion import rate_along_motion
+
 
 def variant(name="paper", **changes):
     """A named scenario with some sub-fields changed: variant(simulator={"max_step_size": ...})
@@ -78,25 +80,13 @@ def test_z_ref_dot_is_time_derivative_of_z_ref(path_name):
     built.plant.set_state(built.plant.GetMyMutableContextFromRoot(context), scenario.q0)
     simulator.get_mutable_integrator().set_fixed_step_mode(True)
     simulator.get_mutable_integrator().set_maximum_step_size(1e-3)
-    port = built.controller.GetOutputPort("z_ref")
     rate_port = built.controller.GetOutputPort("z_ref_dot")
     for t_check in (0.03, 0.2):
         simulator.AdvanceTo(t_check)
-        x = context.get_continuous_state_vector().CopyToVector()
-        t = context.get_time()
-        xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
         expected = rate_port.Eval(built.controller.GetMyContextFromRoot(context)).copy()
-        h = 1e-6
-        values = []
-        for sign in (1.0, -1.0):
-            probe = built.diagram.CreateDefaultContext()
-            probe.SetTime(t + sign * h)
-            probe.SetContinuousState(x + sign * h * xdot)
-            values.append(port.Eval(built.controller.GetMyContextFromRoot(probe)).copy())
-        fd = (values[0] - values[1]) / (2 * h)
+        fd = rate_along_motion(built, context, "z_ref")
         assert np.linalg.norm(expected) > 1e-2
         np.testing.assert_allclose(expected, fd, rtol=0, atol=1e-6 * np.linalg.norm(expected))
-        # restore the simulated state (probe contexts are separate; nothing to undo)
 
 
 def lyapunov_V2(r, model):
@@ -415,18 +405,8 @@ def test_z_ref_dot_is_exact_off_the_projection():
     d1 = built.controller.GetOutputPort("d1").Eval(ctrl_context)[0]
     assert d1 == pytest.approx(-0.005, abs=1e-6)
     assert source.projection_gain * abs(d1) == pytest.approx(0.1, rel=1e-3)
-    x = context.get_continuous_state_vector().CopyToVector()
-    xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
     expected = built.controller.GetOutputPort("z_ref_dot").Eval(ctrl_context).copy()
-    h = 1e-6
-    values = []
-    for sign in (1.0, -1.0):
-        probe = built.diagram.CreateDefaultContext()
-        probe.SetTime(context.get_time() + sign * h)
-        probe.SetContinuousState(x + sign * h * xdot)
-        values.append(built.controller.GetOutputPort("z_ref").Eval(
-            built.controller.GetMyContextFromRoot(probe)).copy())
-    fd = (values[0] - values[1]) / (2 * h)
+    fd = rate_along_motion(built, context, "z_ref")
     np.testing.assert_allclose(expected, fd, rtol=0, atol=1e-6 * np.linalg.norm(expected))
 
 

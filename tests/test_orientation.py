@@ -31,6 +31,8 @@ from pathfollow_drake.robot import MobileManipulatorModel
 from pathfollow_drake.scenarios import make_path
 from pathfollow_drake.simulation import _build
 
+from motion import rate_along_motion
+
 DATA = FilePath(__file__).parent / "data"
 HELIX_TOOL = DATA / "vendor_mobile_manipulator_helix_tool.yaml"
 LINE_DOWN = DATA / "vendor_mobile_manipulator_line_down.yaml"
@@ -265,19 +267,9 @@ def test_stacked_z_ref_dot_is_the_time_derivative_of_z_ref(offset):
         d1 = built.controller.GetOutputPort("d1").Eval(
             built.controller.GetMyContextFromRoot(context))[0]
         assert d1 == pytest.approx(-offset, abs=5e-4)  # a curved path: about the offset
-    x = context.get_continuous_state_vector().CopyToVector()
-    t = context.get_time()
-    xdot = built.diagram.EvalTimeDerivatives(context).CopyToVector()
-    ports = [built.controller.GetOutputPort(n) for n in ("z_ref", "z_ref_dot")]
-    expected = ports[1].Eval(built.controller.GetMyContextFromRoot(context)).copy()
-    h = 1e-6
-    values = []
-    for sign in (1.0, -1.0):
-        probe = built.diagram.CreateDefaultContext()
-        probe.SetTime(t + sign * h)
-        probe.SetContinuousState(x + sign * h * xdot)
-        values.append(ports[0].Eval(built.controller.GetMyContextFromRoot(probe)).copy())
-    fd = (values[0] - values[1]) / (2 * h)
+    expected = built.controller.GetOutputPort("z_ref_dot").Eval(
+        built.controller.GetMyContextFromRoot(context)).copy()
+    fd = rate_along_motion(built, context, "z_ref")
     assert np.linalg.norm(expected) > 1e-1
     np.testing.assert_allclose(expected, fd, rtol=0, atol=1e-6 * np.linalg.norm(expected))
 
