@@ -69,6 +69,15 @@ class Command:
         except ProcessLookupError:
             pass
 
+    def interrupt(self, signame, group):
+        """``signame`` to the whole process group (as a terminal's Ctrl-C) or, not
+        ``group``, to the process alone."""
+        sig = getattr(signal, signame)
+        if group:
+            os.killpg(self.proc.pid, sig)
+        else:
+            self.proc.send_signal(sig)
+
     def text(self, name):
         return [text for _, stream, text in self.lines if stream == name]
 
@@ -119,10 +128,7 @@ def test_interrupted_run_prints_one_line_and_leaves_nothing(tmp_path, signame, r
     cmd = Command("run", "--scenario", "paper", "--duration", "30", "--out", str(out))
     cmd.wait_for(lambda line: "simulating" in line[2], timeout=120)
     time.sleep(1.5)
-    if group:
-        os.killpg(cmd.proc.pid, getattr(signal, signame))
-    else:
-        cmd.proc.send_signal(getattr(signal, signame))
+    cmd.interrupt(signame, group)
     _assert_one_line_ending(cmd, signame, rc)
     assert "nothing written" in cmd.text("err")[-1]
     assert os.listdir(tmp_path) == []
@@ -154,10 +160,7 @@ def test_interrupted_study_prints_one_line_and_keeps_its_rows(tmp_path, signame,
     cmd.wait_for(lambda line: "Dask dashboard" in line[2], timeout=180)
     cmd.wait_for(lambda line: line[1] == "err" and " 0 of 40" not in line[2]
                  and "runs done" in line[2], timeout=120)
-    if group:
-        os.killpg(cmd.proc.pid, getattr(signal, signame))
-    else:
-        cmd.proc.send_signal(getattr(signal, signame))
+    cmd.interrupt(signame, group)
     _assert_one_line_ending(cmd, signame, rc)
     assert "run again to resume" in cmd.text("err")[-1]
     table = pd.read_parquet(out / TABLE)
