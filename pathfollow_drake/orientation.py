@@ -75,7 +75,7 @@ class OrientationConfig:
         if not self.gain > 0:
             raise ValueError(f"orientation.gain must be positive, got {self.gain}")
         if nz is not None and self.mode != "free":
-            check_rates(self.mode, 3 + (3 if self.mode == "full" else 2), nz)
+            check_rates(self.mode, 3 + _TASKS[self.mode].rows, nz)
 
     def task(self, model, path, q0, s0: float) -> "OrientationTask | None":
         """The typed task of this section (None for ``free``): the reference frame at
@@ -180,3 +180,7 @@ class AxisOrientation(OrientationTask):
         v[kernels.ORIENT_BASIS:kernels.ORIENT_BASIS + 3] = c1
         v[kernels.ORIENT_BASIS + 3:kernels.ORIENT_BASIS + 6] = c2
         return v
+
+
+#: The task type of each ``mode`` but ``free``.
+_TASKS = {"full": FullOrientation, "axis": AxisOrientation}
