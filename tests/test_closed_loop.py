@@ -136,10 +136,16 @@ def windowed_max(t, values, width):
     return np.array([values[(t >= a) & (t < a + width)].max() for a in edges[:-1]])
 
 
+@pytest.fixture(scope="module")
+def paper_result():
+    """20 s of ``paper`` (read, never changed, by the tests that use it)."""
+    return simulate("paper")
+
+
 @pytest.mark.slow
-def test_paper_scenario_converges_despite_model_errors():
+def test_paper_scenario_converges_despite_model_errors(paper_result):
     """Theorem 2 with the paper's model errors (Sec. 7.2), 20 s."""
-    r = simulate("paper")
+    r = paper_result
     e = np.linalg.norm(r.e_xi, axis=1)
     ez = np.linalg.norm(r.e_z, axis=1)
     s = r.summary
@@ -411,12 +417,12 @@ def test_z_ref_dot_is_exact_off_the_projection():
 
 
 @pytest.mark.slow
-def test_stabilised_projection_keeps_the_papers_results():
+def test_stabilised_projection_keeps_the_papers_results(paper_result):
     """20 s of `paper` with Eq. 20 as written and stabilised: d1 drifts past 1e-6 m
     without, stays below 1e-8 m over the last 10 s with; the summary results and
     e_xi over the last 10 s move by less than 1e-6."""
     written = simulate(variant("paper", controller={"projection_gain": 0.0}))
-    stabilised = simulate("paper")
+    stabilised = paper_result
     late = written.t >= 10.0
     print("paper max |d1| over the last 10 s: Eq. 20", np.abs(written.d1[late]).max(),
           "stabilised", np.abs(stabilised.d1[late]).max())

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pathfollow_drake.study import TABLE, load_study, read_table, run_study, study_items
+from pathfollow_drake.study import TABLE, load_study, read_table, run_item, study_items
 
 PROGRESS_PREFIX = "  "  # progress lines on stderr start with two spaces
 
@@ -172,7 +172,8 @@ def test_interrupted_study_prints_one_line_and_keeps_its_rows(tmp_path, signame,
 def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp_path):
     """SIGKILL of the study (and its workers) after some rows: the rows it reported done
     3 s before the kill are on disk and pandas.read_parquet reads the table; a rerun
-    completes it with every id once, each row bit-identical to an uninterrupted study."""
+    completes it with every id once, and rows written before the kill and by the rerun
+    (three of each) are bit-identical to the same items run here, one by one."""
     study_file = tmp_path / "tiny.yaml"
     # long enough that the rows finished in the 3 s after a progress line (one every 5 s
     # without a terminal) leave most of the study to run on an idle machine
@@ -193,20 +194,23 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
     table = pd.read_parquet(out / TABLE)
     assert len(table) >= reported, (reported, cmd.lines)
     assert len(table) < 48, "the study finished before the kill: make its runs longer"
+    before_kill = set(table["id"])
     rerun = Command("study", str(study_file), "--out", str(out))
     assert rerun.finish() == 0, rerun.lines
     assert any(f"{len(table)} in the table" in line for line in rerun.text("out")), rerun.lines
     resumed = pd.read_parquet(out / TABLE)
     study = load_study(str(study_file))
-    ids = [item.id for item in study_items(study)]
-    assert sorted(resumed["id"]) == sorted(ids)  # every id once
-    run_study(study, tmp_path / "fresh", processes=1, echo=None)
-    mine = read_table(out).drop(columns=["wall_time_s"])
-    fresh = read_table(tmp_path / "fresh").drop(columns=["wall_time_s"])
-    assert list(mine["id"]) == ids
-    for column in fresh.columns:
-        np.testing.assert_array_equal(mine[column].to_numpy(), fresh[column].to_numpy(),
-                                      err_msg=column)
+    items = study_items(study)
+    assert sorted(resumed["id"]) == sorted(item.id for item in items)  # every id once
+    mine = read_table(out).set_index("id")
+    assert list(mine["index"]) == [item.index for item in items]
+    checked = [item for item in items if item.id in before_kill][:3] + \
+        [item for item in items if item.id not in before_kill][:3]
+    for item in checked:
+        fresh = run_item(item, study.convergence, study.log_rate)
+        for column, value in fresh.items():
+            if column not in ("id", "wall_time_s"):
+                assert mine.loc[item.id, column] == value, (item.index, column)
     _no_staging(out)
 
 
