@@ -26,7 +26,11 @@ from pathfollow_drake import (
 )
 from pathfollow_drake import kernels
 from pathfollow_drake.orientation import AxisOrientation, FullOrientation
-from pathfollow_drake.plants import DynamicPlantConfig, KinematicPlantConfig
+from pathfollow_drake.plants import (
+    ContactPlantConfig,
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+)
 from pathfollow_drake.robot import MobileManipulatorModel
 from pathfollow_drake.scenarios import make_path
 from pathfollow_drake.simulation import _build
@@ -219,16 +223,31 @@ def _within_limits(r, tol_rate=1.01):
     assert np.all(np.abs(r.tau) <= lim.effort)
 
 
+#: the Fetch-style file has no caster: on the contact plant a front one touching the
+#: floor and a rear one lifted 3 mm (as in the vendor files' contact tests)
+CASTERS = [[0.2, 0.0, 0.03, 0.0], [-0.2, 0.0, 0.03, 0.003]]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("file", [HELIX_TOOL, LINE_DOWN], ids=["helix_tool", "line_down"])
-@pytest.mark.parametrize("plant", ["kinematic", "dynamic"])
+@pytest.mark.parametrize("plant", ["kinematic", "dynamic", "contact"])
 def test_vendor_robot_holds_its_tool_along_a_helix_and_a_line(file, plant):
     """The 10-rate vendor-style robot with every limit of its file enforced: on the
-    kinematic plant and on the dynamic one with the scenario's model errors (no joint
-    damping, a heavier gripper), position below 5 mm and orientation below 1 degree after
-    the first second, every stop, rate and effort kept."""
-    kind = KinematicPlantConfig() if plant == "kinematic" else DynamicPlantConfig()
-    scenario = _vendor(file, kind)
+    kinematic plant, on the dynamic one with the scenario's model errors (no joint
+    damping, a heavier gripper) and on Drake's contact physics (the law at its 1 ms step,
+    the velocity feedback implicit in the actuators), position below 5 mm and
+    orientation below 1 degree after the first second, every stop, rate and effort
+    kept."""
+    if plant == "contact":
+        base = load_scenario(str(file))
+        scenario = _vendor(
+            file, ContactPlantConfig(casters=CASTERS),
+            controller=dataclasses.replace(base.controller, sample_rate=1000.0, hold=False),
+            simulator=SimulatorConfig(integration_scheme="explicit_euler",
+                                      max_step_size=1e-3, use_error_control=False))
+    else:
+        kind = KinematicPlantConfig() if plant == "kinematic" else DynamicPlantConfig()
+        scenario = _vendor(file, kind)
     r = _quiet_simulate(scenario, duration=2.0)
     after = r.t >= 1.0
     assert np.linalg.norm(r.e_xi[after], axis=1).max() < 5e-3
