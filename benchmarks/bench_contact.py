@@ -134,6 +134,43 @@ def _options(repeat) -> dict:
     return out
 
 
+#: Steps of the contact plant alone (:func:`_plant_alone`).
+PLANT_ALONE_STEPS = 2000
+
+
+def _plant_alone(scenario, repeat) -> float:
+    """A step of the scenario's contact plant alone, us: its
+    :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` (the run's feedback gains,
+    effort limits and stops) standing at ``q0`` with its inputs held at zero, without the
+    controller, the logs or the monitor, :data:`PLANT_ALONE_STEPS` steps, best of
+    ``repeat``."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from pathfollow_drake.limits import resolve_limits
+    from pathfollow_drake.simulation import _models
+
+    model, _ = _models(scenario)
+    builder = DiagramBuilder()
+    robot = scenario.plant.add_to_builder(builder, model, scenario,
+                                          resolve_limits(model, scenario.limits))
+    for name in ("control", "z_ref"):
+        if robot.HasInputPort(name):
+            source = builder.AddSystem(ConstantVectorSource(np.zeros(model.nz)))
+            builder.Connect(source.get_output_port(), robot.GetInputPort(name))
+    diagram, best, h = builder.Build(), np.inf, scenario.plant.time_step
+    for _ in range(repeat):
+        simulator = Simulator(diagram)
+        context = simulator.get_mutable_context()
+        robot.set_state(robot.GetMyMutableContextFromRoot(context), scenario.q0)
+        simulator.Initialize()
+        wall = time.perf_counter()
+        simulator.AdvanceTo(PLANT_ALONE_STEPS * h)
+        best = min(best, (time.perf_counter() - wall) / PLANT_ALONE_STEPS * 1e6)
+    return best
+
+
 def _timed(scenario, duration):
     wall, cpu = time.perf_counter(), time.process_time()
     with warnings.catch_warnings():  # the light-wheel file as published: parser notes
@@ -215,12 +252,24 @@ def target_lines(record) -> list[str]:
     return lines
 
 
+def step_line(record) -> str:
+    """Where a step of ``paper-contact`` goes: the whole step on each plant and Drake's
+    step of the contact plant alone (:func:`_plant_alone`)."""
+    entry = record["pairs"]["current_gains"]
+    return (f"A 1 ms step of paper-contact takes {entry['contact_step_us']:.0f} µs on the "
+            f"contact plant and {entry['reduced_step_us']:.0f} µs on its reduced twin; "
+            f"the contact plant alone (Drake's step and the adapter's kinematics that its "
+            f"feed-forward reads; standing, its inputs held, no controller) takes "
+            f"{entry['plant_alone_step_us']:.0f} µs of it.")
+
+
 def markdown_table(record) -> str:
-    """:func:`table_rows` as the README's Markdown table, then the targets."""
+    """:func:`table_rows` as the README's Markdown table, then the targets and
+    :func:`step_line`."""
     rows = table_rows(record)
     lines = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
     lines += ["| " + " | ".join(row) + " |" for row in rows[1:]]
-    lines += ["", "Targets: " + "; ".join(target_lines(record)) + "."]
+    lines += ["", "Targets: " + "; ".join(target_lines(record)) + ".", "", step_line(record)]
     return "\n".join(lines)
 
 
@@ -276,6 +325,12 @@ def main():
               f"{entry['reduced']['wall_time_s']:6.2f} s: speed ratio "
               f"{entry['speed_ratio']:.2f}; path gap after {transient:g} s "
               f"{entry['max_path_gap_after_transient_m'] * 1e3:.3f} mm")
+    target = record["pairs"]["current_gains"]
+    steps = target["duration_s"] / target["time_step_s"]
+    target["contact_step_us"] = target["contact"]["wall_time_s"] / steps * 1e6
+    target["reduced_step_us"] = target["reduced"]["wall_time_s"] / steps * 1e6
+    target["plant_alone_step_us"] = _plant_alone(pairs["current_gains"][1], repeat)
+    print(step_line(record))
     record["drake_options"] = _options(repeat)
     p = record["pairs"]
     light = p["light_wheels"]

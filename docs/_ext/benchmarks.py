@@ -70,7 +70,7 @@ def contact_lines(record) -> list[str]:
               f"``simulate``; machine: {record['machine']['cores']} cores, Python "
               f"{record['machine']['python']}.  Targets:", ""]
     lines += [f"- {line}" for line in module.target_lines(record)]
-    return lines + [""]
+    return lines + ["", module.step_line(record), ""]
 
 
 class BenchmarkRecords(SphinxDirective):
