@@ -604,11 +604,34 @@ def _file_casters(plant, scene_graph, model, q0) -> tuple[list, list]:
     return own, bare
 
 
+def _base_supports(plant, scene_graph, model, q0) -> list:
+    """The collision geometries of the base and the bodies welded to it, the wheels'
+    excepted, that reach below the wheel axles at ``q0`` (from the reduced model's
+    poses): what the base can lean on when it pitches about its axle (casters, lifted or
+    not, a skid).  A shape whose lowest point is not known (a mesh) counts."""
+    inspector = scene_graph.model_inspector()
+    base = plant.GetBodyByName(model.config.base_body)
+    wheels = {plant.GetJointByName(n).child_body().index() for n in model.config.wheel_joints}
+    out = []
+    for body in plant.GetBodiesWeldedTo(base):
+        if body.index() in wheels or not model.plant.HasBodyNamed(body.name()):
+            continue
+        X_WB = model.body_pose(q0, body.name())
+        for geometry in plant.GetCollisionGeometriesForBody(body):
+            low = _lowest_point(inspector.GetShape(geometry),
+                                X_WB.multiply(inspector.GetPoseInFrame(geometry)))
+            if low is None or low < model.wheel_radius:
+                out.append(geometry)
+    return out
+
+
 def _add_contact_geometry(plant, scene_graph, model, contact, q0):
     """The contact geometry of the rules of :class:`~.plants.ContactPlantConfig`: wheel
     cylinders for wheels without collision geometry; the file's casters frictionless
     unless the file gives their Drake proximity properties; ``contact.casters`` where
     the file has no caster, or instead of them with ``contact.replace_casters``.
+    ValueError when the base has nothing besides its wheels to lean on
+    (:func:`_base_supports`, ``contact.casters``): it would pitch over on its wheels.
     Returns the geometries of the file's casters to keep off the ground (replaced)."""
     import warnings
 
@@ -625,6 +648,19 @@ def _add_contact_geometry(plant, scene_graph, model, contact, q0):
             joint.child_body(), RigidTransform(R_BG, np.zeros(3)),
             Cylinder(model.wheel_radius, 0.25 * model.wheel_radius), f"{name}_tyre", mu)
     own, bare = _file_casters(plant, scene_graph, model, q0)
+    if not contact.casters:  # something besides the wheels to lean on
+        file_casters = set(own + bare)
+        kept = [g for g in _base_supports(plant, scene_graph, model, q0)
+                if not (contact.replace_casters and g in file_casters)]
+        if not kept:
+            why = ("plant.replace_casters takes the file's casters off the ground"
+                   if contact.replace_casters and file_casters else
+                   f"{model.model_file.name} has no collision geometry on the base below "
+                   "its wheel axles")
+            raise ValueError(f"the contact plant's base has only its two wheels to stand "
+                             f"on and would pitch over: {why}; give plant.casters: [[x, y, "
+                             "radius, lift], ...] (m, from the floor point below the axle "
+                             "midpoint along the base's axes)")
     inspector = scene_graph.model_inspector()
     for geometry in bare:  # a caster's friction for Gazebo only: Drake's default is 1
         properties = ProximityProperties(inspector.GetProximityProperties(geometry))

@@ -204,7 +204,9 @@ class ContactPlantConfig:
       the sphere's bottom ``lift`` above the floor; added only when the file has no
       caster of its own (otherwise ignored, with a warning), or instead of the file's
       casters with ``replace_casters: true`` (the file's casters then do not touch the
-      ground).
+      ground).  A base with nothing besides its wheels to lean on (no collision
+      geometry on the base below the wheel axles, no ``casters``) is refused: it would
+      pitch over on its two wheels.
     - ``max_tilt``: stop when the base's roll or pitch exceeds it, rad;
       ``max_wheel_lift``: stop when a wheel axle rises that far above its rolling
       height, m.

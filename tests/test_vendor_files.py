@@ -275,6 +275,46 @@ def test_contact_plant_takes_the_telescoping_file():
     assert "\n" not in str(err.value)
 
 
+def test_a_base_on_its_two_wheels_alone_is_refused():
+    """A contact plant whose base has nothing besides its wheels to lean on is refused
+    in one line naming ``plant.casters``: the Fetch-style file (no collision geometry on
+    the base) as published, and the telescoping file's caster taken off the ground by
+    ``replace_casters`` with no caster instead; a caster lifted off the floor but below
+    the axles counts.  Why: the Fetch-style robot with a caster that never reaches the
+    floor (20 cm up) pitches over within the first second."""
+    import dataclasses
+
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pathfollow_drake import simulate
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.simulation import SimulationStopped
+
+    scenario = _quiet_scenario(FETCH_STYLE)
+    model = load_quietly(scenario.model_file, scenario.robot)
+    with pytest.raises(ValueError, match=r"only its two wheels to stand on.*"
+                       r"vendor_mobile_manipulator.urdf has no collision geometry on the "
+                       r"base below its wheel axles.*give plant.casters") as err:
+        add_multibody_robot(DiagramBuilder(), model, ContactPlantConfig(), q0=scenario.q0)
+    assert "\n" not in str(err.value)
+    telescoping = load_quietly(TELESCOPING)
+    q0 = _quiet_scenario(DATA / "vendor_telescoping_arm.yaml").q0
+    with pytest.raises(ValueError, match="replace_casters takes the file's casters off"):
+        add_multibody_robot(DiagramBuilder(), telescoping,
+                            ContactPlantConfig(replace_casters=True), q0=q0)
+    # the package's robot keeps its rear caster (3 mm above the floor, below the axles)
+    # when replace_casters takes its front one off the ground: accepted
+    package = MobileManipulatorModel()
+    add_multibody_robot(DiagramBuilder(), package, ContactPlantConfig(replace_casters=True))
+    aloft = dataclasses.replace(scenario, plant=ContactPlantConfig(casters=[[0.2, 0.0, 0.03,
+                                                                             0.2]]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ModelFileWarning)
+        with pytest.raises(SimulationStopped, match="tipped over"):
+            simulate(aloft, duration=1.0)
+
+
 def test_casters_replace_the_files_when_asked():
     """plant.casters beside the file's caster are ignored with a warning; with
     replace_casters the file's caster leaves the ground and a caster 0.1 m further back
