@@ -581,26 +581,34 @@ def _drake_proximity_given(model_file) -> dict:
     return given
 
 
+def _collision_heights(plant, scene_graph, model, q0, bodies):
+    """``(body, k, geometry, low)`` for the k-th collision geometry of each of
+    ``bodies`` other than the world and the wheels: ``low`` its lowest height above the
+    floor at ``q0`` (from the reduced model's poses), None where the shape does not say
+    (a mesh)."""
+    inspector = scene_graph.model_inspector()
+    wheels = {plant.GetJointByName(n).child_body().index() for n in model.config.wheel_joints}
+    for body in bodies:
+        if body.index() in wheels or body.index() == plant.world_body().index() \
+                or not model.plant.HasBodyNamed(body.name()):
+            continue
+        X_WB = model.body_pose(q0, body.name())
+        for k, geometry in enumerate(plant.GetCollisionGeometriesForBody(body)):
+            yield body, k, geometry, _lowest_point(
+                inspector.GetShape(geometry), X_WB.multiply(inspector.GetPoseInFrame(geometry)))
+
+
 def _file_casters(plant, scene_graph, model, q0) -> tuple[list, list]:
     """The file's casters (the collision geometries of bodies other than the wheels whose
     lowest point at ``q0`` is within :data:`CASTER_CONTACT` of the floor, from the
     reduced model's poses), split into those with Drake proximity properties in the file
     and those without."""
-    inspector = scene_graph.model_inspector()
-    wheels = {plant.GetJointByName(n).child_body().name() for n in model.config.wheel_joints}
     given = _drake_proximity_given(model.model_file)
     own, bare = [], []
-    for index in range(plant.num_bodies()):
-        body = plant.get_body(BodyIndex(index))
-        if body.name() in wheels or index == plant.world_body().index() \
-                or not model.plant.HasBodyNamed(body.name()):
-            continue
-        X_WB = model.body_pose(q0, body.name())
-        for k, geometry in enumerate(plant.GetCollisionGeometriesForBody(body)):
-            low = _lowest_point(inspector.GetShape(geometry),
-                                X_WB.multiply(inspector.GetPoseInFrame(geometry)))
-            if low is not None and low <= CASTER_CONTACT:
-                (own if given.get((body.name(), k)) else bare).append(geometry)
+    bodies = [plant.get_body(BodyIndex(index)) for index in range(plant.num_bodies())]
+    for body, k, geometry, low in _collision_heights(plant, scene_graph, model, q0, bodies):
+        if low is not None and low <= CASTER_CONTACT:
+            (own if given.get((body.name(), k)) else bare).append(geometry)
     return own, bare
 
 
@@ -609,20 +617,10 @@ def _base_supports(plant, scene_graph, model, q0) -> list:
     excepted, that reach below the wheel axles at ``q0`` (from the reduced model's
     poses): what the base can lean on when it pitches about its axle (casters, lifted or
     not, a skid).  A shape whose lowest point is not known (a mesh) counts."""
-    inspector = scene_graph.model_inspector()
     base = plant.GetBodyByName(model.config.base_body)
-    wheels = {plant.GetJointByName(n).child_body().index() for n in model.config.wheel_joints}
-    out = []
-    for body in plant.GetBodiesWeldedTo(base):
-        if body.index() in wheels or not model.plant.HasBodyNamed(body.name()):
-            continue
-        X_WB = model.body_pose(q0, body.name())
-        for geometry in plant.GetCollisionGeometriesForBody(body):
-            low = _lowest_point(inspector.GetShape(geometry),
-                                X_WB.multiply(inspector.GetPoseInFrame(geometry)))
-            if low is None or low < model.wheel_radius:
-                out.append(geometry)
-    return out
+    return [geometry for _, _, geometry, low in _collision_heights(
+                plant, scene_graph, model, q0, plant.GetBodiesWeldedTo(base))
+            if low is None or low < model.wheel_radius]
 
 
 def _add_contact_geometry(plant, scene_graph, model, contact, q0):
