@@ -14,7 +14,7 @@ from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
-from .path_source import frame_from_vector
+from .path_source import FRAME_SIZE, frame_from_vector
 
 __all__ = ["DesiredFrameTriad", "PathMarkers", "add_visualization", "draw_path",
            "frame_camera", "start_recording", "stop_recording"]
@@ -115,7 +115,7 @@ class PathMarkers(LeafSystem):
         self._meshcat = meshcat
         self._keep_alive = keep_alive  # e.g. the plant a MultibodyPositionToGeometryPose uses
         self._p = self.DeclareVectorInputPort("ee_position", 3)
-        self._frame = self.DeclareVectorInputPort("frame", 16)
+        self._frame = self.DeclareVectorInputPort("frame", FRAME_SIZE)
         self._n = int(trace_points)
         self._spacing = duration / max(self._n, 1)
         meshcat.SetObject(f"{PREFIX}/projection", Sphere(0.015), PROJECTION_RGBA)
@@ -157,7 +157,7 @@ class DesiredFrameTriad(LeafSystem):
     def __init__(self, meshcat, length=0.12, radius=0.004, rate=MARKER_RATE):
         LeafSystem.__init__(self)
         self._meshcat = meshcat
-        self.DeclareVectorInputPort("frame", 16)
+        self.DeclareVectorInputPort("frame", FRAME_SIZE)
         self.DeclareVectorInputPort("R_d", 9)
         self.path = f"{PREFIX}/desired_frame"
         # a cylinder's axis is its z: turn it onto each axis, centred halfway along it
