@@ -198,17 +198,12 @@ def _quiet_scenario(path):
         return load_scenario(str(path))
 
 
-def _standing_normal_forces(model, contact, q0, duration=0.3):
-    """The wheels' normal forces after ``duration`` s of zero wheel torque, the arm held
-    at q0 by its gravity torques and a stiff PD (a robot standing still)."""
-    from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+def _state_feedback(model, law):
+    """A LeafSystem from the plant's ``state`` to ``control = law(q, z)`` (the package's
+    coordinates)."""
+    from pydrake.systems.framework import LeafSystem
 
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-
-    inertia = np.diag(model.Q_star(q0))[2:]  # a 30 rad/s critically damped PD per joint
-
-    class Hold(LeafSystem):
+    class StateFeedback(LeafSystem):
         def __init__(self):
             LeafSystem.__init__(self)
             self._state = self.DeclareVectorInputPort("state", model.nq + model.nz)
@@ -216,13 +211,28 @@ def _standing_normal_forces(model, contact, q0, duration=0.3):
 
         def _calc(self, context, output):
             x = self._state.Eval(context)
-            q, z = x[:model.nq], x[model.nq:]
-            arm = model.D_star(q)[2:] - inertia * (900.0 * (q[5:] - q0[5:]) + 60.0 * z[2:])
-            output.SetFromVector(np.r_[0.0, 0.0, arm])
+            output.SetFromVector(law(x[:model.nq], x[model.nq:]))
+
+    return StateFeedback()
+
+
+def _standing_normal_forces(model, contact, q0, duration=0.3):
+    """The wheels' normal forces after ``duration`` s of zero wheel torque, the arm held
+    at q0 by its gravity torques and a stiff PD (a robot standing still)."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from pathfollow_drake.multibody_plant import add_multibody_robot
+
+    inertia = np.diag(model.Q_star(q0))[2:]  # a 30 rad/s critically damped PD per joint
+
+    def hold_arm(q, z):
+        return np.r_[0.0, 0.0, model.D_star(q)[2:]
+                     - inertia * (900.0 * (q[5:] - q0[5:]) + 60.0 * z[2:])]
 
     builder = DiagramBuilder()
     robot = add_multibody_robot(builder, model, contact, q0=q0)
-    hold = builder.AddSystem(Hold())
+    hold = builder.AddSystem(_state_feedback(model, hold_arm))
     builder.Connect(robot.GetOutputPort("state"), hold.get_input_port())
     builder.Connect(hold.get_output_port(), robot.GetInputPort("control"))
     diagram = builder.Build()
@@ -584,7 +594,7 @@ def test_coupled_group_follows_its_desired_rate_with_implicit_feedback():
     the group's feedback; after 0.2 s the leader moves at that rate to 1e-3 m/s, every
     member with it (1e-6 m), and no follower's actuator has a gain."""
     from pydrake.systems.analysis import Simulator
-    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+    from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
     from pathfollow_drake.multibody_plant import add_multibody_robot
@@ -597,21 +607,13 @@ def test_coupled_group_follows_its_desired_rate_with_implicit_feedback():
     z_ref[3] = 0.05
     assert Kd[3] * 1e-3 / model.Q_star(q0)[3, 3] > 5.0
 
-    class Law(LeafSystem):
-        def __init__(self):
-            LeafSystem.__init__(self)
-            self.state = self.DeclareVectorInputPort("state", model.nq + model.nz)
-            self.DeclareVectorOutputPort("control", model.nz, self.calc)
-
-        def calc(self, context, output):
-            x = self.state.Eval(context)
-            static = np.r_[0.0, 0.0, model.D_star(x[:model.nq])[2:]]
-            output.SetFromVector(static + Kd * (z_ref - x[model.nq:]))
+    def towards_z_ref(q, z):  # D* of the arm, and the damping towards z_ref
+        return np.r_[0.0, 0.0, model.D_star(q)[2:]] + Kd * (z_ref - z)
 
     builder = DiagramBuilder()
     robot = add_multibody_robot(builder, model, ContactPlantConfig(), q0=q0,
                                 feedback_gains=Kd)
-    law = builder.AddSystem(Law())
+    law = builder.AddSystem(_state_feedback(model, towards_z_ref))
     builder.Connect(robot.GetOutputPort("state"), law.get_input_port())
     builder.Connect(law.get_output_port(), robot.GetInputPort("control"))
     source = builder.AddSystem(ConstantVectorSource(z_ref))
