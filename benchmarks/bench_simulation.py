@@ -39,7 +39,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator, SimulatorConfig
 
 from pathfollow_drake import load_scenario, simulate, simulate_many
-from pathfollow_drake.controller import SlidingModeController
+from pathfollow_drake.controller import SlidingModeController, ZeroOrderHoldLaw
 from pathfollow_drake.path_source import BishopPathSource
 from pathfollow_drake.planner import KinematicPlanner
 from pathfollow_drake.plant import MobileManipulatorPlant
@@ -52,8 +52,8 @@ CALLBACKS = {
     "path_source.frame": (BishopPathSource, "_calc_frame"),
     "path_source.derivatives": (BishopPathSource, "DoCalcTimeDerivatives"),
     "planner.plan": (KinematicPlanner, "_calc_plan"),
-    "controller.law": (SlidingModeController, "_calc_law"),
-    "controller.sample": (SlidingModeController, "_sample"),
+    "controller.law": (SlidingModeController, "evaluate"),  # also within a sample
+    "controller.sample": (ZeroOrderHoldLaw, "_sample"),
 }
 TIGHT_STEP = 2.5e-4
 SWEEP = {  # (integrator, fixed step); the scenario's own RK2 at 1 ms is "continuous"
