@@ -27,6 +27,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from . import kernels
+
 __all__ = ["FIGURES", "FLOORS", "LIMITS_FIGURE", "PlainFigure", "SLIP_FIGURE", "joint_units",
            "plot_controls", "plot_limits", "plot_path", "plot_path_errors", "plot_slip",
            "plot_study", "plot_velocity_errors", "save_figures"]
@@ -311,8 +313,9 @@ def plot_limits(result, model=None):
             margin = np.minimum(result.q[:, i] - lower[i], upper[i] - result.q[:, i])
             ax.plot(t, margin, lw=1.0, label=limits.q_names[i] if limits.q_names else f"q[{i}]")
             data.append(margin)
-            if i >= 3 and np.isfinite(limits.velocity[i - 3]):
-                braking = max(braking, limits.velocity[i - 3] * limits.brake_time)
+            if i >= 3 and np.isfinite(limits.velocity[i - 3]):  # stop_bound(d) = v
+                v, a = limits.velocity[i - 3], limits.accelerations()[i - 3]
+                braking = max(braking, v * limits.brake_time, v * v / (2.0 * a))
         if braking > 0:  # where the planner's bound of a rate falls to zero at the stop
             ax.axhspan(0.0, braking, color="orange", alpha=0.15, lw=0,
                        label="braking zone")
@@ -326,18 +329,19 @@ def plot_limits(result, model=None):
 
 def _bound_active(result) -> np.ndarray:
     """Per log sample, whether some planned rate is at its hard bound: the velocity
-    limit, or a stop's rate bound (distance left over ``brake_time``), as the planner's
+    limit (at ``velocity_margin`` of it), or a stop's rate bound, as the planner's
     ``kernels.rate_bounds`` has them."""
     limits = result.limits
-    q = result.q[:, 3:]
-    T = limits.brake_time
-    v = limits.velocity
-    hi = np.minimum(v, np.maximum((limits.upper[3:] - q) / T, 0.0))
-    lo = np.maximum(-v, np.minimum((limits.lower[3:] - q) / T, 0.0))
-    tol = 1e-9 * (1.0 + np.abs(result.z_ref))
-    at = ((result.z_ref >= hi - tol) & np.isfinite(hi)) | \
-        ((result.z_ref <= lo + tol) & np.isfinite(lo))
-    return at.any(axis=1)
+    acceleration = limits.accelerations()
+    at = np.zeros(result.t.size, dtype=bool)
+    for k, (q, z_ref) in enumerate(zip(result.q[:, 3:], result.z_ref)):
+        lo, hi, _, _ = kernels.rate_bounds(q, limits.lower[3:], limits.upper[3:],
+                                           limits.velocity, acceleration,
+                                           limits.velocity_margin, limits.brake_time)
+        tol = 1e-9 * (1.0 + np.abs(z_ref))
+        at[k] = bool((((z_ref >= hi - tol) & np.isfinite(hi))
+                      | ((z_ref <= lo + tol) & np.isfinite(lo))).any())
+    return at
 
 
 #: The extra figure of a run with limits.

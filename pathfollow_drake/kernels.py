@@ -54,6 +54,7 @@ __all__ = [
     "polarization",
     "progress_bound",
     "projection_matrix",
+    "rate_bounds",
     "reduced_inertia",
     "reduced_terms",
     "reference_forces",
@@ -68,6 +69,7 @@ __all__ = [
     "spline_frame",
     "spline_state",
     "state_derivatives",
+    "stop_bound",
     "transport_normals",
     "transport_step",
     "transported_frame",
@@ -572,14 +574,17 @@ def reference_forces(Gbar, Q, w_dot, id_plus, id_minus, D, damping, v):
 # ---------------------------------------------------------------------- laws
 #: Rows of the ``limits`` table of :func:`kinematic_plan` (one column per entry of z):
 #: the diagonal of ``W^-1``, the lower and upper stops of the joints (``q[3:]``, whose
-#: rates are ``z``), the velocity limits; ``inf`` where there is none.
-LIMIT_W_INV, LIMIT_LOWER, LIMIT_UPPER, LIMIT_VELOCITY = 0, 1, 2, 3
+#: rates are ``z``), the velocity limits, the acceleration limits; ``inf`` where there
+#: is none.
+LIMIT_W_INV, LIMIT_LOWER, LIMIT_UPPER, LIMIT_VELOCITY, LIMIT_ACCELERATION = 0, 1, 2, 3, 4
+LIMIT_ROWS = 5
 #: Entries of the ``options`` vector of :func:`kinematic_plan`: the joint-limit cost's
 #: margin and gain, the fraction of the velocity limits the progress scaling keeps, the
 #: rate of ``kappa``.
 OPTION_COST_MARGIN, OPTION_COST_GAIN, OPTION_VELOCITY_MARGIN, OPTION_KAPPA_RATE = 0, 1, 2, 3
 #: ... the braking time of the stops (s): a joint's rate towards a stop is at most its
-#: distance to the stop over this time (:func:`rate_bounds`); and 1 when the stops are
+#: distance to the stop over this time, and over an acceleration limit at most the rate
+#: it can brake from within that distance (:func:`stop_bound`); and 1 when the stops are
 #: hard bounds of the plan, 0 when only the joint-limit cost keeps the joints from them.
 OPTION_BRAKE_TIME, OPTION_HARD_STOPS = 4, 5
 #: What bounds a saturated joint in :func:`saturate_in_null_space`.
@@ -707,22 +712,39 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
 
 
 @njit(cache=True)
-def rate_bounds(joints, lower, upper, velocity, fraction, brake_time):
+def stop_bound(distance, acceleration, brake_time):
+    """``(bound, slope)``: the largest rate towards a stop ``distance`` away,
+    ``min(d / T, sqrt(2 a d))`` (0 at or past the stop), and its derivative with
+    respect to ``d``.  ``d / T`` alone (``a = inf``) is an exponential approach that
+    never passes the stop; with an acceleration limit ``a`` the joint brakes at ``a``
+    from ``sqrt(2 a d)`` (the rate it can stop from within ``d``) until ``d < 2 a T^2``,
+    where the linear bound is the lower one."""
+    if distance <= 0.0:
+        return 0.0, 1.0 / brake_time
+    linear = distance / brake_time
+    braking = math.sqrt(2.0 * acceleration * distance)
+    if braking < linear:
+        return braking, acceleration / braking
+    return linear, 1.0 / brake_time
+
+
+@njit(cache=True)
+def rate_bounds(joints, lower, upper, velocity, acceleration, fraction, brake_time):
     """``(lo, hi, kind_lo, kind_hi)``: the hard bounds of each rate ``z_i`` (the joint of
-    ``q[3 + i]``), ``max(-f v_i, (l_i - q_i) / T) <= z_i <= min(f v_i, (u_i - q_i) / T)``
-    with ``f = fraction``, ``T = brake_time``: the velocity limit, and a position stop
-    as a rate bound that falls linearly to zero at the stop (braking over the last
-    ``f v_i T`` before it, an exponential approach that never passes it), and zero for a
-    joint past its stop (so that resting is always within the bounds); ``kind_*`` say
-    which one bounds (``SATURATED_VELOCITY`` or ``SATURATED_STOP``)."""
+    ``q[3 + i]``), ``max(-f v_i, -b(q_i - l_i)) <= z_i <= min(f v_i, b(u_i - q_i))`` with
+    ``f = fraction`` and ``b`` the bound of a stop :func:`stop_bound` (its
+    ``acceleration[i]`` and ``brake_time``): the velocity limit, and a position stop as a
+    rate bound that falls to zero at the stop (never passing it), and zero for a joint
+    past its stop (so that resting is always within the bounds); ``kind_*`` say which
+    one bounds (``SATURATED_VELOCITY`` or ``SATURATED_STOP``)."""
     n = joints.shape[0]
     lo, hi = np.empty(n), np.empty(n)
     kind_lo, kind_hi = np.empty(n, np.int64), np.empty(n, np.int64)
     for i in range(n):
         v = fraction * velocity[i]
         # a joint past its stop (a dynamic plant presses into it) may rest, not return
-        stop_hi = max((upper[i] - joints[i]) / brake_time, 0.0)
-        stop_lo = min((lower[i] - joints[i]) / brake_time, 0.0)
+        stop_hi = stop_bound(upper[i] - joints[i], acceleration[i], brake_time)[0]
+        stop_lo = -stop_bound(joints[i] - lower[i], acceleration[i], brake_time)[0]
         if stop_hi < v:
             hi[i], kind_hi[i] = stop_hi, SATURATED_STOP
         else:
@@ -1044,11 +1066,12 @@ def orientation_rows(orientation):
 def unlimited_table(nz):
     """The ``(limits, options)`` of :func:`kinematic_plan` for the paper's Eq. 27:
     ``W = I``, no stops, no velocity limit, no joint-limit cost, ``kappa`` constant."""
-    limits = np.empty((4, nz))
+    limits = np.empty((LIMIT_ROWS, nz))
     limits[LIMIT_W_INV] = 1.0
     limits[LIMIT_LOWER] = -np.inf
     limits[LIMIT_UPPER] = np.inf
     limits[LIMIT_VELOCITY] = np.inf
+    limits[LIMIT_ACCELERATION] = np.inf
     options = np.array([0.0, 0.0, 1.0, 0.0, 1.0, 1.0])
     return limits, options
 
@@ -1084,7 +1107,7 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
        ``z0`` and ``W``, so ``e_xi' = -Kk e_xi`` (Theorem 1);
     4. with limits, the hard bounds of every rate (:func:`rate_bounds`: velocity limits,
        and stops as rate bounds that reach zero at the stop, braking time
-       ``OPTION_BRAKE_TIME``) by Saturation in the Null Space
+       ``OPTION_BRAKE_TIME`` and the ``LIMIT_ACCELERATION`` row) by Saturation in the Null Space
        (:func:`saturate_in_null_space`, Flacco, De Luca, Khatib 2015): a joint whose rate
        would pass a bound is taken out of the solution at that bound and the rest solve
        the task; the task scale is the progress: ``kappa_max``, the largest progress the
@@ -1099,13 +1122,14 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
        itself when ``use_z`` is False: a velocity-controlled robot):
        ``L'`` and ``xi'`` (:func:`path_jacobian_rate`), ``w' = xi_d'' - Kk (xi' - xi_d')``,
        ``z0' = (dz0/dq) z`` for the joints in the solution and the rates of their bounds
-       for the saturated ones (``-z_i / T`` at a stop, 0 at a velocity limit), then
+       for the saturated ones (``-b'(d) z_i`` at a stop's bound ``b(d)``, 0 at a
+       velocity limit), then
        :func:`weighted_solution_rate` with the active set held (the rate is one-sided
        where the set changes), with ``w'`` times the scale.  The rates of ``kappa_max``
        (while ``progress = kappa_max < kappa``) and of the scale are left out (one-sided
        too).
 
-    ``limits`` (4 x n_z, rows ``LIMIT_*``) and ``options`` (6, ``OPTION_*``) carry the
+    ``limits`` (``LIMIT_ROWS`` x n_z, rows ``LIMIT_*``) and ``options`` (6, ``OPTION_*``) carry the
     limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0`` and no bound, where with
     ``kappa = 1`` this is the paper's Eq. 27,
     ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``, and its rate, operation for
@@ -1163,6 +1187,7 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
         L_task = L
     W_inv = limits[LIMIT_W_INV]
     lower, upper, velocity = limits[LIMIT_LOWER], limits[LIMIT_UPPER], limits[LIMIT_VELOCITY]
+    acceleration = limits[LIMIT_ACCELERATION]
     if options[OPTION_COST_GAIN] > 0.0:
         z0, dz0 = joint_limit_push(joints, lower, upper, options[OPTION_COST_MARGIN],
                                    options[OPTION_COST_GAIN])
@@ -1179,7 +1204,7 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     kappa_max, progress, scale = 1.0, kappa, 1.0
     brake = options[OPTION_BRAKE_TIME]
     if bounded:
-        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity,
+        lo, hi, kind_lo, kind_hi = rate_bounds(joints, lower, upper, velocity, acceleration,
                                                options[OPTION_VELOCITY_MARGIN], brake)
         s_max, _, _, _, ok = saturate_in_null_space(L_task, W_inv, x_rate, feedback, z0, lo,
                                                     hi, kind_lo, kind_hi, 1.0)
@@ -1250,8 +1275,10 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     z0_dot = dz0 * zz
     saturated = 0
     for i in range(nz):
-        if kinds[i] == SATURATED_STOP:
-            z0_dot[i] = -zz[i] / brake  # d/dt (stop - q_i) / T
+        if kinds[i] == SATURATED_STOP:  # at the bound of the nearer stop, b(d)
+            d = upper[i] - joints[i] if upper[i] - joints[i] <= joints[i] - lower[i] \
+                else joints[i] - lower[i]
+            z0_dot[i] = -zz[i] * stop_bound(d, acceleration[i], brake)[1]  # b'(d) d'
             saturated += 1
         elif kinds[i] == SATURATED_VELOCITY:
             z0_dot[i] = 0.0

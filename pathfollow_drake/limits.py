@@ -48,19 +48,22 @@ class JointLimitOverride:
         joint: a wheel or arm joint name of the model file (``RobotConfig``).
         effort: largest ``|tau|`` in N m (revolute) or N (prismatic).
         velocity: largest ``|z|`` in rad/s or m/s.
+        acceleration: largest deceleration in rad/s^2 or m/s^2 the planner brakes at
+            towards a stop (``LimitOptions.brake_time``).
         lower, upper: the joint's stops in rad or m (arm joints).
     """
 
     joint: str = ""
     effort: float | None = None
     velocity: float | None = None
+    acceleration: float | None = None
     lower: float | None = None
     upper: float | None = None
 
     def check(self) -> None:
         """``ValueError`` (one line) unless the given effort and velocity are positive and
         the given stops are numbers with ``lower < upper``."""
-        for name in ("effort", "velocity"):
+        for name in ("effort", "velocity", "acceleration"):
             value = getattr(self, name)
             if value is not None and not value > 0:
                 raise _invalid(f"limits: {self.joint} {name} must be positive, got {value}")
@@ -95,7 +98,11 @@ class LimitOptions:
       when the progress ``kappa`` stays below 1e-3 this long.
     - ``brake_time`` (s): the planner's hard bound on a joint's rate towards a stop is
       its distance to the stop over this time (it brakes over the last
-      ``v_max brake_time`` before the stop and never passes it); ``hard_stops: false``
+      ``v_max brake_time`` before the stop and never passes it), and for a joint with an
+      acceleration limit ``a`` (the model file's ``drake:acceleration`` or the
+      override's ``acceleration``) also ``sqrt(2 a d)``, the rate it can stop from
+      within the distance ``d`` braking at ``a``
+      (:func:`~pathfollow_drake.kernels.stop_bound`); ``hard_stops: false``
       leaves the stops to the joint-limit cost alone (soft: a joint can pass them).
     """
 
@@ -180,6 +187,8 @@ class JointLimits:
     velocity: np.ndarray
     effort: np.ndarray
     options: LimitOptions = field(default_factory=LimitOptions)
+    #: the largest deceleration towards a stop over z (``inf``: none; None: none at all)
+    acceleration: np.ndarray | None = None
     q_names: list[str] = field(default_factory=list)
     joint_names: list[str] = field(default_factory=list)
     #: the rates that weight joints without a velocity limit (``n_z``, ``nan`` where a
@@ -238,16 +247,23 @@ class JointLimits:
             rates = np.where(derived, self.weight_rates, rates)
         return rates ** 2
 
+    def accelerations(self) -> np.ndarray:
+        """The acceleration limits over z, ``inf`` where there is none."""
+        if self.acceleration is None:
+            return np.full(self.velocity.size, np.inf)
+        return np.asarray(self.acceleration, dtype=float)
+
     def plan_table(self) -> tuple[np.ndarray, np.ndarray]:
         """``(limits, options)`` as :func:`~pathfollow_drake.kernels.kinematic_plan` takes
-        them: rows ``W^-1``, the joints' stops (``q[3:]``) and the velocity limits
-        (``kernels.LIMIT_*``); the cost's margin and gain (0 without stops), the velocity
+        them: rows ``W^-1``, the joints' stops (``q[3:]``), the velocity and the
+        acceleration limits (``kernels.LIMIT_*``); the cost's margin and gain (0 without stops), the velocity
         margin and the rate of ``kappa`` (``kernels.OPTION_*``)."""
-        table = np.empty((4, self.velocity.size))
+        table = np.empty((kernels.LIMIT_ROWS, self.velocity.size))
         table[kernels.LIMIT_W_INV] = self.W_inverse()
         table[kernels.LIMIT_LOWER] = self.lower[3:]
         table[kernels.LIMIT_UPPER] = self.upper[3:]
         table[kernels.LIMIT_VELOCITY] = self.velocity
+        table[kernels.LIMIT_ACCELERATION] = self.accelerations()
         options = np.empty(6)
         options[kernels.OPTION_BRAKE_TIME] = self.brake_time
         options[kernels.OPTION_HARD_STOPS] = 1.0 if self.hard_stops else 0.0
@@ -275,6 +291,7 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
     config.check()
     lower, upper = (np.array(a, dtype=float) for a in model.position_limits)
     velocity = np.array(model.velocity_limits, dtype=float)
+    acceleration = np.array(model.acceleration_limits, dtype=float)
     effort = np.array(model.effort_limits, dtype=float)
     index = _joint_indices(model)
     for item in config.joints:
@@ -285,6 +302,8 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
             effort[iz] = item.effort
         if item.velocity is not None:
             velocity[iz] = item.velocity
+        if item.acceleration is not None:
+            acceleration[iz] = item.acceleration
         if item.lower is not None:
             lower[iq] = item.lower
         if item.upper is not None:
@@ -298,8 +317,8 @@ def resolve_limits(model, config: LimitsConfig | None) -> JointLimits | None:
     wheels = [k for k in range(len(model.config.wheel_joints)) if not np.isfinite(velocity[k])]
     weight_rates[wheels] = BASE_SPEED / model.wheel_radius
     limits = JointLimits(lower, upper, velocity, effort, options=config.limit_options(),
-                         q_names=list(model.q_names), joint_names=names,
-                         weight_rates=weight_rates)
+                         acceleration=acceleration, q_names=list(model.q_names),
+                         joint_names=names, weight_rates=weight_rates)
     if not limits.any:
         return None
     if wheels and limits.has_velocity and limits.weighting == "velocity":

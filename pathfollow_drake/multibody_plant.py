@@ -567,12 +567,12 @@ def _lowest_point(shape, X_WG) -> float | None:
 def _drake_proximity_given(model_file) -> dict:
     """``(link name, k)`` -> whether the k-th ``<collision>`` of that link in the file has
     ``<drake:proximity_properties>`` (URDF and SDFormat)."""
-    import xml.etree.ElementTree as ET
+    from .robot.loading import model_file_root
 
     given = {}
     try:
-        root = ET.parse(model_file).getroot()
-    except (ET.ParseError, OSError):
+        root = model_file_root(model_file)
+    except (ValueError, OSError):
         return given
     for link in root.iter("link"):
         for k, collision in enumerate(c for c in link if c.tag == "collision"):

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from pathfollow_drake import DynamicPlantConfig, KinematicPlantConfig, load_scenario, simulate
+from pathfollow_drake.limits import JointLimitOverride
 from pathfollow_drake.results import RunWarning
 
 DATA = Path(__file__).parent / "data"
@@ -52,6 +53,52 @@ def test_the_same_line_with_soft_stops_passes_them():
     plant without stops: the segments run past their stops by about a centimetre."""
     r = run(LINE, KinematicPlantConfig(stops=False), hard_stops=False)
     assert overshoot(r)[6:10].min() > 5e-3
+
+
+#: The acceleration limit of the four arm segments (m/s^2) and their rates in z, q.
+BRAKING, SEGMENT_Z, SEGMENT_Q = 2e-3, slice(3, 7), slice(6, 10)
+SEGMENTS = ["arm_l0_joint", "arm_l1_joint", "arm_l2_joint", "arm_l3_joint"]
+
+
+def braking_bound(r):
+    """``sqrt(2 a d)`` of each segment towards its upper stop, ``d`` left (0 past it)."""
+    left = np.maximum(r.limits.upper[SEGMENT_Q] - r.q[:, SEGMENT_Q], 0.0)
+    return np.sqrt(2.0 * BRAKING * left)
+
+
+def test_an_acceleration_limit_brakes_the_segments_before_their_stops():
+    """With an acceleration limit on the segments (limits.joints), each segment's rate
+    towards its stop stays within sqrt(2 a d), the rate it can stop from within the
+    distance d left braking at a, at every sample: it slows early and reaches its stop
+    decelerating at about a, against the linear ramp's d / T without the limit, which
+    breaks that bound; both keep every stop and follow the line.  (Where the logged
+    rate rides the curve, it falls at a to 2 % but at a handful of samples, which brake
+    more gently.)"""
+    plain = run(LINE, KinematicPlantConfig())
+    scenario = load_scenario(LINE)
+    scenario.plant = KinematicPlantConfig()
+    scenario.limits.joints = [*scenario.limits.joints, *(
+        JointLimitOverride(name, acceleration=BRAKING) for name in SEGMENTS)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RunWarning)
+        braked = simulate(scenario)
+    np.testing.assert_array_equal(braked.limits.acceleration[SEGMENT_Z], BRAKING)
+    for r in (plain, braked):
+        assert overshoot(r).max() <= 1e-9
+        assert np.linalg.norm(r.e_xi[r.t > 1.0], axis=1).max() < 5e-3
+    over = braked.z[:, SEGMENT_Z] - braking_bound(braked)
+    assert over.max() <= 1e-12
+    assert (plain.z[:, SEGMENT_Z] - braking_bound(plain)).max() > 2e-3
+    # on the braking curve z = sqrt(2 a d), d' = -z: z' = -a, from the logged rates
+    # (central differences of samples all three on the curve)
+    on = (np.abs(over) < 1e-9) & (braked.z[:, SEGMENT_Z] > 1e-3)
+    riding = on[1:-1] & on[:-2] & on[2:]
+    z, t = braked.z[:, SEGMENT_Z], braked.t[:, None]
+    rate = (z[2:] - z[:-2]) / (t[2:] - t[:-2])
+    assert riding.sum() > 1000
+    assert rate[riding].min() >= -1.02 * BRAKING  # never harder than a
+    assert np.median(rate[riding]) == pytest.approx(-BRAKING, rel=1e-3)
+    assert np.mean(np.abs(rate[riding] + BRAKING) < 0.02 * BRAKING) > 0.99
 
 
 @pytest.mark.slow

@@ -182,6 +182,34 @@ def test_joint_limit_push_closed_form():
     np.testing.assert_array_equal(dz0, [0.0, 0.0, -4.0, -4.0, 0.0])
 
 
+def test_stop_bound_is_the_linear_ramp_or_the_braking_curve_whichever_is_lower():
+    """b(d) = min(d / T, sqrt(2 a d)), 0 at or past the stop, and its slope b'(d) equals
+    a central difference; without an acceleration limit it is d / T; rate_bounds applies
+    it to each side of each joint."""
+    T, a = 0.1, 0.5
+    for d in (1e-4, 2 * a * T**2 - 1e-6, 2 * a * T**2 + 1e-6, 0.05, 0.3, 2.0):
+        bound, slope = kernels.stop_bound(d, a, T)
+        assert bound == pytest.approx(min(d / T, np.sqrt(2 * a * d)), rel=1e-15)
+        h = 1e-9 * d
+        central = (kernels.stop_bound(d + h, a, T)[0] - kernels.stop_bound(d - h, a, T)[0]) / 2 / h
+        assert slope == pytest.approx(central, rel=1e-5)
+        assert kernels.stop_bound(d, np.inf, T) == (d / T, 1.0 / T)
+    assert kernels.stop_bound(0.0, a, T)[0] == 0.0 and kernels.stop_bound(-0.1, a, T)[0] == 0.0
+    lower, upper = np.array([-1.0, 0.0, -np.inf]), np.array([1.0, 0.8, np.inf])
+    joints, velocity = np.array([0.9, 0.01, 3.0]), np.array([2.0, 2.0, 2.0])
+    acceleration = np.array([a, np.inf, a])
+    lo, hi, kind_lo, kind_hi = kernels.rate_bounds(joints, lower, upper, velocity,
+                                                   acceleration, 0.95, T)
+    # q0: 0.1 from its upper stop and 1.9 from its lower one, both on the braking curve
+    # (below 0.95 v = 1.9); q1: 0.01 from its lower stop, no acceleration limit: d / T
+    np.testing.assert_allclose(hi, [np.sqrt(2 * a * 0.1), 1.9, 1.9], rtol=1e-15)
+    np.testing.assert_allclose(lo, [-np.sqrt(2 * a * 1.9), -0.01 / T, -1.9], rtol=1e-15)
+    assert list(kind_hi) == [kernels.SATURATED_STOP, kernels.SATURATED_VELOCITY,
+                             kernels.SATURATED_VELOCITY]
+    assert list(kind_lo) == [kernels.SATURATED_STOP, kernels.SATURATED_STOP,
+                             kernels.SATURATED_VELOCITY]
+
+
 def test_progress_bound_is_the_largest_feasible_scale():
     rng = np.random.default_rng(5)
     grid = np.linspace(0.0, 1.0, 20001)
@@ -204,6 +232,8 @@ def test_limits_config_checks_itself():
                             (LimitsConfig(velocity_margin=1.5), "limits.velocity_margin"),
                             (LimitsConfig(joints=[JointLimitOverride("q1", velocity=0.0)]),
                              "q1 velocity must be positive"),
+                            (LimitsConfig(joints=[JointLimitOverride("q1", acceleration=-2.0)]),
+                             "q1 acceleration must be positive"),
                             (LimitsConfig(joints=[JointLimitOverride("q2", lower=float("nan"))]),
                              "q2 lower must be a number")):
         with pytest.raises(ValueError, match=message) as info:
@@ -219,10 +249,14 @@ def test_limits_config_checks_itself():
 
 def test_limits_merge_the_model_with_overrides_by_joint_name(model):
     config = LimitsConfig(joints=[JointLimitOverride("wheel_left_joint", effort=9.0),
-                                  JointLimitOverride("q2", velocity=0.1, lower=0.1, upper=0.7)])
+                                  JointLimitOverride("q2", velocity=0.1, lower=0.1, upper=0.7,
+                                                     acceleration=0.4)])
     limits = resolve_limits(model, config)
     np.testing.assert_array_equal(limits.effort, [np.inf, 9.0, np.inf, np.inf, np.inf])
     np.testing.assert_array_equal(limits.velocity, [np.inf, np.inf, np.inf, 0.1, np.inf])
+    np.testing.assert_array_equal(limits.acceleration, [np.inf, np.inf, np.inf, 0.4, np.inf])
+    table, _ = limits.plan_table()
+    np.testing.assert_array_equal(table[kernels.LIMIT_ACCELERATION], limits.acceleration)
     assert limits.lower[6] == 0.1 and limits.upper[6] == 0.7 and np.isinf(limits.lower[5])
     assert resolve_limits(model, LimitsConfig()) is None  # the package's file has none
     assert resolve_limits(model, dataclasses.replace(config, enforce=False)) is None

@@ -14,6 +14,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, JacobianWrtVariable, PlanarJoint
 
 from pathfollow_drake import load_scenario, simulate
+from pathfollow_drake.limits import JointLimitOverride, LimitsConfig, resolve_limits
 from pathfollow_drake.robot import MobileManipulatorModel, ModelFileWarning, RobotConfig
 
 from derivation import gbar
@@ -226,10 +227,40 @@ def test_limits_equal_the_file_joint_by_joint(vendor):
         else:
             assert lower[3 + k] == float(limit.get("lower")), name
             assert upper[3 + k] == float(limit.get("upper")), name
+    np.testing.assert_array_equal(vendor.acceleration_limits, np.inf)  # none in the file
     # the package's own robot file has no limits at all (SPEC: the paper's robot)
     own = MobileManipulatorModel()
-    for limits in (*own.position_limits, own.velocity_limits, own.effort_limits):
+    for limits in (*own.position_limits, own.velocity_limits, own.effort_limits,
+                   own.acceleration_limits):
         assert np.all(np.isinf(limits))
+
+
+@pytest.mark.parametrize("declared", [True, False], ids=["xmlns-drake", "undeclared"])
+def test_acceleration_limits_come_from_drake_acceleration(tmp_path, declared):
+    """``drake:acceleration`` on a URDF ``<limit>`` is the joint's acceleration limit over
+    z, and the scenario's override replaces it (the planner's braking towards a stop).
+    Drake reads the prefix whether or not the file declares it, and so does the package
+    (the file's efforts are still read: 450 N on the lift)."""
+    joints = xml_joints()
+    limit = joints["torso_lift_joint"].find("limit")
+    tag = f'upper="{limit.get("upper")}" velocity="{limit.get("velocity")}"'
+    path = variant(tmp_path, tag, tag + ' drake:acceleration="0.25"')
+    if declared:
+        root = '<robot name="vendor_mobile_manipulator">'
+        path.write_text(path.read_text().replace(
+            root, root[:-1] + ' xmlns:drake="http://drake.mit.edu">'))
+    model = load(path)
+    assert model.effort_limits[2 + ARM.index("torso_lift_joint")] == 450.0
+    k = 2 + ARM.index("torso_lift_joint")
+    expected = np.full(model.nz, np.inf)
+    expected[k] = 0.25
+    np.testing.assert_array_equal(model.acceleration_limits, expected)
+    header = next(line for line in model.describe().splitlines() if "velocity" in line)
+    assert header.split()[-1] == "accel"
+    assert "accel" not in load().describe()  # the column only where a file has a limit
+    overridden = resolve_limits(model, LimitsConfig(joints=[
+        JointLimitOverride("torso_lift_joint", acceleration=0.5)]))
+    assert overridden.acceleration[k] == 0.5
 
 
 def test_efforts_of_transmissions_come_from_drakes_actuators(tmp_path):
@@ -407,3 +438,26 @@ def test_sdformat_efforts_come_from_its_actuators(tmp_path):
     assert model.wheel_radius == 0.09 and model.half_track == 0.2
     np.testing.assert_allclose(model.P_in_base, [0.02, 0.0, 0.0], atol=1e-15)
     np.testing.assert_allclose(model.ee_position(np.zeros(7)), [0.58, 0.0, 0.3], atol=1e-15)
+
+
+def test_a_file_with_an_undeclared_drake_prefix_reads_as_drake_reads_it(tmp_path):
+    """Drake reads ``<drake:proximity_properties>`` without ``xmlns:drake``; the
+    package's own reading of the file (which collision has Drake's properties) sees the
+    same, and a file that is not XML is one line naming it."""
+    from pathfollow_drake.multibody_plant import _drake_proximity_given
+    from pathfollow_drake.robot.loading import model_file_root
+
+    path = tmp_path / "two.urdf"
+    path.write_text(
+        '<?xml version="1.0"?>\n<!-- a <comment> with drake:words in it -->\n'
+        '<robot name="two"><link name="a"><collision><geometry><sphere radius="0.1"/>'
+        '</geometry><drake:proximity_properties><drake:mu_dynamic value="0.5"/>'
+        '</drake:proximity_properties></collision><collision><geometry>'
+        '<sphere radius="0.2"/></geometry></collision></link></robot>')
+    assert model_file_root(path).get("name") == "two"
+    assert _drake_proximity_given(path) == {("a", 0): True, ("a", 1): False}
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot><link></robot>")
+    with pytest.raises(ValueError, match="bad.urdf: not an XML model file") as info:
+        model_file_root(bad)
+    assert "\n" not in str(info.value)

@@ -228,6 +228,12 @@ class MobileManipulatorModel:
         return self._loaded.velocity_limits.copy()
 
     @property
+    def acceleration_limits(self) -> np.ndarray:
+        """Largest deceleration towards a stop the file allows over ``z``
+        (``drake:acceleration``, rad/s^2 or m/s^2; ``inf``: none)."""
+        return self._loaded.acceleration_limits.copy()
+
+    @property
     def effort_limits(self) -> np.ndarray:
         """Largest ``|tau_i|`` from the file: URDF ``<limit effort>``, or the actuator's
         effort limit (SDFormat, URDF transmissions); ``inf`` where none."""
@@ -261,6 +267,7 @@ class MobileManipulatorModel:
         base = (f"planar joint added, P at {np.round(self.P_in_base, 6).tolist()} in "
                 f"'{cfg.base_body}'" if loaded.base_joint_added
                 else f"planar joint '{loaded.base_joint.name()}' from the file")
+        braking = bool(np.isfinite(self.acceleration_limits).any())  # drake:acceleration
         lines = [
             f"robot {self.model_file.name}: n_q = {self.nq}, n_z = {self.nz}",
             f"  base body '{cfg.base_body}': {base}",
@@ -274,7 +281,8 @@ class MobileManipulatorModel:
             *([f"  coupled: " + ", ".join(f"{f} = {m:g} {lead} + {o:g}" for f, (lead, m, o)
                                           in loaded.followers.items())]
               if loaded.followers else []),
-            f"  {'q':<22}{'lower':>10}{'upper':>10}   {'z':<26}{'velocity':>10}{'effort':>10}",
+            f"  {'q':<22}{'lower':>10}{'upper':>10}   {'z':<26}{'velocity':>10}{'effort':>10}"
+            + (f"{'accel':>10}" if braking else ""),
         ]
         lower, upper = self.position_limits
         for i in range(self.nq):
@@ -282,7 +290,8 @@ class MobileManipulatorModel:
             k = i - 3
             if 0 <= k < self.nz:
                 row += (f"   {self.z_names[k]:<26}{self.velocity_limits[k]:>10.4g}"
-                        f"{self.effort_limits[k]:>10.4g}")
+                        f"{self.effort_limits[k]:>10.4g}"
+                        + (f"{self.acceleration_limits[k]:>10.4g}" if braking else ""))
             lines.append(row)
         return "\n".join(lines)
 

@@ -24,6 +24,7 @@ structure (paper Sec. 2, conventions of the package):
 
 import logging
 import math
+import re
 import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
@@ -139,7 +140,7 @@ class LoadedRobot:
     ``half_track``; ``locked_joints`` (name -> position); over ``q``: ``q_index``
     (plant position index of each), ``position_lower``, ``position_upper``, ``damping``
     (viscous damping of each velocity); over ``z``: ``velocity_limits``,
-    ``effort_limits``; ``warnings`` (the parser's, one line each).
+    ``acceleration_limits``, ``effort_limits``; ``warnings`` (the parser's, one line each).
     """
 
     plant: MultibodyPlant
@@ -161,6 +162,8 @@ class LoadedRobot:
     velocity_limits: np.ndarray
     effort_limits: np.ndarray
     warnings: list = field(default_factory=list)
+    #: ``drake:acceleration`` of each joint over z (``inf`` where none)
+    acceleration_limits: np.ndarray | None = None
     #: follower -> (leader, multiplier, offset) of the joints that move with an arm joint
     followers: dict = field(default_factory=dict)
     #: the coupling over the plant's velocities: v_plant = coupling @ v (package order)
@@ -233,13 +236,42 @@ def _collision_radius(plant, scene_graph, body):
     return None
 
 
+_PREFIX = re.compile(r"[<\s/]([A-Za-z_][\w.-]*):[A-Za-z_]")
+_ROOT_TAG = re.compile(r"<(?![?!])[A-Za-z_][\w.:-]*")
+
+
+def model_file_root(model_file) -> ET.Element:
+    """The root element of a model file.  Drake reads ``drake:`` tags and attributes
+    whether or not the file declares the prefix (``xmlns:drake``); a file that leaves a
+    prefix undeclared is read here with it declared, so the package sees what Drake
+    sees.  ``ValueError`` (one line) for a file that is not XML."""
+    text = Path(model_file).read_bytes()
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as err:
+        if "unbound prefix" not in str(err):
+            raise ValueError(f"{model_file}: not an XML model file ({err})") from None
+    source = text.decode("utf-8", errors="replace")
+    prefixes = sorted(set(_PREFIX.findall(source)) - {"xmlns", "xml"})
+    declared = "".join(f' xmlns:{p}="urn:undeclared:{p}"' for p in prefixes
+                       if f"xmlns:{p}=" not in source)
+    comments = [m.span() for m in re.finditer(r"<!--.*?-->", source, re.S)]
+    root = next(m for m in _ROOT_TAG.finditer(source)
+                if not any(a <= m.start() < b for a, b in comments))
+    source = source[:root.end()] + declared + source[root.end():]
+    try:
+        return ET.fromstring(source.encode("utf-8"))
+    except ET.ParseError as err:
+        raise ValueError(f"{model_file}: not an XML model file ({err})") from None
+
+
 def _urdf_efforts(model_file: Path) -> dict:
     """``<limit effort>`` of each joint of a URDF file (Drake drops it without a
     transmission); a zero effort means none, as for Drake's transmissions."""
     if model_file.suffix.lower() != ".urdf":
         return {}
     efforts = {}
-    for joint in ET.parse(model_file).getroot().findall("joint"):
+    for joint in model_file_root(model_file).findall("joint"):
         limit = joint.find("limit")
         if limit is not None and limit.get("effort") is not None:
             value = float(limit.get("effort"))
@@ -254,7 +286,7 @@ def _urdf_mimics(model_file: Path) -> dict:
     if model_file.suffix.lower() != ".urdf":
         return {}
     mimics = {}
-    for joint in ET.parse(model_file).getroot().findall("joint"):
+    for joint in model_file_root(model_file).findall("joint"):
         mimic = joint.find("mimic")
         if mimic is not None and mimic.get("joint"):
             mimics[joint.get("name")] = (mimic.get("joint"), float(mimic.get("multiplier", 1)),
@@ -335,6 +367,8 @@ def align_wheel_axis(plant, joint, X_BF):
         joint.default_damping())
     replacement.set_velocity_limits(joint.velocity_lower_limits(),
                                     joint.velocity_upper_limits())
+    replacement.set_acceleration_limits(joint.acceleration_lower_limits(),
+                                        joint.acceleration_upper_limits())
     plant.RemoveJoint(joint)
     joint = plant.AddJoint(replacement)
     for name, effort in kept:
@@ -419,6 +453,8 @@ def _flipped(plant, joint):
         joint.default_damping())
     replacement.set_velocity_limits(-joint.velocity_upper_limits(),
                                     -joint.velocity_lower_limits())
+    replacement.set_acceleration_limits(-joint.acceleration_upper_limits(),
+                                        -joint.acceleration_lower_limits())
     plant.RemoveJoint(joint)
     return plant.AddJoint(replacement)
 
@@ -675,6 +711,8 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
     position_upper = np.r_[inf, [j.position_upper_limits()[0] for j in ordered]]
     velocity = np.array([min(-j.velocity_lower_limits()[0], j.velocity_upper_limits()[0])
                          for j in ordered])
+    acceleration = np.array([min(-j.acceleration_lower_limits()[0],
+                                 j.acceleration_upper_limits()[0]) for j in ordered])
     efforts = _urdf_efforts(model_file)
     actuated = {plant.get_joint_actuator(a).joint().name(): plant.get_joint_actuator(a)
                 for a in plant.GetJointActuatorIndices()}
@@ -701,6 +739,9 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
             position_upper[k] = min(position_upper[k], hi)
             rate = min(-joint.velocity_lower_limits()[0], joint.velocity_upper_limits()[0])
             velocity[k - 3] = min(abs(velocity[k - 3]), abs(rate) / abs(m))
+            braking = min(-joint.acceleration_lower_limits()[0],
+                          joint.acceleration_upper_limits()[0])
+            acceleration[k - 3] = min(abs(acceleration[k - 3]), abs(braking) / abs(m))
             force = (actuated[follower].effort_limit() if follower in actuated
                      else efforts.get(follower, math.inf))
             effort[k - 3] = min(abs(effort[k - 3]), abs(force) / abs(m))
@@ -715,5 +756,6 @@ def load_robot(model_file, config: RobotConfig, *, strict: bool = False, scene_g
         wheel_radius_source=source, half_track=half_track, locked_joints=locked,
         q_index=q_index, v_index=v_index, position_lower=position_lower,
         position_upper=position_upper, damping=damping, velocity_limits=np.abs(velocity),
-        effort_limits=np.abs(effort), warnings=messages, followers=followers,
+        effort_limits=np.abs(effort), acceleration_limits=np.abs(acceleration),
+        warnings=messages, followers=followers,
         coupling=coupling, coupling_q=coupling_q, coupling_offset=coupling_offset)
