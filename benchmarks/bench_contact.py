@@ -134,22 +134,23 @@ def _options(repeat) -> dict:
     return out
 
 
-#: Steps of the contact plant alone (:func:`_plant_alone`).
+#: Steps of a plant alone (:func:`_plant_alone`).
 PLANT_ALONE_STEPS = 2000
 
 
 def _plant_alone(scenario, repeat) -> float:
-    """A step of the scenario's contact plant alone, us: its
-    :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` (the run's feedback gains,
-    effort limits and stops) standing at ``q0`` with its inputs held at zero, without the
-    controller, the logs or the monitor, :data:`PLANT_ALONE_STEPS` steps, best of
-    ``repeat``."""
+    """A step of the scenario's plant alone, us: the contact plant's
+    :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` or the reduced plant (the
+    run's feedback gains, effort limits and stops) standing at ``q0`` with its inputs
+    held at zero, without the controller, the logs or the monitor, stepped as in the run
+    (the contact plant's discrete step; the reduced plant under the scenario's
+    integrator at its fixed step), :data:`PLANT_ALONE_STEPS` steps, best of ``repeat``."""
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
     from pathfollow_drake.limits import resolve_limits
-    from pathfollow_drake.simulation import _models
+    from pathfollow_drake.simulation import _configure_integrator, _models
 
     model, _ = _models(scenario)
     builder = DiagramBuilder()
@@ -159,11 +160,15 @@ def _plant_alone(scenario, repeat) -> float:
         if robot.HasInputPort(name):
             source = builder.AddSystem(ConstantVectorSource(np.zeros(model.nz)))
             builder.Connect(source.get_output_port(), robot.GetInputPort(name))
-    diagram, best, h = builder.Build(), np.inf, scenario.plant.time_step
+    contact = isinstance(scenario.plant, ContactPlantConfig)
+    h = scenario.plant.time_step if contact else scenario.simulator.max_step_size
+    diagram, best = builder.Build(), np.inf
     for _ in range(repeat):
         simulator = Simulator(diagram)
         context = simulator.get_mutable_context()
-        robot.set_state(robot.GetMyMutableContextFromRoot(context), scenario.q0)
+        robot.set_state(robot.GetMyMutableContextFromRoot(context), scenario.q0,
+                        scenario.z0)
+        _configure_integrator(simulator, scenario.simulator)
         simulator.Initialize()
         wall = time.perf_counter()
         simulator.AdvanceTo(PLANT_ALONE_STEPS * h)
@@ -256,11 +261,19 @@ def step_line(record) -> str:
     """Where a step of ``paper-contact`` goes: the whole step on each plant and Drake's
     step of the contact plant alone (:func:`_plant_alone`)."""
     entry = record["pairs"]["current_gains"]
-    return (f"A 1 ms step of paper-contact takes {entry['contact_step_us']:.0f} µs on the "
+    line = (f"A 1 ms step of paper-contact takes {entry['contact_step_us']:.0f} µs on the "
             f"contact plant and {entry['reduced_step_us']:.0f} µs on its reduced twin; "
             f"the contact plant alone (Drake's step and the adapter's kinematics that its "
             f"feed-forward reads; standing, its inputs held, no controller) takes "
-            f"{entry['plant_alone_step_us']:.0f} µs of it.")
+            f"{entry['plant_alone_step_us']:.0f} µs of it")
+    if "reduced_plant_alone_step_us" not in entry:
+        return line + "."
+    rest_contact = entry["contact_step_us"] - entry["plant_alone_step_us"]
+    rest_reduced = entry["reduced_step_us"] - entry["reduced_plant_alone_step_us"]
+    return (line + f", the reduced plant alone (Eq. 7 under explicit Euler, the same "
+            f"way) {entry['reduced_plant_alone_step_us']:.0f} µs; the rest of the step "
+            f"(controller, path source, logs, monitor) takes {rest_contact:.0f} µs on the "
+            f"contact plant and {rest_reduced:.0f} µs on the twin.")
 
 
 def markdown_table(record) -> str:
@@ -330,6 +343,7 @@ def main():
     target["contact_step_us"] = target["contact"]["wall_time_s"] / steps * 1e6
     target["reduced_step_us"] = target["reduced"]["wall_time_s"] / steps * 1e6
     target["plant_alone_step_us"] = _plant_alone(pairs["current_gains"][1], repeat)
+    target["reduced_plant_alone_step_us"] = _plant_alone(pairs["current_gains"][2], repeat)
     print(step_line(record))
     record["drake_options"] = _options(repeat)
     p = record["pairs"]
