@@ -11,7 +11,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from .errors import one_line
-from .laws import as_gain_matrix, sliding_mode_law
+from .laws import PAPER_K, PAPER_KD, PAPER_LAMBDA, as_gain_matrix, sliding_mode_law
 from .limits import effort_vector
 from .robot import MobileManipulatorModel
 
@@ -222,8 +222,9 @@ class SlidingModeController(LeafSystem):
     ``parameter_index``.
     """
 
-    def __init__(self, nominal: MobileManipulatorModel, Kd=200.0, K=10.0, Lambda=0.1,
-                 boundary_layer: float = 0.0, sample_period: float | None = None,
+    def __init__(self, nominal: MobileManipulatorModel, Kd=PAPER_KD, K=PAPER_K,
+                 Lambda=PAPER_LAMBDA, boundary_layer: float = 0.0,
+                 sample_period: float | None = None,
                  effort_limits=None, hold: bool = True, mode: LawMode | None = None):
         LeafSystem.__init__(self)
         self.nominal = nominal

@@ -1107,13 +1107,13 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
        ``z0`` and ``W``, so ``e_xi' = -Kk e_xi`` (Theorem 1);
     4. with limits, the hard bounds of every rate (:func:`rate_bounds`: velocity limits,
        and stops as rate bounds that reach zero at the stop, braking time
-       ``OPTION_BRAKE_TIME`` and the ``LIMIT_ACCELERATION`` row) by Saturation in the Null Space
-       (:func:`saturate_in_null_space`, Flacco, De Luca, Khatib 2015): a joint whose rate
-       would pass a bound is taken out of the solution at that bound and the rest solve
-       the task; the task scale is the progress: ``kappa_max``, the largest progress the
-       bounds (at ``velocity_margin`` of the velocity limits) allow, drives
-       ``kappa' = r (kappa_max - kappa)``, and the plan uses ``min(kappa, kappa_max)``
-       (``progress``) within the same bounds (the rest of each velocity limit absorbs
+       ``OPTION_BRAKE_TIME``, acceleration limits ``LIMIT_ACCELERATION``) by Saturation
+       in the Null Space (:func:`saturate_in_null_space`, Flacco, De Luca, Khatib 2015):
+       a joint whose rate would pass a bound is taken out of the solution at that bound
+       and the rest solve the task; the task scale is the progress: ``kappa_max``, the
+       largest progress the bounds (at ``velocity_margin`` of the velocity limits) allow,
+       drives ``kappa' = r (kappa_max - kappa)``, and the plan uses
+       ``min(kappa, kappa_max)`` (``progress``) within the same bounds (the rest of each velocity limit absorbs
        the tracking error of a dynamic plant), so ``L z_ref = w`` holds whenever the
        bounds leave a solution; only when even zero progress leaves none (the feedback
        alone exceeds them) is the whole ``z`` scaled into them (``scale < 1``, Theorem 1

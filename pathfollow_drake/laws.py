@@ -13,7 +13,13 @@ import numpy as np
 
 from . import kernels
 
-__all__ = ["as_gain_matrix", "sliding_mode_law"]
+__all__ = ["PAPER_K", "PAPER_KD", "PAPER_KK", "PAPER_LAMBDA", "as_gain_matrix",
+           "sliding_mode_law"]
+
+#: The paper's gains (Sec. 7), each times the identity: ``Kk`` of Eq. 27, ``Kd``, ``K``
+#: and ``Lambda`` of Eq. 34.  The defaults of the systems, of ``ControllerGains`` and of
+#: a scenario's ``gains:``.
+PAPER_KK, PAPER_KD, PAPER_K, PAPER_LAMBDA = 100.0, 200.0, 10.0, 0.1
 
 
 def as_gain_matrix(value, n: int, name: str, diagonal: bool = False,

@@ -256,8 +256,9 @@ class JointLimits:
     def plan_table(self) -> tuple[np.ndarray, np.ndarray]:
         """``(limits, options)`` as :func:`~pathfollow_drake.kernels.kinematic_plan` takes
         them: rows ``W^-1``, the joints' stops (``q[3:]``), the velocity and the
-        acceleration limits (``kernels.LIMIT_*``); the cost's margin and gain (0 without stops), the velocity
-        margin and the rate of ``kappa`` (``kernels.OPTION_*``)."""
+        acceleration limits (``kernels.LIMIT_*``); the cost's margin and gain (0 without
+        stops), the velocity margin, the rate of ``kappa``, the braking time and whether
+        the stops are hard (``kernels.OPTION_*``)."""
         table = np.empty((kernels.LIMIT_ROWS, self.velocity.size))
         table[kernels.LIMIT_W_INV] = self.W_inverse()
         table[kernels.LIMIT_LOWER] = self.lower[3:]

@@ -11,6 +11,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from .controller import (ContinuousLaw, LawMode, SampledIntegralLaw, SlidingModeController,
                          ZeroOrderHoldLaw, law_mode)
+from .laws import PAPER_K, PAPER_KD, PAPER_KK, PAPER_LAMBDA
 from .limits import JointLimits
 from .orientation import OrientationTask
 from .path_source import DEFAULT_PROJECTION_GAIN, BishopPathSource
@@ -28,10 +29,10 @@ class ControllerGains:
     uses it takes it: ``Kk`` of :class:`KinematicPlanner` (Eq. 27), ``Kd``, ``K``,
     ``Lambda`` and ``boundary_layer`` of :class:`SlidingModeController` (Eq. 34)."""
 
-    Kk: object = 100.0
-    Kd: object = 200.0
-    K: object = 10.0
-    Lambda: object = 0.1
+    Kk: object = PAPER_KK
+    Kd: object = PAPER_KD
+    K: object = PAPER_K
+    Lambda: object = PAPER_LAMBDA
     boundary_layer: float = 0.0
 
 

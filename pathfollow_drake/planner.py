@@ -9,7 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from pydrake.trajectories import PiecewisePolynomial
 
 from . import kernels
-from .laws import as_gain_matrix
+from .laws import PAPER_KK, as_gain_matrix
 from .limits import JointLimits
 from .path_source import (DEFAULT_PROJECTION_GAIN, FRAME_SIZE, PATH_STATE_D1,
                           PATH_STATE_MARGIN, PATH_STATE_SIZE, PATH_STATE_XI)
@@ -147,7 +147,7 @@ class KinematicPlanner(LeafSystem):
     (``r = 1``, ``o = 0``) the warp is the identity, bit for bit.
     """
 
-    def __init__(self, model: MobileManipulatorModel, Kk=100.0, kinematic: bool = False,
+    def __init__(self, model: MobileManipulatorModel, Kk=PAPER_KK, kinematic: bool = False,
                  limits: JointLimits | None = None, profile: PiecewisePolynomial | None = None,
                  projection_gain: float = DEFAULT_PROJECTION_GAIN, speed: float | None = None,
                  orientation: OrientationTask | None = None):

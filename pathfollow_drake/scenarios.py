@@ -28,6 +28,7 @@ from pydrake.systems.analysis import SimulatorConfig
 from . import paths as _paths
 from .errors import one_line
 from .path_source import DEFAULT_PROJECTION_GAIN
+from .laws import PAPER_K, PAPER_KD, PAPER_KK, PAPER_LAMBDA
 from .limits import LimitsConfig
 from .orientation import OrientationConfig
 from .plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig, PlantKind
@@ -138,10 +139,10 @@ class GainsConfig:
     given here (other than their defaults) kept (:mod:`pathfollow_drake.gains`).
     """
 
-    Kk: list[float] | float | int = field(default_factory=lambda: [100.0] * 3)
-    Kd: list[float] | float | int = 200.0
-    K: list[float] | float | int = 10.0
-    Lambda: list[float] | float | int = 0.1
+    Kk: list[float] | float | int = field(default_factory=lambda: [PAPER_KK] * 3)
+    Kd: list[float] | float | int = PAPER_KD
+    K: list[float] | float | int = PAPER_K
+    Lambda: list[float] | float | int = PAPER_LAMBDA
     auto: bool = False
     bandwidth: float = 0.0
 
