@@ -1275,10 +1275,14 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     z0_dot = dz0 * zz
     saturated = 0
     for i in range(nz):
-        if kinds[i] == SATURATED_STOP:  # at the bound of the nearer stop, b(d)
-            d = upper[i] - joints[i] if upper[i] - joints[i] <= joints[i] - lower[i] \
-                else joints[i] - lower[i]
-            z0_dot[i] = -zz[i] * stop_bound(d, acceleration[i], brake)[1]  # b'(d) d'
+        if kinds[i] == SATURATED_STOP:  # at the bound b(d) of the stop it moves to
+            if zs[i] > 0.0:
+                slope = stop_bound(upper[i] - joints[i], acceleration[i], brake)[1]
+            elif zs[i] < 0.0:
+                slope = stop_bound(joints[i] - lower[i], acceleration[i], brake)[1]
+            else:  # held at (or past) the stop: b = 0 there, the slope of d / T
+                slope = 1.0 / brake
+            z0_dot[i] = -zz[i] * slope  # the bound's rate on either side: -b'(d) z
             saturated += 1
         elif kinds[i] == SATURATED_VELOCITY:
             z0_dot[i] = 0.0

@@ -172,6 +172,45 @@ def test_null_space_term_leaves_the_task_and_its_rate_is_exact(model):
     np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
 
 
+def test_a_joint_braking_at_its_acceleration_limit_has_the_exact_plan_rate(model):
+    """q2 0.02 above its lower stop with an acceleration limit of 0.1 m/s^2: the plan
+    holds its rate at the braking curve, z_ref = -sqrt(2 a d) (below the linear ramp's
+    d / T and the unbounded plan's rate), and z_ref' (the bound's rate for q2,
+    -a z / sqrt(2 a d), then the weighted solution's rate) matches a central difference
+    along q' = Gbar z."""
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.5, -0.3, 0.2, 0.05, -0.1])
+    a, d = 0.1, 0.02
+    limits = unlimited(cost_gain=0.0, kappa_rate=7.0)
+    limits.velocity[:] = [5.0, 5.0, 2.0, 1.0, 2.0]
+    limits.lower[6] = q[6] - d
+    limits.acceleration = np.array([np.inf, np.inf, np.inf, a, np.inf])
+    xi_q = instant(model, q)[2]
+    profile_traj = desired_profile(xi_q[0] - 0.035, speed=0.1, d2=xi_q[1] - 0.01,
+                                   d3=xi_q[2] + 0.01)
+    Kk = np.diag([10.0, 10.0, 10.0])
+    tau_p, kappa = 0.3, 0.8
+
+    def plan(q, tau_p, kappa, limits):
+        path, frame, xi, margin, d1 = instant(model, q)
+        profile = np.concatenate([profile_traj.value(tau_p)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 1)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 2)[:, 0]])
+        return planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits)
+
+    free = plan(q, tau_p, kappa, dataclasses.replace(limits, acceleration=None))[0]
+    assert free[3] < -np.sqrt(2 * a * d) and -d / limits.brake_time < -np.sqrt(2 * a * d)
+    z_ref, z_ref_dot, kappa_dot, scale = plan(q, tau_p, kappa, limits)
+    assert scale == 1.0
+    assert z_ref[3] == pytest.approx(-np.sqrt(2 * a * d), rel=1e-12)
+    assert z_ref_dot[3] == pytest.approx(-a * z[3] / np.sqrt(2 * a * d), rel=1e-12)
+    h = 1e-6
+    qdot = model.Gbar(q) @ z
+    plus = plan(q + h * qdot, tau_p + h * kappa, kappa + h * kappa_dot, limits)[0]
+    minus = plan(q - h * qdot, tau_p - h * kappa, kappa - h * kappa_dot, limits)[0]
+    np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
+
+
 def test_joint_limit_push_closed_form():
     lower = np.array([-np.inf, -np.inf, -1.0, 0.0, -2.0])
     upper = np.array([np.inf, np.inf, 1.0, 0.8, 2.0])
