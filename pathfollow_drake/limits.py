@@ -61,8 +61,8 @@ class JointLimitOverride:
     upper: float | None = None
 
     def check(self) -> None:
-        """``ValueError`` (one line) unless the given effort and velocity are positive and
-        the given stops are numbers with ``lower < upper``."""
+        """``ValueError`` (one line) unless the given effort, velocity and acceleration
+        are positive and the given stops are numbers with ``lower < upper``."""
         for name in ("effort", "velocity", "acceleration"):
             value = getattr(self, name)
             if value is not None and not value > 0:

@@ -18,8 +18,8 @@ structure (paper Sec. 2, conventions of the package):
   :class:`ModelFileWarning` naming the joint and the rounding;
 - every other joint that is neither a wheel nor an arm joint is welded at its locked
   position (``RemoveJoint`` + ``WeldFrames``), so its body stays in the dynamics;
-- position, velocity and effort limits are read from the file, in the package's
-  coordinates.
+- position, velocity, acceleration (``drake:acceleration``) and effort limits are read
+  from the file, in the package's coordinates.
 """
 
 import logging
