@@ -11,7 +11,7 @@ import pytest
 from pathfollow_drake import load_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-bench = pytest.importorskip("bench_simulation")
+import bench_simulation as bench  # noqa: E402 - the scripts' folder is not a package
 
 DURATION = 0.05  # 50 steps of 1 ms
 
