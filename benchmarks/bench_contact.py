@@ -258,16 +258,14 @@ def target_lines(record) -> list[str]:
 
 
 def step_line(record) -> str:
-    """Where a step of ``paper-contact`` goes: the whole step on each plant and Drake's
-    step of the contact plant alone (:func:`_plant_alone`)."""
+    """Where a step of ``paper-contact`` goes: the whole step on each plant, each plant
+    alone (:func:`_plant_alone`) and the rest of the step on each."""
     entry = record["pairs"]["current_gains"]
     line = (f"A 1 ms step of paper-contact takes {entry['contact_step_us']:.0f} µs on the "
             f"contact plant and {entry['reduced_step_us']:.0f} µs on its reduced twin; "
             f"the contact plant alone (Drake's step and the adapter's kinematics that its "
             f"feed-forward reads; standing, its inputs held, no controller) takes "
             f"{entry['plant_alone_step_us']:.0f} µs of it")
-    if "reduced_plant_alone_step_us" not in entry:
-        return line + "."
     rest_contact = entry["contact_step_us"] - entry["plant_alone_step_us"]
     rest_reduced = entry["reduced_step_us"] - entry["reduced_plant_alone_step_us"]
     return (line + f", the reduced plant alone (Eq. 7 under explicit Euler, the same "

@@ -314,7 +314,7 @@ def plot_limits(result, model=None):
             ax.plot(t, margin, lw=1.0, label=limits.q_names[i] if limits.q_names else f"q[{i}]")
             data.append(margin)
             if i >= 3 and np.isfinite(limits.velocity[i - 3]):  # stop_bound(d) = v
-                v, a = limits.velocity[i - 3], limits.accelerations()[i - 3]
+                v, a = limits.velocity[i - 3], limits.acceleration[i - 3]
                 braking = max(braking, v * limits.brake_time, v * v / (2.0 * a))
         if braking > 0:  # where the planner's bound of a rate falls to zero at the stop
             ax.axhspan(0.0, braking, color="orange", alpha=0.15, lw=0,
@@ -332,11 +332,10 @@ def _bound_active(result) -> np.ndarray:
     limit (at ``velocity_margin`` of it), or a stop's rate bound, as the planner's
     ``kernels.rate_bounds`` has them."""
     limits = result.limits
-    acceleration = limits.accelerations()
     at = np.zeros(result.t.size, dtype=bool)
     for k, (q, z_ref) in enumerate(zip(result.q[:, 3:], result.z_ref)):
         lo, hi, _, _ = kernels.rate_bounds(q, limits.lower[3:], limits.upper[3:],
-                                           limits.velocity, acceleration,
+                                           limits.velocity, limits.acceleration,
                                            limits.velocity_margin, limits.brake_time)
         tol = 1e-9 * (1.0 + np.abs(z_ref))
         at[k] = bool((((z_ref >= hi - tol) & np.isfinite(hi))

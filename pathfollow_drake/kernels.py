@@ -1113,25 +1113,24 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
        and the rest solve the task; the task scale is the progress: ``kappa_max``, the
        largest progress the bounds (at ``velocity_margin`` of the velocity limits) allow,
        drives ``kappa' = r (kappa_max - kappa)``, and the plan uses
-       ``min(kappa, kappa_max)`` (``progress``) within the same bounds (the rest of each velocity limit absorbs
-       the tracking error of a dynamic plant), so ``L z_ref = w`` holds whenever the
-       bounds leave a solution; only when even zero progress leaves none (the feedback
-       alone exceeds them) is the whole ``z`` scaled into them (``scale < 1``, Theorem 1
-       suspended meanwhile);
+       ``min(kappa, kappa_max)`` (``progress``) within the same bounds (the rest of each
+       velocity limit absorbs the tracking error of a dynamic plant), so ``L z_ref = w``
+       holds whenever the bounds leave a solution; only when even zero progress leaves
+       none (the feedback alone exceeds them) is the whole ``z`` scaled into them
+       (``scale < 1``, Theorem 1 suspended meanwhile);
     5. the exact rate along ``q' = Gbar z`` (``z`` the robot's velocity, or ``z_ref``
        itself when ``use_z`` is False: a velocity-controlled robot):
        ``L'`` and ``xi'`` (:func:`path_jacobian_rate`), ``w' = xi_d'' - Kk (xi' - xi_d')``,
        ``z0' = (dz0/dq) z`` for the joints in the solution and the rates of their bounds
        for the saturated ones (``-b'(d) z_i`` at a stop's bound ``b(d)``, 0 at a
-       velocity limit), then
-       :func:`weighted_solution_rate` with the active set held (the rate is one-sided
-       where the set changes), with ``w'`` times the scale.  The rates of ``kappa_max``
-       (while ``progress = kappa_max < kappa``) and of the scale are left out (one-sided
-       too).
+       velocity limit), then :func:`weighted_solution_rate` with the active set held
+       (the rate is one-sided where the set changes), with ``w'`` times the scale.  The
+       rates of ``kappa_max`` (while ``progress = kappa_max < kappa``) and of the scale
+       are left out (one-sided too).
 
-    ``limits`` (``LIMIT_ROWS`` x n_z, rows ``LIMIT_*``) and ``options`` (6, ``OPTION_*``) carry the
-    limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0`` and no bound, where with
-    ``kappa = 1`` this is the paper's Eq. 27,
+    ``limits`` (``LIMIT_ROWS`` x n_z, rows ``LIMIT_*``) and ``options`` (6,
+    ``OPTION_*``) carry the limits; :func:`unlimited_table` gives ``W = I``, ``z0 = 0``
+    and no bound, where with ``kappa = 1`` this is the paper's Eq. 27,
     ``z_ref = L^T (L L^T)^-1 (xi_d' - Kk (xi - xi_d))``, and its rate, operation for
     operation; away from every bound the limited plan is step 3 alone.
 

@@ -187,13 +187,18 @@ class JointLimits:
     velocity: np.ndarray
     effort: np.ndarray
     options: LimitOptions = field(default_factory=LimitOptions)
-    #: the largest deceleration towards a stop over z (``inf``: none; None: none at all)
+    #: the largest deceleration towards a stop over z (``inf``: none; not given: none)
     acceleration: np.ndarray | None = None
     q_names: list[str] = field(default_factory=list)
     joint_names: list[str] = field(default_factory=list)
     #: the rates that weight joints without a velocity limit (``n_z``, ``nan`` where a
     #: joint has one or none is derived): see :meth:`W_inverse`
     weight_rates: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.acceleration = (np.full(np.shape(self.velocity), np.inf)
+                             if self.acceleration is None
+                             else np.asarray(self.acceleration, dtype=float))
 
     weighting = _option("weighting")
     cost_gain = _option("cost_gain")
@@ -247,12 +252,6 @@ class JointLimits:
             rates = np.where(derived, self.weight_rates, rates)
         return rates ** 2
 
-    def accelerations(self) -> np.ndarray:
-        """The acceleration limits over z, ``inf`` where there is none."""
-        if self.acceleration is None:
-            return np.full(self.velocity.size, np.inf)
-        return np.asarray(self.acceleration, dtype=float)
-
     def plan_table(self) -> tuple[np.ndarray, np.ndarray]:
         """``(limits, options)`` as :func:`~pathfollow_drake.kernels.kinematic_plan` takes
         them: rows ``W^-1``, the joints' stops (``q[3:]``), the velocity and the
@@ -264,7 +263,7 @@ class JointLimits:
         table[kernels.LIMIT_LOWER] = self.lower[3:]
         table[kernels.LIMIT_UPPER] = self.upper[3:]
         table[kernels.LIMIT_VELOCITY] = self.velocity
-        table[kernels.LIMIT_ACCELERATION] = self.accelerations()
+        table[kernels.LIMIT_ACCELERATION] = self.acceleration
         options = np.empty(6)
         options[kernels.OPTION_BRAKE_TIME] = self.brake_time
         options[kernels.OPTION_HARD_STOPS] = 1.0 if self.hard_stops else 0.0
