@@ -715,11 +715,14 @@ def path_jacobian_rate(Jw, Jv, Gbar, frame, xi, d1, margin, F, Js, z, gamma):
 def stop_bound(distance, acceleration, brake_time):
     """``(bound, slope)``: the largest rate towards a stop ``distance`` away,
     ``min(d / T, sqrt(2 a d))`` (0 at or past the stop), and its derivative with
-    respect to ``d``.  ``d / T`` alone (``a = inf``) is an exponential approach that
-    never passes the stop; with an acceleration limit ``a`` the joint brakes at ``a``
-    from ``sqrt(2 a d)`` (the rate it can stop from within ``d``) until ``d < 2 a T^2``,
-    where the linear bound is the lower one."""
-    if distance <= 0.0:
+    respect to ``d`` (past the stop 0, at it the slope ``1 / T`` on the inner side).
+    ``d / T`` alone (``a = inf``) is an exponential approach that never passes the stop;
+    with an acceleration limit ``a`` the joint brakes at ``a`` from ``sqrt(2 a d)`` (the
+    rate it can stop from within ``d``) until ``d < 2 a T^2``, where the linear bound is
+    the lower one."""
+    if distance < 0.0:
+        return 0.0, 0.0
+    if distance == 0.0:
         return 0.0, 1.0 / brake_time
     linear = distance / brake_time
     braking = math.sqrt(2.0 * acceleration * distance)
@@ -1279,8 +1282,12 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
                 slope = stop_bound(upper[i] - joints[i], acceleration[i], brake)[1]
             elif zs[i] < 0.0:
                 slope = stop_bound(joints[i] - lower[i], acceleration[i], brake)[1]
-            else:  # held at (or past) the stop: b = 0 there, the slope of d / T
-                slope = 1.0 / brake
+            else:  # held at or past a stop (b = 0): constant past it, and at it
+                # d / T for a joint moving back inside (d' > 0 with d' = -z above, z below)
+                above = upper[i] - joints[i] <= joints[i] - lower[i]
+                d = upper[i] - joints[i] if above else joints[i] - lower[i]
+                inward = -zz[i] > 0.0 if above else zz[i] > 0.0
+                slope = stop_bound(d, acceleration[i], brake)[1] if inward else 0.0
             z0_dot[i] = -zz[i] * slope  # the bound's rate on either side: -b'(d) z
             saturated += 1
         elif kinds[i] == SATURATED_VELOCITY:

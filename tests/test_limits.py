@@ -172,6 +172,37 @@ def test_null_space_term_leaves_the_task_and_its_rate_is_exact(model):
     np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
 
 
+TAU_P, KAPPA = 0.3, 0.8  # the profile's time and progress of the plans near a stop
+
+
+def _plan_near_a_stop(model, q, z):
+    """``plan(q, tau_p, kappa, limits)``: the planner's kernel at ``q`` and the rate
+    ``z`` towards a profile 3.5 cm ahead of the end-effector, with Kk = 10."""
+    xi_q = instant(model, q)[2]
+    profile_traj = desired_profile(xi_q[0] - 0.035, speed=0.1, d2=xi_q[1] - 0.01,
+                                   d3=xi_q[2] + 0.01)
+    Kk = np.diag([10.0, 10.0, 10.0])
+
+    def plan(q, tau_p, kappa, limits):
+        path, frame, xi, margin, d1 = instant(model, q)
+        profile = np.concatenate([profile_traj.value(tau_p)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 1)[:, 0],
+                                  profile_traj.EvalDerivative(tau_p, 2)[:, 0]])
+        return planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits)
+
+    return plan
+
+
+def _assert_central_rate(plan, model, q, z, z_ref_dot, kappa_dot, limits):
+    """``z_ref_dot`` equals a central difference of the plan's ``z_ref`` along
+    ``q' = Gbar z``, ``tau_p' = kappa``, ``kappa'``."""
+    h = 1e-6
+    qdot = model.Gbar(q) @ z
+    plus = plan(q + h * qdot, TAU_P + h * KAPPA, KAPPA + h * kappa_dot, limits)[0]
+    minus = plan(q - h * qdot, TAU_P - h * KAPPA, KAPPA - h * kappa_dot, limits)[0]
+    np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
+
+
 def test_a_joint_braking_at_its_acceleration_limit_has_the_exact_plan_rate(model):
     """q2 0.02 above its lower stop with an acceleration limit of 0.1 m/s^2: the plan
     holds its rate at the braking curve, z_ref = -sqrt(2 a d) (below the linear ramp's
@@ -185,30 +216,35 @@ def test_a_joint_braking_at_its_acceleration_limit_has_the_exact_plan_rate(model
     limits.velocity[:] = [5.0, 5.0, 2.0, 1.0, 2.0]
     limits.lower[6] = q[6] - d
     limits.acceleration = np.array([np.inf, np.inf, np.inf, a, np.inf])
-    xi_q = instant(model, q)[2]
-    profile_traj = desired_profile(xi_q[0] - 0.035, speed=0.1, d2=xi_q[1] - 0.01,
-                                   d3=xi_q[2] + 0.01)
-    Kk = np.diag([10.0, 10.0, 10.0])
-    tau_p, kappa = 0.3, 0.8
+    plan = _plan_near_a_stop(model, q, z)
 
-    def plan(q, tau_p, kappa, limits):
-        path, frame, xi, margin, d1 = instant(model, q)
-        profile = np.concatenate([profile_traj.value(tau_p)[:, 0],
-                                  profile_traj.EvalDerivative(tau_p, 1)[:, 0],
-                                  profile_traj.EvalDerivative(tau_p, 2)[:, 0]])
-        return planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits)
-
-    free = plan(q, tau_p, kappa, dataclasses.replace(limits, acceleration=None))[0]
+    free = plan(q, TAU_P, KAPPA, dataclasses.replace(limits, acceleration=None))[0]
     assert free[3] < -np.sqrt(2 * a * d) and -d / limits.brake_time < -np.sqrt(2 * a * d)
-    z_ref, z_ref_dot, kappa_dot, scale = plan(q, tau_p, kappa, limits)
+    z_ref, z_ref_dot, kappa_dot, scale = plan(q, TAU_P, KAPPA, limits)
     assert scale == 1.0
     assert z_ref[3] == pytest.approx(-np.sqrt(2 * a * d), rel=1e-12)
     assert z_ref_dot[3] == pytest.approx(-a * z[3] / np.sqrt(2 * a * d), rel=1e-12)
-    h = 1e-6
-    qdot = model.Gbar(q) @ z
-    plus = plan(q + h * qdot, tau_p + h * kappa, kappa + h * kappa_dot, limits)[0]
-    minus = plan(q - h * qdot, tau_p - h * kappa, kappa - h * kappa_dot, limits)[0]
-    np.testing.assert_allclose(z_ref_dot, (plus - minus) / (2 * h), rtol=1e-5, atol=1e-7)
+    _assert_central_rate(plan, model, q, z, z_ref_dot, kappa_dot, limits)
+
+
+def test_a_joint_past_its_stop_has_a_constant_bound_and_the_exact_plan_rate(model):
+    """q2 1 cm below its lower stop (a dynamic plant pressed it there), moving further
+    out, the unbounded plan asking for more: its rate is held at the bound 0, which stays
+    0 while the joint is past the stop, so z_ref'[q2] = 0 and the whole z_ref' matches a
+    central difference along q' = Gbar z."""
+    q = np.array([0.5, 0.0, 0.3, 0.0, 0.0, 0.7, 0.45, -1.2])
+    z = np.array([0.5, -0.3, 0.2, -0.05, -0.1])
+    limits = unlimited(cost_gain=0.0, kappa_rate=7.0)
+    limits.velocity[:] = [5.0, 5.0, 2.0, 1.0, 2.0]
+    limits.lower[6] = q[6] + 0.01
+    plan = _plan_near_a_stop(model, q, z)
+
+    free = plan(q, TAU_P, KAPPA, unlimited(cost_gain=0.0, kappa_rate=7.0))[0]
+    assert free[3] < -1e-3  # the plan alone would drive q2 further past its stop
+    z_ref, z_ref_dot, kappa_dot, scale = plan(q, TAU_P, KAPPA, limits)
+    assert scale == 1.0 and z_ref[3] == 0.0
+    assert z_ref_dot[3] == 0.0
+    _assert_central_rate(plan, model, q, z, z_ref_dot, kappa_dot, limits)
 
 
 def test_joint_limit_push_closed_form():
@@ -234,6 +270,8 @@ def test_stop_bound_is_the_linear_ramp_or_the_braking_curve_whichever_is_lower()
         assert slope == pytest.approx(central, rel=1e-5)
         assert kernels.stop_bound(d, np.inf, T) == (d / T, 1.0 / T)
     assert kernels.stop_bound(0.0, a, T)[0] == 0.0 and kernels.stop_bound(-0.1, a, T)[0] == 0.0
+    # past the stop the bound is 0 for every d < 0; at it the slope of the inner side
+    assert kernels.stop_bound(-0.1, a, T)[1] == 0.0 and kernels.stop_bound(0.0, a, T)[1] == 1 / T
     lower, upper = np.array([-1.0, 0.0, -np.inf]), np.array([1.0, 0.8, np.inf])
     joints, velocity = np.array([0.9, 0.01, 3.0]), np.array([2.0, 2.0, 2.0])
     acceleration = np.array([a, np.inf, a])
