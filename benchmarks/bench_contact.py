@@ -84,6 +84,9 @@ OPTIONS = {
     "discrete_contact_approximation: lagged": {"discrete_contact_approximation": "lagged"},
     "sap_near_rigid_threshold: 0": {"sap_near_rigid_threshold": 0.0},
     "sap_near_rigid_threshold: 10": {"sap_near_rigid_threshold": 10.0},
+    # not SAP: the actuators' gains do not apply, so the run is the explicit loop
+    # (deprecated in Drake 1.51, with a warning)
+    "discrete_contact_approximation: tamsi": {"discrete_contact_approximation": "tamsi"},
 }
 OPTION_TOLERANCE = 1e-4
 OPTION_DURATION = 5.0
