@@ -17,6 +17,10 @@ its reduced twin (the same scenario on Eq. 7):
   step (Runge-Kutta 2 there would evaluate the planner three times a step for the
   same path, within 1e-12 m: measured 4.7 s against 4.0 s).
 
+``current_gains`` also times ``paper-contact`` without the contact plant's own logs
+(slip, normal forces) and tipping monitor (``_WithoutOwnLogs``): how fast the contact
+run could be with none of the package's contact-only per-step work.
+
 The runs alternate (contact, twin, contact, twin, ...) ``--repeat`` times, each timed
 in-process around the whole ``simulate`` call (diagram built, simulated, logs
 collected) by wall time and process CPU time; the fastest of each is kept (noise on a
@@ -135,6 +139,25 @@ def _options(repeat) -> dict:
         print(f"{name:<42} {wall:6.2f} s against {base_wall:6.2f} s, path gap "
               f"{gap:.2e} m: {'kept' if out[name]['kept'] else 'not kept'}")
     return out
+
+
+@dataclasses.dataclass
+class _WithoutOwnLogs(ContactPlantConfig):
+    """The contact plant without what only it adds to a run's step: its logs (slip,
+    normal forces) and its tipping monitor.  Not a configuration to run with: it bounds
+    what removing the package's contact-only per-step work could give."""
+
+    def log_ports(self, plant) -> dict:
+        return {}
+
+    def monitor(self, plant, root_context):
+        return None
+
+
+def _without_own_logs(scenario):
+    plant = scenario.plant
+    return dataclasses.replace(scenario, plant=_WithoutOwnLogs(
+        **{f.name: getattr(plant, f.name) for f in dataclasses.fields(plant)}))
 
 
 #: Steps of a plant alone (:func:`_plant_alone`).
@@ -271,10 +294,16 @@ def step_line(record) -> str:
             f"{entry['plant_alone_step_us']:.0f} µs of it")
     rest_contact = entry["contact_step_us"] - entry["plant_alone_step_us"]
     rest_reduced = entry["reduced_step_us"] - entry["reduced_plant_alone_step_us"]
-    return (line + f", the reduced plant alone (Eq. 7 under explicit Euler, the same "
-            f"way) {entry['reduced_plant_alone_step_us']:.0f} µs; the rest of the step "
-            f"(controller, path source, logs, monitor) takes {rest_contact:.0f} µs on the "
-            f"contact plant and {rest_reduced:.0f} µs on the twin.")
+    line += (f", the reduced plant alone (Eq. 7 under explicit Euler, the same way) "
+             f"{entry['reduced_plant_alone_step_us']:.0f} µs; the rest of the step "
+             f"(controller, path source, logs, monitor) takes {rest_contact:.0f} µs on the "
+             f"contact plant and {rest_reduced:.0f} µs on the twin.")
+    if "without_own_logs_step_us" in entry:
+        line += (f" Without the contact plant's own logs (slip, normal forces) and its "
+                 f"tipping monitor the contact step takes "
+                 f"{entry['without_own_logs_step_us']:.0f} µs, "
+                 f"{entry['speed_ratio_without_own_logs']:.2f}x the twin's speed.")
+    return line
 
 
 def markdown_table(record) -> str:
@@ -302,10 +331,13 @@ def main():
     repeat = max(args.repeat, 1)
     pairs = _pairs(args.duration)
     runs = {key: ([], []) for key in pairs}
+    unlogged, unlogged_runs = _without_own_logs(pairs["current_gains"][1]), []
     for _ in range(repeat):
         for key, (_, contact, reduced, duration, _) in pairs.items():
             for side, scenario in zip(runs[key], (contact, reduced)):  # alternate
                 side.append(_timed(scenario, duration))
+            if key == "current_gains":
+                unlogged_runs.append(_timed(unlogged, duration))
     record = {
         "machine": {"python": platform.python_version(),
                     "cpu": platform.processor() or platform.machine(),
@@ -343,6 +375,9 @@ def main():
     steps = target["duration_s"] / target["time_step_s"]
     target["contact_step_us"] = target["contact"]["wall_time_s"] / steps * 1e6
     target["reduced_step_us"] = target["reduced"]["wall_time_s"] / steps * 1e6
+    unlogged_wall = min(w for _, w, _ in unlogged_runs)
+    target["without_own_logs_step_us"] = unlogged_wall / steps * 1e6
+    target["speed_ratio_without_own_logs"] = target["reduced"]["wall_time_s"] / unlogged_wall
     target["plant_alone_step_us"] = _plant_alone(pairs["current_gains"][1], repeat)
     target["reduced_plant_alone_step_us"] = _plant_alone(pairs["current_gains"][2], repeat)
     print(step_line(record))
