@@ -285,7 +285,8 @@ def target_lines(record) -> list[str]:
 
 def step_line(record) -> str:
     """Where a step of ``paper-contact`` goes: the whole step on each plant, each plant
-    alone (:func:`_plant_alone`) and the rest of the step on each."""
+    alone (:func:`_plant_alone`), the rest of the step on each, and the contact step
+    without the contact plant's own logs and monitor (:class:`_WithoutOwnLogs`)."""
     entry = record["pairs"]["current_gains"]
     line = (f"A 1 ms step of paper-contact takes {entry['contact_step_us']:.0f} µs on the "
             f"contact plant and {entry['reduced_step_us']:.0f} µs on its reduced twin; "
@@ -298,12 +299,10 @@ def step_line(record) -> str:
              f"{entry['reduced_plant_alone_step_us']:.0f} µs; the rest of the step "
              f"(controller, path source, logs, monitor) takes {rest_contact:.0f} µs on the "
              f"contact plant and {rest_reduced:.0f} µs on the twin.")
-    if "without_own_logs_step_us" in entry:
-        line += (f" Without the contact plant's own logs (slip, normal forces) and its "
-                 f"tipping monitor the contact step takes "
-                 f"{entry['without_own_logs_step_us']:.0f} µs, "
-                 f"{entry['speed_ratio_without_own_logs']:.2f}x the twin's speed.")
-    return line
+    return line + (f" Without the contact plant's own logs (slip, normal forces) and its "
+                   f"tipping monitor the contact step takes "
+                   f"{entry['without_own_logs_step_us']:.0f} µs, "
+                   f"{entry['speed_ratio_without_own_logs']:.2f}x the twin's speed.")
 
 
 def markdown_table(record) -> str:
