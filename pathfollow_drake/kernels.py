@@ -1277,17 +1277,14 @@ def kinematic_plan(Jw, Jv, Gbar, joints, z, use_z, frame, xi, d1, margin, profil
     z0_dot = dz0 * zz
     saturated = 0
     for i in range(nz):
-        if kinds[i] == SATURATED_STOP:  # at the bound b(d) of the stop it moves to
-            if zs[i] > 0.0:
-                slope = stop_bound(upper[i] - joints[i], acceleration[i], brake)[1]
-            elif zs[i] < 0.0:
-                slope = stop_bound(joints[i] - lower[i], acceleration[i], brake)[1]
-            else:  # held at or past a stop (b = 0): constant past it, and at it
-                # d / T for a joint moving back inside (d' > 0 with d' = -z above, z below)
-                above = upper[i] - joints[i] <= joints[i] - lower[i]
-                d = upper[i] - joints[i] if above else joints[i] - lower[i]
-                inward = -zz[i] > 0.0 if above else zz[i] > 0.0
-                slope = stop_bound(d, acceleration[i], brake)[1] if inward else 0.0
+        if kinds[i] == SATURATED_STOP:  # at the bound b(d) of the stop it moves to,
+            # or (b = 0) of the stop it is at or past
+            above = zs[i] > 0.0 or (zs[i] == 0.0 and upper[i] <= joints[i])
+            d = upper[i] - joints[i] if above else joints[i] - lower[i]
+            d_dot = -zz[i] if above else zz[i]
+            # b stays 0 past the stop and at it moving out: b' = 0 there
+            slope = stop_bound(d, acceleration[i], brake)[1] if d > 0.0 or d_dot > 0.0 \
+                else 0.0
             z0_dot[i] = -zz[i] * slope  # the bound's rate on either side: -b'(d) z
             saturated += 1
         elif kinds[i] == SATURATED_VELOCITY:
