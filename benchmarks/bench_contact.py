@@ -40,6 +40,7 @@ show.
 import argparse
 import copy
 import dataclasses
+import importlib.metadata
 import json
 import os
 import platform
@@ -51,8 +52,8 @@ import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
 
 from pathfollow_drake import load_scenario, simulate
-from pathfollow_drake.monitor import SimulationStopped
 from pathfollow_drake.plants import ContactPlantConfig
+from pathfollow_drake.run import SimulationStopped
 
 ROOT = Path(__file__).resolve().parents[1]
 LIGHT_WHEELS = ROOT / "tests" / "data" / "vendor_telescoping_arm_helix.yaml"
@@ -88,9 +89,6 @@ OPTIONS = {
     "discrete_contact_approximation: lagged": {"discrete_contact_approximation": "lagged"},
     "sap_near_rigid_threshold: 0": {"sap_near_rigid_threshold": 0.0},
     "sap_near_rigid_threshold: 10": {"sap_near_rigid_threshold": 10.0},
-    # not SAP: the actuators' gains do not apply, so the run is the explicit loop
-    # (deprecated in Drake 1.51, with a warning)
-    "discrete_contact_approximation: tamsi": {"discrete_contact_approximation": "tamsi"},
 }
 OPTION_TOLERANCE = 1e-4
 OPTION_DURATION = 5.0
@@ -166,7 +164,7 @@ PLANT_ALONE_STEPS = 2000
 
 def _plant_alone(scenario, repeat) -> float:
     """A step of the scenario's plant alone, us: the contact plant's
-    :class:`~pathfollow_drake.multibody_plant.MultibodyRobot` or the reduced plant (the
+    :class:`~pathfollow_drake.plants.MultibodyRobot` or the reduced plant (the
     run's feedback gains, effort limits and stops) standing at ``q0`` with its inputs
     held at zero, without the controller, the logs or the monitor, stepped as in the run
     (the contact plant's discrete step; the reduced plant under the scenario's
@@ -175,8 +173,8 @@ def _plant_alone(scenario, repeat) -> float:
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from pathfollow_drake.limits import resolve_limits
-    from pathfollow_drake.simulation import _configure_integrator, _models
+    from pathfollow_drake.robot.limits import resolve_limits
+    from pathfollow_drake.run.simulation import _configure_integrator, _models
 
     model, _ = _models(scenario)
     builder = DiagramBuilder()
@@ -339,6 +337,7 @@ def main():
                 unlogged_runs.append(_timed(unlogged, duration))
     record = {
         "machine": {"python": platform.python_version(),
+                    "drake": importlib.metadata.version("drake"),
                     "cpu": platform.processor() or platform.machine(),
                     "cores": len(os.sched_getaffinity(0)),
                     "load_average_1min": os.getloadavg()[0]},

@@ -25,7 +25,7 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import ContinuousStateIndex, DiagramBuilder, LeafSystem
 
 from pathfollow_drake import load_scenario
-from pathfollow_drake.simulation import _models
+from pathfollow_drake.run.simulation import _models
 
 
 class Trivial(LeafSystem):

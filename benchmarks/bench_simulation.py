@@ -30,22 +30,25 @@ tight run: the evidence behind the scenario's default integrator.
 import argparse
 import dataclasses
 import functools
+import importlib.metadata
 import json
 import os
 import platform
 import time
 
 import numpy as np
+from bench_framework_overhead import floor, model_floor
 from pydrake.systems.analysis import Simulator, SimulatorConfig
 
 from pathfollow_drake import load_scenario, simulate, simulate_many
-from pathfollow_drake.controller import SlidingModeController, ZeroOrderHoldLaw
-from pathfollow_drake.path_source import BishopPathSource
-from pathfollow_drake.planner import KinematicPlanner
-from pathfollow_drake.plant import MobileManipulatorPlant
-from pathfollow_drake.simulation import _build, _configure_integrator
-
-from bench_framework_overhead import floor, model_floor
+from pathfollow_drake.plants import MobileManipulatorPlant
+from pathfollow_drake.run.simulation import _build, _configure_integrator
+from pathfollow_drake.systems import (
+    BishopPathSource,
+    KinematicPlanner,
+    SlidingModeController,
+    ZeroOrderHoldLaw,
+)
 
 CALLBACKS = {
     "plant.derivatives": (MobileManipulatorPlant, "DoCalcTimeDerivatives"),
@@ -219,6 +222,7 @@ def main():
         except (OSError, ValueError):
             results = {}
     results.update({"machine": {"python": platform.python_version(),
+                                "drake": importlib.metadata.version("drake"),
                                 "cpu": platform.processor() or platform.machine(),
                                 "cores": len(os.sched_getaffinity(0))},
                     "duration_s": args.duration, "tight_run": f"runge_kutta5, {TIGHT_STEP} s"})

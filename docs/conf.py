@@ -29,12 +29,13 @@ extensions = [
     "yaml_reference",
     "public_api",
     "benchmarks",
+    "architecture",
 ]
 myst_enable_extensions = ["dollarmath", "amsmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 nb_execution_mode = "off"  # the tutorials as shipped; `make notebooks` runs them
 source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
-exclude_patterns = ["_build", "**.ipynb_checkpoints", "_ext"]
+exclude_patterns = ["_build", "**.ipynb_checkpoints", "_ext", "_generated"]
 
 # docstrings are reST, with Google-style "Fields:" lists and numpydoc "Parameters"
 napoleon_custom_sections = [("Fields", "params_style")]

@@ -4,36 +4,39 @@ manipulators, built from Drake systems.
 The method is that of Dyba & Mazur, "A robust path following algorithm based on the
 orthogonal Bishop parametrization for a non-holonomic mobile manipulator" (AMCS);
 equation numbers in the code (Eq. N) refer to that paper.
+
+The subpackages are the blocks of the loop's diagram, each importing only those below it
+(the architecture page of the documentation draws them): ``cli`` -> ``study`` -> ``run``
+-> ``scenario`` -> ``visualization``, ``plants``, ``systems`` -> ``robot``, ``paths`` ->
+``common``.
 """
 
 import importlib
+
+from . import _moved
 
 # where each public name lives; imported on first use (PEP 562), so that
 # ``import pathfollow_drake`` is quick and a command can speak before Drake has loaded
 _EXPORTS = {
     "paths": ["BishopFrame", "Chain", "CircularArc", "CompositePath", "Helix",
               "ParametricCurve", "Path", "SplinePath", "StraightLine"],
-    "controller": ["ContinuousLaw", "SampledIntegralLaw", "SlidingModeController",
-                   "ZeroOrderHoldLaw"],
-    "limits": ["JointLimitOverride", "JointLimits", "LimitOptions", "LimitsConfig"],
-    "orientation": ["AxisOrientation", "FullOrientation", "OrientationConfig",
-                    "OrientationTask"],
-    "path_following": ["ControllerGains", "ProjectionOptions", "VelocityCommand"],
-    "path_source": ["BishopPathSource"],
-    "planner": ["KinematicPlanner", "desired_profile"],
-    "plant": ["KinematicPlant", "MobileManipulatorPlant"],
-    "multibody_plant": ["MultibodyRobot", "add_multibody_robot"],
     "robot": ["BodyOverride", "MobileManipulatorModel", "RobotConfig", "default_model_file",
               "ModelFileWarning"],
-    "plants": ["ContactPlantConfig", "DynamicPlantConfig", "KinematicPlantConfig"],
-    "scenarios": ["ContactConfig", "Scenario", "ScenarioDeprecationWarning",
-                  "list_scenarios", "load_scenario"],
-    "monitor": ["SimulationStopped"],
-    "results": ["Result"],
-    "simulation": ["PathFollowingController", "build_diagram", "configure_integrator",
-                   "simulate", "simulate_many"],
-    "study": ["Study", "Variation", "load_study", "run_study"],
-    "tuning": ["MeshcatTuning", "add_tuning"],
+    "robot.limits": ["JointLimitOverride", "JointLimits", "LimitOptions", "LimitsConfig"],
+    "systems": ["BishopPathSource", "ContinuousLaw", "ControllerGains", "KinematicPlanner",
+                "PathFollowingController", "ProjectionOptions", "SampledIntegralLaw",
+                "SlidingModeController", "VelocityCommand", "ZeroOrderHoldLaw",
+                "desired_profile", "AxisOrientation", "FullOrientation", "OrientationConfig",
+                "OrientationTask"],
+    "plants": ["ContactPlantConfig", "DynamicPlantConfig", "KinematicPlant",
+               "KinematicPlantConfig", "MobileManipulatorPlant", "MultibodyRobot",
+               "add_multibody_robot"],
+    "scenario": ["ContactConfig", "Scenario", "ScenarioDeprecationWarning", "list_scenarios",
+                 "load_scenario"],
+    "run": ["Result", "SimulationStopped", "build_diagram", "configure_integrator",
+            "simulate"],
+    "study": ["Study", "Variation", "load_study", "run_study", "simulate_many"],
+    "visualization": ["MeshcatTuning", "add_tuning"],
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 
@@ -96,6 +99,9 @@ __all__ = [
     "OrientationConfig",
     "OrientationTask",
 ]
+
+
+_moved.install(__name__)
 
 
 def __getattr__(name):

@@ -14,10 +14,15 @@ import time
 import pandas as pd
 import pytest
 
-from pathfollow_drake import catalog, list_scenarios
-from pathfollow_drake.drake_logging import (HALF_SPACE_MESSAGE, drake_messages_filtered,
-                                            filter_package_messages)
-from pathfollow_drake.study import Study, _transient_note, list_studies
+from pathfollow_drake import list_scenarios
+from pathfollow_drake.cli import catalog
+from pathfollow_drake.common.drake_logging import (
+    HALF_SPACE_MESSAGE,
+    drake_messages_filtered,
+    filter_package_messages,
+)
+from pathfollow_drake.study import Study, list_studies
+from pathfollow_drake.study.table import _transient_note
 
 
 def cli(*args, **kwargs):

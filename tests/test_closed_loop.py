@@ -21,9 +21,10 @@ from pathfollow_drake import (
     simulate,
     simulate_many,
 )
-from pathfollow_drake.planner import desired_profile
 from pathfollow_drake.plants import KinematicPlantConfig
-from pathfollow_drake.simulation import SimulationStopped, _build
+from pathfollow_drake.run import SimulationStopped
+from pathfollow_drake.run.simulation import _build
+from pathfollow_drake.systems import desired_profile
 
 from motion import rate_along_motion
 
@@ -375,7 +376,7 @@ def test_line_arc_line_from_yaml_converges(tmp_path):
 
     from pathfollow_drake.paths import Chain
 
-    named = FilePath(__file__).parents[1] / "pathfollow_drake" / "scenarios.yaml"
+    named = FilePath(__file__).parents[1] / "pathfollow_drake" / "scenario" / "scenarios.yaml"
     file = tmp_path / "line_arc_line.yaml"
     file.write_text(yaml_dump(yaml_load(filename=str(named))["line-arc-line"]))
     r = simulate(str(file), duration=7.0, log_rate=50.0)

@@ -227,7 +227,7 @@ def test_yaml_block_is_a_valid_scenario_or_study(code):
         value = yaml_load_typed(schema=schema, data=code)
     assert isinstance(value, schema)
     if schema is pathfollow_drake.Scenario and "path" in keys:
-        from pathfollow_drake.scenarios import make_path
+        from pathfollow_drake.scenario import make_path
 
         assert make_path(value.path).length > 0
 

@@ -18,10 +18,18 @@ import pandas as pd
 import pytest
 
 from pathfollow_drake import simulate
-from pathfollow_drake.figures import (FLOORS, STUDY_MIN_ROWS, plot_controls, plot_limits,
-                                      plot_path, plot_path_errors, plot_study,
-                                      plot_velocity_errors, save_figures)
 from pathfollow_drake.robot import ModelFileWarning
+from pathfollow_drake.run.figures import (
+    FLOORS,
+    plot_controls,
+    plot_limits,
+    plot_path,
+    plot_path_errors,
+    plot_velocity_errors,
+    save_figures,
+)
+from pathfollow_drake.study import plot_study
+from pathfollow_drake.study.figures import STUDY_MIN_ROWS
 
 DATA = Path(__file__).parent / "data"
 UNIT = re.compile(r"\[[^\]]+\]")
@@ -179,7 +187,7 @@ def test_a_notebook_shows_the_figures_without_pyplot(limited):
 def _orientation_result(e_R):
     """A :class:`Result` of 201 samples over 2 s with the given ``e_R`` (or None) and a
     known ``e_xi``; the other arrays are zeros of their shapes."""
-    from pathfollow_drake.results import Result
+    from pathfollow_drake.run import Result
 
     t = np.linspace(0.0, 2.0, 201)
     n = t.size

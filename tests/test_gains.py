@@ -10,7 +10,10 @@ from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.analysis import SimulatorConfig
 
 from pathfollow_drake import MobileManipulatorModel, load_scenario, simulate
-from pathfollow_drake.gains import (
+from pathfollow_drake.plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig
+from pathfollow_drake.plants.contact import check_wheel_loop, wheel_spin_inertia
+from pathfollow_drake.robot import ModelFileWarning
+from pathfollow_drake.run.auto_gains import (
     DEFAULT_BANDWIDTH,
     INTEGRATOR_MARGIN,
     WHEEL_MARGIN,
@@ -18,11 +21,8 @@ from pathfollow_drake.gains import (
     gains_line,
     resolve_gains,
 )
-from pathfollow_drake.monitor import EXPLICIT_STABILITY, StepStability
-from pathfollow_drake.multibody_plant import check_wheel_loop, wheel_spin_inertia
-from pathfollow_drake.plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig
-from pathfollow_drake.robot import ModelFileWarning
-from pathfollow_drake.scenarios import GainsConfig
+from pathfollow_drake.run.monitor import EXPLICIT_STABILITY, StepStability
+from pathfollow_drake.scenario import GainsConfig
 
 DATA = Path(__file__).parent / "data"
 FETCH_CASTERS = [[0.2, 0.0, 0.03, 0.0], [-0.2, 0.0, 0.03, 0.003]]
@@ -104,7 +104,8 @@ def test_contact_plant_wheel_gains_within_the_wheel_loop_bound():
 
 def test_kinematic_plant_and_explicit_gains():
     """A gain given with auto is kept, the rest computed; on the kinematic plant Kk is
-    within the scheme's bound (explicit Euler at 0.5 s: Kk h = 0.5 * 2, below bandwidth / 6); the one line
+    within the scheme's bound (explicit Euler at 0.5 s: Kk h = 0.5 * 2, below bandwidth / 6); the
+    one line
     of YAML reads back as the same gains."""
     scenario, model = _scenario("vendor_telescoping_arm.yaml")
     given = dataclasses.replace(scenario, gains=GainsConfig(
@@ -151,7 +152,7 @@ def test_a_run_with_auto_gains_uses_and_reports_them():
     """``gains: {auto: true}`` in a scenario: the run's controller has the computed gains
     and summary.json has them as one pasteable line."""
     from pathfollow_drake import load_scenario, simulate
-    from pathfollow_drake.simulation import _build, _models
+    from pathfollow_drake.run.simulation import _build, _models
 
     scenario = load_scenario("paper-ideal")
     scenario.gains.auto = True

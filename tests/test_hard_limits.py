@@ -2,7 +2,6 @@
 robot: no joint passes a stop or a rate limit, the path is followed, and the same line
 with the stops left to the joint-limit cost alone passes them."""
 
-import copy
 import warnings
 from pathlib import Path
 
@@ -10,8 +9,8 @@ import numpy as np
 import pytest
 
 from pathfollow_drake import DynamicPlantConfig, KinematicPlantConfig, load_scenario, simulate
-from pathfollow_drake.limits import JointLimitOverride
-from pathfollow_drake.results import RunWarning
+from pathfollow_drake.common.errors import RunWarning
+from pathfollow_drake.robot.limits import JointLimitOverride
 
 DATA = Path(__file__).parent / "data"
 LINE = str(DATA / "telescoping_mm_line.yaml")

@@ -101,7 +101,9 @@ def _no_staging(*folders):
 def test_a_piped_run_talks_at_once_and_at_least_every_10_s(tmp_path):
     """stdout and stderr to pipes: a first line within 2 s of the start, then progress
     lines (simulated time, rate, ETA) with no gap longer than 10 s until the end."""
-    cmd = Command("run", "--scenario", "paper", "--duration", "12", "--out",
+    # long enough for progress lines on a fast machine (the paper runs at several times
+    # real time), which come every 5 s off a terminal
+    cmd = Command("run", "--scenario", "paper", "--duration", "60", "--out",
                   str(tmp_path / "o"), "--log-rate", "50")
     first = cmd.wait_for(lambda line: True, timeout=60)
     assert cmd.finish() == 0, cmd.lines
@@ -115,7 +117,7 @@ def test_a_piped_run_talks_at_once_and_at_least_every_10_s(tmp_path):
     assert len(progress) >= int((ends[0] - first[0]) // 10), cmd.lines
     assert max(np.diff(marks)) <= 10.0, cmd.lines
     simulated = [text for _, s, text in cmd.lines if s == "err" and "s simulated" in text]
-    assert simulated and all("/ 12.00 s simulated" in text and "x real time" in text
+    assert simulated and all("/ 60.00 s simulated" in text and "x real time" in text
                              and "ETA" in text for text in simulated), cmd.lines
 
 
@@ -154,7 +156,9 @@ def test_interrupted_study_prints_one_line_and_keeps_its_rows(tmp_path, signame,
     study process: exit 130 / 143, one line, no Dask traceback or log, the table readable
     by pandas with the rows finished so far, no row file left half-written."""
     study = tmp_path / "tiny.yaml"
-    study.write_text(STUDY.format(count=40, duration=1.0))
+    # runs of about a second each on a fast machine: still running at the first progress
+    # line, which comes 5 s after the start off a terminal
+    study.write_text(STUDY.format(count=40, duration=6.0))
     out = tmp_path / "out"
     cmd = Command("study", str(study), "--out", str(out))
     cmd.wait_for(lambda line: "Dask dashboard" in line[2], timeout=180)
@@ -177,7 +181,7 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
     study_file = tmp_path / "tiny.yaml"
     # long enough that the rows finished in the 3 s after a progress line (one every 5 s
     # without a terminal) leave most of the study to run on an idle machine
-    study_file.write_text(STUDY.format(count=48, duration=1.5))
+    study_file.write_text(STUDY.format(count=48, duration=6.0))
     out = tmp_path / "out"
     cmd = Command("study", str(study_file), "--out", str(out))
 
@@ -217,10 +221,10 @@ def test_sigkill_of_a_study_keeps_the_finished_rows_and_a_rerun_completes_it(tmp
 def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
     """``kernel_cache_is_cold`` is True for an empty numba cache folder (then a run says
     it compiles) and False once a run has filled the cache."""
-    from pathfollow_drake.console import kernel_cache_is_cold
-    from pathfollow_drake.simulation import simulate
+    from pathfollow_drake.common.kernel_cache import kernel_cache_is_cold
+    from pathfollow_drake.run import simulate
 
-    code = "from pathfollow_drake.console import kernel_cache_is_cold as c; print(c())"
+    code = "from pathfollow_drake.common.kernel_cache import kernel_cache_is_cold as c; print(c())"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=300, env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)})
     assert proc.returncode == 0, proc.stderr

@@ -17,9 +17,13 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from derivation import ROBOT, gbar, gbar_dot
-from pathfollow_drake import kernels
 from pathfollow_drake.paths import CircularArc, Helix, ParametricCurve, SplinePath, StraightLine
+from pathfollow_drake.robot import kernels as robot_kernels
+from pathfollow_drake.systems.controller import kernels as law_kernels
+from pathfollow_drake.systems.planner import kernels as plan_kernels
+from pathfollow_drake.systems.planner import orientation_kernels
+
+from derivation import ROBOT, gbar, gbar_dot
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -60,16 +64,16 @@ def test_cholesky_solve_and_smallest_singular_value():
         B = rng.standard_normal((n, n))
         A = B @ B.T + 0.1 * np.eye(n)
         b = rng.standard_normal(n)
-        x, ok = kernels.cholesky_solve(A, b)
+        x, ok = plan_kernels.cholesky_solve(A, b)
         assert ok
         np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-12 * np.abs(b).max())
-    _, ok = kernels.cholesky_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))
+    _, ok = plan_kernels.cholesky_solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2))
     assert not ok
     for scale in (1.0, 1e-4):  # well conditioned, and close to rank 2 (LAPACK branch)
         L = rng.standard_normal((3, 5))
         L[2] = L[1] + scale * rng.standard_normal(5)
         expected = np.linalg.svd(L, compute_uv=False)[-1]
-        assert kernels.smallest_singular_value(L @ L.T) == pytest.approx(expected, rel=1e-7)
+        assert plan_kernels.smallest_singular_value(L @ L.T) == pytest.approx(expected, rel=1e-7)
 
 
 def test_chain_walk_equals_closed_form_rate_of_the_jacobian():
@@ -82,10 +86,10 @@ def test_chain_walk_equals_closed_form_rate_of_the_jacobian():
         qdot = Gb @ z
         Jv, Jw = np.array(JV(q), dtype=float), np.array(JW(q), dtype=float)
         expected = np.array(JV_DOT(q, qdot), dtype=float)
-        np.testing.assert_allclose(kernels.ee_jacobian_dot(Jw, Jv, qdot), expected,
+        np.testing.assert_allclose(robot_kernels.ee_jacobian_dot(Jw, Jv, qdot), expected,
                                    rtol=0, atol=1e-13)
         J_star_dot = expected @ Gb + Jv @ gbar_dot(q[2], qdot[2], R, 3)
-        np.testing.assert_allclose(kernels.j_star_dot(Jw, Jv, Gb, qdot), J_star_dot,
+        np.testing.assert_allclose(plan_kernels.j_star_dot(Jw, Jv, Gb, qdot), J_star_dot,
                                    rtol=0, atol=1e-13)
 
 
@@ -107,11 +111,11 @@ def _eq27(path, q, s, desired, Kk):
 
 
 def _plan(Jw, Jv, Gb, q, z, frame, xi, d1, margin, desired, Kk, gamma):
-    """kernels.kinematic_plan in the paper's case: W = I, no limits, kappa = 1."""
-    limits, options = kernels.unlimited_table(5)
-    return kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, frame, xi, d1, margin,
-                                  desired, 1.0, Kk, gamma, limits, options, np.eye(3),
-                                  kernels.free_orientation())
+    """plan_kernels.kinematic_plan in the paper's case: W = I, no limits, kappa = 1."""
+    limits, options = plan_kernels.unlimited_table(5)
+    return plan_kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, frame, xi, d1, margin,
+                                       desired, 1.0, Kk, gamma, limits, options, np.eye(3),
+                                       orientation_kernels.free_orientation())
 
 
 # an arc (k1, k2 constant) and a helix (the Bishop curvatures turn: dk1, dk2 != 0) through
@@ -145,10 +149,10 @@ def test_kinematic_plan_is_eq27_and_its_exact_rate(make):
                     gamma)
         np.testing.assert_allclose(out[:5], z_ref, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(out[tail:tail + 3], xi - desired[:3], rtol=0, atol=1e-15)
-        assert out[tail + kernels.PLAN_SIGMA_MIN] == pytest.approx(
+        assert out[tail + plan_kernels.PLAN_SIGMA_MIN] == pytest.approx(
             np.linalg.svd(L, compute_uv=False)[-1], rel=1e-10)
-        assert out[tail + kernels.PLAN_OK] == 1.0 and out[tail + kernels.PLAN_SCALE] == 1.0
-        assert out[tail + kernels.PLAN_KAPPA_DOT] == 0.0
+        assert out[tail + plan_kernels.PLAN_OK] == 1.0 and out[tail + plan_kernels.PLAN_SCALE] == 1.0
+        assert out[tail + plan_kernels.PLAN_KAPPA_DOT] == 0.0
         # the exact rate against a central difference along the motion
         qdot = Gb @ z
         p_dot = np.array(JV(q), dtype=float) @ qdot
@@ -185,8 +189,8 @@ def test_path_jacobian_rate_is_the_derivative_of_l_and_xi_on_a_helix():
         s_dot = (f.T @ (Jv @ qdot) + gamma * d[0]) / margin
         frame = _frame_vector(path, s)
         F = np.array([f.T / margin, f.N1, f.N2])
-        L_dot, xi_dot = kernels.path_jacobian_rate(Jw, Jv, Gb, frame, xi, d[0], margin, F,
-                                                   Jv @ Gb, z, gamma)
+        L_dot, xi_dot = plan_kernels.path_jacobian_rate(Jw, Jv, Gb, frame, xi, d[0], margin, F,
+                                                        Jv @ Gb, z, gamma)
         h = 1e-5
         moved = [_eq27(path, q + t * qdot, s + t * s_dot, np.zeros(9), np.eye(3))
                  for t in (h, -h)]
@@ -202,15 +206,15 @@ def test_sliding_surface_and_torque_are_eqs_31_to_37():
     z, z_ref, z_ref_dot, e, forces = (rng.standard_normal(5) for _ in range(5))
     Lam, K = np.full(5, 0.1), np.array([10.0, 10.0, 5.0, 5.0, 1.0])
     Kd = 200.0 * np.eye(5) + np.diag(np.ones(4), 1) + np.diag(np.ones(4), -1)
-    e_z, sigma, z_dyn, z_dyn_dot = kernels.sliding_surface(z, z_ref, z_ref_dot, e, Lam)
+    e_z, sigma, z_dyn, z_dyn_dot = law_kernels.sliding_surface(z, z_ref, z_ref_dot, e, Lam)
     np.testing.assert_array_equal(e_z, z - z_ref)  # Eq. 31
     np.testing.assert_allclose(sigma, z - z_ref + 0.1 * e, rtol=1e-15)  # Eq. 35
     np.testing.assert_allclose(z_dyn, z_ref - 0.1 * e, rtol=1e-15)  # Eq. 37
     np.testing.assert_allclose(z_dyn_dot, z_ref_dot - 0.1 * (z - z_ref), rtol=1e-15)
-    tau = kernels.sliding_mode_torque(forces, sigma, Kd, K, 0.0)  # Eq. 34, B* = I
+    tau = law_kernels.sliding_mode_torque(forces, sigma, Kd, K, 0.0)  # Eq. 34, B* = I
     np.testing.assert_allclose(tau, forces - Kd @ sigma - K * np.sign(sigma), rtol=1e-14)
     phi = 0.05
-    tau = kernels.sliding_mode_torque(forces, sigma, Kd, K, phi)
+    tau = law_kernels.sliding_mode_torque(forces, sigma, Kd, K, phi)
     np.testing.assert_allclose(tau, forces - Kd @ sigma - K * np.clip(sigma / phi, -1, 1),
                                rtol=1e-14)
 
@@ -221,7 +225,7 @@ def test_sliding_surface_and_torque_are_eqs_31_to_37():
     Gbar[:5, :2] = [[R / 2 * np.cos(heading)] * 2, [R / 2 * np.sin(heading)] * 2,
                     [R / (2 * L), -R / (2 * L)], [1, 0], [0, 1]]
     Gbar[5:, 2:] = np.eye(3)
-    zrows, qrows = kernels.sliding_mode_rows(Gbar, z, z_ref, z_ref_dot, e, Lam)
+    zrows, qrows = law_kernels.sliding_mode_rows(Gbar, z, z_ref, z_ref_dot, e, Lam)
     np.testing.assert_allclose(zrows, [e_z, sigma, z_dyn, z_dyn_dot], rtol=0, atol=1e-15)
     v, u = Gbar @ z, Gbar @ z_dyn
     phi_dot = v[2]  # d/dt (R/2)(cos, sin) = phi' (R/2)(-sin, cos), on both wheel columns
@@ -232,8 +236,8 @@ def test_sliding_surface_and_torque_are_eqs_31_to_37():
     # and after it: Eq. 34 from the two inverse-dynamics results
     Q = np.diag([3.0, 3.0, 2.0, 1.0, 0.5])
     id_plus, id_minus, D, damping = (rng.standard_normal(8) for _ in range(4))
-    tau = kernels.sliding_mode_tau(Gbar, Q, zrows, qrows, id_plus, id_minus, D[:5], damping,
-                                   Kd, K, 0.0)
+    tau = law_kernels.sliding_mode_tau(Gbar, Q, zrows, qrows, id_plus, id_minus, D[:5], damping,
+                                       Kd, K, 0.0)
     forces = Q @ z_dyn_dot + Gbar.T @ ((id_plus - id_minus) / 4 + damping * v) + D[:5]
     np.testing.assert_allclose(tau, forces - Kd @ sigma - K * np.sign(sigma), rtol=1e-13)
 
@@ -263,15 +267,17 @@ def test_frame_at_one_s_equals_the_array_evaluation(make):
 
 _CACHE_PROBE = textwrap.dedent("""
     import json
-    import numpy as np
-    from pathfollow_drake import kernels, load_scenario, simulate
+    from pathfollow_drake import load_scenario, simulate
+    from pathfollow_drake.common.kernel_cache import kernel_dispatchers
     from pathfollow_drake.paths import SplinePath
     simulate(load_scenario("paper"), duration=0.004)
     SplinePath([[0, 0, 0.5], [1, 0.5, 0.6], [2, 0, 0.7]]).frame(0.3)
     stats = {}
-    for name in kernels.__all__:
-        st = getattr(kernels, name).stats
-        stats[name] = [sum(st.cache_hits.values()), sum(st.cache_misses.values())]
+    for module, kernels in kernel_dispatchers().items():
+        for name, kernel in kernels.items():
+            st = kernel.stats
+            stats[f"{module}.{name}"] = [sum(st.cache_hits.values()),
+                                         sum(st.cache_misses.values())]
     print(json.dumps(stats))
 """)
 
@@ -284,7 +290,7 @@ def test_a_second_process_loads_the_compiled_kernels_from_the_cache():
     runs = [subprocess.run([sys.executable, "-c", _CACHE_PROBE], env=env, cwd=ROOT,
                            capture_output=True, text=True, check=True) for _ in range(2)]
     stats = json.loads(runs[1].stdout.strip().splitlines()[-1])
-    used = {name: hits for name, (hits, _) in stats.items() if hits}
+    used = {name.rpartition(".")[2]: hits for name, (hits, _) in stats.items() if hits}
     assert {"kinematic_plan", "state_derivatives", "sliding_mode_rows", "sliding_mode_tau",
             "line_state", "spline_frame"} <= set(used)
     assert {name: misses for name, (_, misses) in stats.items() if misses} == {}
@@ -309,3 +315,37 @@ def test_source_vector_is_the_frame_and_eq_15(make):
         d = np.array([f.T, f.N1, f.N2]) @ (p - f.r)
         np.testing.assert_allclose(v[16:21], [d[0], s, d[1], d[2], 1 - f.k1 * d[1] - f.k2 * d[2]],
                                    rtol=0, atol=1e-14)
+
+
+_EDIT_PROBE = textwrap.dedent("""
+    import json
+    import numpy as np
+    from pathfollow_drake.robot import kernels
+    Jv, Gbar, z = np.eye(3, 8), np.eye(8, 5), np.array([1.0, 2.0, 3.0, 4.0, 5.0])
+    print(json.dumps(kernels.ee_velocity(Jv, Gbar, z).tolist()))
+""")
+
+
+def test_an_edit_of_a_called_kernel_file_is_not_hidden_by_the_cache(tmp_path):
+    """numba keys a cached kernel by its own file, yet ``ee_velocity`` (robot/kernels.py)
+    keeps the compiled ``_mv`` of common/numerics.py: after an edit of numerics.py the
+    package's stamp drops the cached entries, so the second run computes with the new
+    ``_mv`` (here: twice the product), where numba alone would load the old one."""
+    import shutil
+
+    copy = tmp_path / "pathfollow_drake"
+    shutil.copytree(ROOT / "pathfollow_drake", copy,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    env.pop("NUMBA_CACHE_DIR", None)
+
+    def run():
+        return json.loads(subprocess.run([sys.executable, "-c", _EDIT_PROBE], env=env,
+                                         cwd=tmp_path, capture_output=True, text=True,
+                                         check=True).stdout.splitlines()[-1])
+
+    assert run()[:3] == [1.0, 2.0, 3.0]
+    numerics = copy / "common" / "numerics.py"
+    numerics.write_text(numerics.read_text().replace(
+        "        out[i] = v\n    return out\n", "        out[i] = 2.0 * v\n    return out\n", 1))
+    assert run()[:3] == [4.0, 8.0, 12.0]  # both products doubled, none from the cache

@@ -10,20 +10,27 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake import (KinematicPlanner, MobileManipulatorModel, MobileManipulatorPlant,
-                              SlidingModeController, kernels, load_scenario, simulate)
+from pathfollow_drake import (
+    KinematicPlanner,
+    MobileManipulatorModel,
+    MobileManipulatorPlant,
+    SlidingModeController,
+    load_scenario,
+    simulate,
+)
 from pathfollow_drake.plants import KinematicPlantConfig
-from pathfollow_drake.path_source import path_state_vector
-from pathfollow_drake.limits import (
+from pathfollow_drake.robot import ModelFileWarning
+from pathfollow_drake.robot.limits import (
     JointLimitOverride,
     JointLimits,
     LimitOptions,
     LimitsConfig,
     resolve_limits,
 )
-from pathfollow_drake.planner import desired_profile
-from pathfollow_drake.robot import ModelFileWarning
-from pathfollow_drake.scenarios import make_path
+from pathfollow_drake.scenario import make_path
+from pathfollow_drake.systems import desired_profile
+from pathfollow_drake.systems.path_source import path_state_vector
+from pathfollow_drake.systems.planner import kernels, orientation_kernels, plan_table
 
 INF5 = np.full(5, np.inf)
 DATA = Path(__file__).parent / "data"
@@ -57,10 +64,10 @@ def planned(model, q, z, frame, xi, margin, d1, profile, kappa, Kk, limits):
     """The planner's kernel (kernels.kinematic_plan) with these limits:
     (z_ref, z_ref', kappa', scale)."""
     _, Jw, Jv, Gb = model.kinematics(q)
-    table, options = limits.plan_table()
+    table, options = plan_table(limits)
     out = kernels.kinematic_plan(Jw, Jv, Gb, q[3:], z, True, path_state_vector(
         frame, d1, xi, margin)[:16], xi, d1, margin, profile, kappa, Kk, 0.0, table, options,
-        np.eye(3), kernels.free_orientation())
+        np.eye(3), orientation_kernels.free_orientation())
     tail = 2 * model.nz
     assert out[tail + kernels.PLAN_OK] == 1.0
     return (out[:5], out[5:10], out[tail + kernels.PLAN_KAPPA_DOT],
@@ -332,7 +339,7 @@ def test_limits_merge_the_model_with_overrides_by_joint_name(model):
     np.testing.assert_array_equal(limits.effort, [np.inf, 9.0, np.inf, np.inf, np.inf])
     np.testing.assert_array_equal(limits.velocity, [np.inf, np.inf, np.inf, 0.1, np.inf])
     np.testing.assert_array_equal(limits.acceleration, [np.inf, np.inf, np.inf, 0.4, np.inf])
-    table, _ = limits.plan_table()
+    table, _ = plan_table(limits)
     np.testing.assert_array_equal(table[kernels.LIMIT_ACCELERATION], limits.acceleration)
     assert limits.lower[6] == 0.1 and limits.upper[6] == 0.7 and np.isinf(limits.lower[5])
     assert resolve_limits(model, LimitsConfig()) is None  # the package's file has none

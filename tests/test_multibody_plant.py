@@ -2,24 +2,18 @@
 
 import dataclasses
 import math
-import warnings
-
-from pathlib import Path
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator, SimulatorConfig
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import VectorLogSink
 
 from pathfollow_drake import MobileManipulatorModel, load_scenario, simulate
-from pathfollow_drake.multibody_plant import (
-    add_multibody_robot,
-    check_wheel_loop,
-    wheel_spin_inertia,
-)
-from pathfollow_drake.scenarios import ContactConfig, GainsConfig
-from pathfollow_drake.simulation import SimulationStopped
+from pathfollow_drake.plants import add_multibody_robot
+from pathfollow_drake.plants.contact import check_wheel_loop, wheel_spin_inertia
+from pathfollow_drake.run import SimulationStopped
+from pathfollow_drake.scenario import ContactConfig, GainsConfig
 
 MODEL = MobileManipulatorModel()
 
@@ -489,7 +483,7 @@ def test_effort_limits_bound_the_net_actuation():
     the feed-forward reaches the plant unclipped, and the net actuation Drake applies
     (``Result.tau``, the plant's net actuation port) stays within the limits and
     reaches them."""
-    from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+    from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig
 
     wheels = MODEL.config.wheel_joints
     limits = LimitsConfig(joints=[JointLimitOverride(joint=j, effort=10.0) for j in wheels])

@@ -24,16 +24,13 @@ from pathfollow_drake import (
     load_scenario,
     simulate,
 )
-from pathfollow_drake import kernels
-from pathfollow_drake.orientation import AxisOrientation, FullOrientation
-from pathfollow_drake.plants import (
-    ContactPlantConfig,
-    DynamicPlantConfig,
-    KinematicPlantConfig,
-)
+from pathfollow_drake.plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig
 from pathfollow_drake.robot import MobileManipulatorModel
-from pathfollow_drake.scenarios import make_path
-from pathfollow_drake.simulation import _build
+from pathfollow_drake.run.simulation import _build
+from pathfollow_drake.scenario import make_path
+from pathfollow_drake.systems import AxisOrientation, FullOrientation
+from pathfollow_drake.systems.planner import kernels as plan_kernels
+from pathfollow_drake.systems.planner import orientation_kernels
 
 from motion import rate_along_motion
 
@@ -84,25 +81,25 @@ def test_bishop_frame_turns_at_s_rate_times_k1_N2_minus_k2_N1(name):
         if any(abs(s - jump[0]) < 3 * h for jump in path.curvature_jumps):
             continue  # b jumps where the curvature does (a chain's joints)
         frame = path.frame_vector(s)
-        R = kernels.frame_rotation(frame)
-        R_plus = kernels.frame_rotation(path.frame_vector(s + h))
-        R_minus = kernels.frame_rotation(path.frame_vector(s - h))
+        R = orientation_kernels.frame_rotation(frame)
+        R_plus = orientation_kernels.frame_rotation(path.frame_vector(s + h))
+        R_minus = orientation_kernels.frame_rotation(path.frame_vector(s - h))
         # per unit length along the curve itself (the chord, to h^2 k^2 / 24): a
         # tabulated arc length (a spline's) differs from it by about 1e-6
         chord = np.linalg.norm(path.position(s + h) - path.position(s - h))
         Omega = (R_plus - R_minus) / chord @ R.T
-        b = kernels.bishop_angular_velocity(frame)
+        b = plan_kernels.bishop_angular_velocity(frame)
         np.testing.assert_allclose(vee(Omega), b, rtol=0, atol=1e-8)
         assert np.allclose(Omega + Omega.T, 0.0, atol=1e-8)
         assert abs(b @ frame[3:6]) < 1e-12  # no spin about the tangent
-        b_fd = (kernels.bishop_angular_velocity(path.frame_vector(s + h))
-                - kernels.bishop_angular_velocity(path.frame_vector(s - h))) / (2 * h)
-        np.testing.assert_allclose(kernels.bishop_angular_velocity_rate(frame), b_fd,
+        b_fd = (plan_kernels.bishop_angular_velocity(path.frame_vector(s + h))
+                - plan_kernels.bishop_angular_velocity(path.frame_vector(s - h))) / (2 * h)
+        np.testing.assert_allclose(plan_kernels.bishop_angular_velocity_rate(frame), b_fd,
                                    rtol=0, atol=1e-6)
         checked += 1
     assert checked >= 15
     if name != "line":
-        assert np.linalg.norm(kernels.bishop_angular_velocity(path.frame_vector(0.3))) > 0.5
+        assert np.linalg.norm(plan_kernels.bishop_angular_velocity(path.frame_vector(0.3))) > 0.5
 
 
 def test_rotation_log_against_scipy_at_every_angle():
@@ -112,7 +109,7 @@ def test_rotation_log_against_scipy_at_every_angle():
         axis = rng.standard_normal(3)
         vector = angle * axis / np.linalg.norm(axis)
         R = Rotation.from_rotvec(vector).as_matrix()
-        np.testing.assert_allclose(kernels.rotation_log(R), vector, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(orientation_kernels.rotation_log(R), vector, rtol=0, atol=1e-9)
 
 
 def _logged_run(path_name):
@@ -151,15 +148,15 @@ def test_orientation_rate_equals_finite_differences_along_a_logged_run(path_name
         _, Jw, Jv, Gb = model.kinematics(q)
         frame = path.frame_vector(s)
         margin = 1.0 - frame[12] * r.xi[k, 1] - frame[13] * r.xi[k, 2]
-        s_dot = kernels.s_rate(frame, Jv @ Gb @ z, d1, margin, gamma)  # Eq. 20
+        s_dot = plan_kernels.s_rate(frame, Jv @ Gb @ z, d1, margin, gamma)  # Eq. 20
         qdot = Gb @ z
         for task in tasks:
             v = task.vector()
-            y, G, _, _ = kernels.orientation_error(model.ee_rotation(q), frame, v)
-            rate, _ = kernels.orientation_rate(y, G, model.ee_rotation(q), frame, v,
-                                               Jw @ Gb @ z, s_dot)
-            ends = [kernels.orientation_error(model.ee_rotation(q + sign * h * qdot),
-                                              path.frame_vector(s + sign * h * s_dot), v)[0]
+            y, G, _, _ = plan_kernels.orientation_error(model.ee_rotation(q), frame, v)
+            rate, _ = plan_kernels.orientation_rate(y, G, model.ee_rotation(q), frame, v,
+                                                    Jw @ Gb @ z, s_dot)
+            ends = [plan_kernels.orientation_error(model.ee_rotation(q + sign * h * qdot),
+                                                   path.frame_vector(s + sign * h * s_dot), v)[0]
                     for sign in (1.0, -1.0)]
             fd = (ends[0] - ends[1]) / (2 * h)
             np.testing.assert_allclose(rate, fd, rtol=0, atol=1e-6)
@@ -196,7 +193,7 @@ def test_kinematic_plant_orientation_error_decays_as_exp_minus_Ko_t(file, frame)
             model = MobileManipulatorModel(scenario.model_file, config=scenario.robot)
         curve = make_path(scenario.path)
         q0 = np.asarray(scenario.q0)
-        R_F = kernels.frame_rotation(curve.frame_vector(curve.project(model.ee_position(q0))))
+        R_F = orientation_kernels.frame_rotation(curve.frame_vector(curve.project(model.ee_position(q0))))
         R_rel = R_F.T @ model.ee_rotation(q0) @ Rotation.from_rotvec([0.2, 0.0, 0.0]).as_matrix()
         rpy = RollPitchYaw(RotationMatrix(R_rel)).vector().tolist()
         scenario.orientation = dataclasses.replace(scenario.orientation, from_initial=False,

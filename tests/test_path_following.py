@@ -4,9 +4,15 @@ import numpy as np
 import pytest
 
 from pathfollow_drake import MobileManipulatorModel, StraightLine, desired_profile
-from pathfollow_drake.controller import ContinuousLaw, SampledIntegralLaw, ZeroOrderHoldLaw
-from pathfollow_drake.path_following import (ControllerGains, PathFollowingController,
-                                             ProjectionOptions, VelocityCommand)
+from pathfollow_drake.systems import (
+    ContinuousLaw,
+    ControllerGains,
+    PathFollowingController,
+    ProjectionOptions,
+    SampledIntegralLaw,
+    VelocityCommand,
+    ZeroOrderHoldLaw,
+)
 
 MODEL = MobileManipulatorModel()
 LINE = StraightLine([1.0, 0.1, 0.45], [1.0, 0.5, 0.0])
@@ -87,7 +93,7 @@ def test_one_form_per_part_and_bad_arguments():
 
 def test_old_import_paths():
     import pathfollow_drake
-    from pathfollow_drake import simulation
+    from pathfollow_drake.run import simulation
 
     assert simulation.PathFollowingController is PathFollowingController
     assert pathfollow_drake.PathFollowingController is PathFollowingController

@@ -6,7 +6,7 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, VectorLogSink
 
-from pathfollow_drake.plant import KinematicPlant, MobileManipulatorPlant
+from pathfollow_drake.plants import KinematicPlant, MobileManipulatorPlant
 from pathfollow_drake.robot import BodyOverride, MobileManipulatorModel
 
 from derivation import ROBOT

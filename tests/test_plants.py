@@ -11,10 +11,10 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from pathfollow_drake import load_scenario, simulate
-from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
 from pathfollow_drake.plants import ContactPlantConfig, DynamicPlantConfig, KinematicPlantConfig
-from pathfollow_drake.scenarios import ScenarioDeprecationWarning
-from pathfollow_drake.simulation import _build, _configure_integrator
+from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.run.simulation import _build, _configure_integrator
+from pathfollow_drake.scenario import ScenarioDeprecationWarning
 
 OLD_CONTACT = """
 name: old-contact

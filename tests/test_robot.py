@@ -5,10 +5,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake.robot import (BodyOverride, MobileManipulatorModel, ModelFileWarning,
-                                    RobotConfig, solve_spd)
+from pathfollow_drake.robot import (
+    BodyOverride,
+    MobileManipulatorModel,
+    ModelFileWarning,
+    RobotConfig,
+    solve_spd,
+)
 
-from derivation import ROBOT, four_joint_robot, gbar, reduced, paper_robot
+from derivation import ROBOT, four_joint_robot, gbar, paper_robot, reduced
 
 DATA = Path(__file__).parent / "data"
 FOUR_JOINT = RobotConfig(

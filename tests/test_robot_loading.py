@@ -14,8 +14,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import FixedOffsetFrame, JacobianWrtVariable, PlanarJoint
 
 from pathfollow_drake import load_scenario, simulate
-from pathfollow_drake.limits import JointLimitOverride, LimitsConfig, resolve_limits
 from pathfollow_drake.robot import MobileManipulatorModel, ModelFileWarning, RobotConfig
+from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig, resolve_limits
 
 from derivation import gbar
 
@@ -444,7 +444,7 @@ def test_a_file_with_an_undeclared_drake_prefix_reads_as_drake_reads_it(tmp_path
     """Drake reads ``<drake:proximity_properties>`` without ``xmlns:drake``; the
     package's own reading of the file (which collision has Drake's properties) sees the
     same, and a file that is not XML is one line naming it."""
-    from pathfollow_drake.multibody_plant import _drake_proximity_given
+    from pathfollow_drake.plants.contact.geometry import _drake_proximity_given
     from pathfollow_drake.robot.loading import model_file_root
 
     path = tmp_path / "two.urdf"

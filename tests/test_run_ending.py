@@ -7,12 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake import (DynamicPlantConfig, KinematicPlantConfig, load_scenario,
-                              simulate)
-from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
-from pathfollow_drake.monitor import SimulationStalled, SimulationStopped, StepStability
-from pathfollow_drake.reachability import PathUnreachable
-from pathfollow_drake.results import RunWarning
+from pathfollow_drake import DynamicPlantConfig, KinematicPlantConfig, load_scenario, simulate
+from pathfollow_drake.common.errors import RunWarning
+from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.run import SimulationStalled, SimulationStopped
+from pathfollow_drake.run.monitor import StepStability
+from pathfollow_drake.run.reachability import PathUnreachable
 
 DATA = Path(__file__).parent / "data"
 
@@ -81,7 +81,7 @@ def test_a_step_too_long_for_the_wheel_loop_is_named_not_a_rank_loss():
     assert "\n" not in message and "lost rank" not in message
     assert "the state blew up" in message
     assert "simulator.max_step_size = 5 ms" in message and "runge_kutta2" in message
-    from pathfollow_drake.simulation import _models, _step_stability
+    from pathfollow_drake.run.simulation import _models, _step_stability
 
     stability = _step_stability(scenario, _models(scenario)[0])
     assert stability.unstable and 2.0 / stability.rate < 5e-3

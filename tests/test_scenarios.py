@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from pathfollow_drake import MobileManipulatorModel, list_scenarios, load_scenario
-from pathfollow_drake.scenarios import PathConfig, make_path
-from pathfollow_drake.simulation import _models
+from pathfollow_drake.run.simulation import _models
+from pathfollow_drake.scenario import PathConfig, make_path
 
 
 def test_named_scenarios():
@@ -130,7 +130,7 @@ def test_gains_as_one_number_and_z0_left_out(tmp_path):
     import dataclasses
 
     from pathfollow_drake import simulate
-    from pathfollow_drake.scenarios import GainsConfig
+    from pathfollow_drake.scenario import GainsConfig
 
     yaml_file = tmp_path / "scalar.yaml"
     yaml_file.write_text("gains: {Kk: 100, Kd: 200, K: 10, Lambda: 0.1}\n"

@@ -7,10 +7,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from pathfollow_drake import MobileManipulatorModel, StraightLine, load_scenario
-from pathfollow_drake.limits import JointLimitOverride, LimitsConfig, resolve_limits
-from pathfollow_drake.plant import JointStops, KinematicPlant, MobileManipulatorPlant
-from pathfollow_drake.reachability import check_path, height_range
-from pathfollow_drake.simulation import _build, _configure_integrator
+from pathfollow_drake.plants import JointStops, KinematicPlant, MobileManipulatorPlant
+from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig, resolve_limits
+from pathfollow_drake.run.reachability import check_path, height_range
+from pathfollow_drake.run.simulation import _build
 
 MODEL = MobileManipulatorModel()
 Q0 = np.array([0.5, 0.0, 0.0, 0.0, 0.0, np.pi / 4, 0.7, -np.pi / 2])
@@ -77,8 +77,7 @@ def test_contact_plant_keeps_a_stop_as_drake_joint_limit():
     joint = robot.plant.GetJointByName("q2")
     assert joint.position_upper_limits()[0] == 0.55
     builder = DiagramBuilder()
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.plants import ContactPlantConfig, add_multibody_robot
     plant = add_multibody_robot(builder, MODEL, ContactPlantConfig(), q0=scenario.q0,
                                 position_limits=(built.limits.lower, built.limits.upper))
     source = builder.AddSystem(ConstantVectorSource([0.0, 0.0, 0.0, 800.0, 0.0]))

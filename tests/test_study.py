@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from pathfollow_drake.robot import MobileManipulatorModel, default_model_file
-from pathfollow_drake.simulation import _build
+from pathfollow_drake.run.simulation import _build
 from pathfollow_drake.study import (
     DEFINITION,
     FIGURE,
@@ -51,9 +51,9 @@ def short_study(count=8, **changes):
 
 @pytest.fixture(scope="module")
 def client():
-    from distributed import Client, LocalCluster
-
     import logging
+
+    from distributed import Client, LocalCluster
 
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None, silence_logs=logging.ERROR) as cluster, \
@@ -236,7 +236,7 @@ def test_invalid_base_scenario_is_refused_before_any_run(tmp_path):
 def test_gain_variation_on_a_gain_given_as_one_number(tmp_path):
     """``K: 10`` (one number for every entry) varied at entry 2 is K = [10, 10, x, 10,
     10]; the items build."""
-    from pathfollow_drake.simulation import build_diagram
+    from pathfollow_drake.run import build_diagram
 
     scenario = tmp_path / "base.yaml"
     scenario.write_text("name: base\ngains: {K: 10, Kk: 50}\n")
@@ -254,7 +254,7 @@ def test_gain_variation_on_a_gain_given_as_one_number(tmp_path):
 
 
 def _sliding_mode_nominal(diagram):
-    from pathfollow_drake.controller import SlidingModeController
+    from pathfollow_drake.systems import SlidingModeController
 
     systems = list(diagram.GetSystems())
     while systems:
@@ -269,7 +269,7 @@ def _sliding_mode_nominal(diagram):
 def test_com_scale_reaches_the_model_the_run_uses():
     """com_scale c of link3: the controller's model in the diagram a run builds has the
     centre of mass c * p_com of the URDF's <inertial><origin> (0.1, 0, 0)."""
-    from pathfollow_drake.simulation import build_diagram
+    from pathfollow_drake.run import build_diagram
 
     study = Study(name="c", scenario="paper", sampling="grid", count=0, duration=0.1,
                   variations=[Variation(name="c", parameter="com_scale", body="link3",
@@ -300,7 +300,7 @@ def test_ids_are_a_hash_of_the_resolved_item(tmp_path, monkeypatch):
     package's version gives new ids (same file names, same study definition)."""
     import shutil
 
-    from pathfollow_drake import study as study_module
+    from pathfollow_drake.study import items as study_module
 
     scenario = tmp_path / "base.yaml"
     scenario.write_text("name: base\ngains: {Kk: 100}\n")
@@ -356,7 +356,7 @@ def test_error_row_is_retried_and_replaced(tmp_path, monkeypatch):
     each id once, with the values of an undisturbed study."""
     import pandas as pd
 
-    from pathfollow_drake import simulation
+    from pathfollow_drake.run import simulation
 
     study = short_study(count=3, duration=0.1)
     ids = [i.id for i in study_items(study)]

@@ -14,7 +14,7 @@ from pathfollow_drake import (
     SlidingModeController,
     StraightLine,
 )
-from pathfollow_drake.path_source import frame_to_vector, path_state_vector
+from pathfollow_drake.systems.path_source import frame_to_vector, path_state_vector
 
 
 def ports(system):
@@ -179,7 +179,7 @@ def test_controller_bad_gains(kwargs, message):
 
 def test_smallest_singular_value_of_L():
     """The closed-form eigenvalue of L L^T against numpy's SVD of L."""
-    from pathfollow_drake.kernels import smallest_singular_value
+    from pathfollow_drake.common.numerics import smallest_singular_value
 
     rng = np.random.default_rng(21)
     for _ in range(200):
@@ -193,7 +193,7 @@ def test_smallest_singular_value_of_L():
 
 def test_sliding_mode_law_against_the_matrix_form():
     """Eq. 34 from Q*, C*, D* matrices (the law the controller calls)."""
-    from pathfollow_drake.laws import sliding_mode_law
+    from pathfollow_drake.systems.controller import sliding_mode_law
 
     nominal = MobileManipulatorModel().with_options(drop_gravity=True,
                                                     drop_inertia_entries=[[3, 3]])
@@ -413,8 +413,7 @@ def test_no_hold_integral_steps_by_the_full_period():
 def test_law_modes_as_types():
     """The constructor's keywords map onto the mode types; a mode given as a type gives
     the same system; sampling given twice is refused."""
-    from pathfollow_drake.controller import (ContinuousLaw, SampledIntegralLaw,
-                                             ZeroOrderHoldLaw)
+    from pathfollow_drake.systems import ContinuousLaw, SampledIntegralLaw, ZeroOrderHoldLaw
 
     model = MobileManipulatorModel()
     for options, kind in ((dict(), ContinuousLaw), (dict(sample_period=0.0), ContinuousLaw),
@@ -441,8 +440,8 @@ def test_live_planner_gains_act_at_the_next_evaluation():
     evaluation of z_ref: equal to a planner with that Kk fed the warped profile
     (x(tau) + o, r x'(tau), r^2 x''(tau)) on its desired port; with and without limits
     (limits that never bind, W = I)."""
-    from pathfollow_drake.limits import JointLimits, LimitOptions
-    from pathfollow_drake.planner import desired_profile
+    from pathfollow_drake.robot.limits import JointLimits, LimitOptions
+    from pathfollow_drake.systems import desired_profile
 
     model = MobileManipulatorModel()
     q, z, line, f, xi = closed_loop_point(model)

@@ -13,14 +13,21 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
-from pathfollow_drake import (BishopPathSource, KinematicPlanner, MobileManipulatorPlant,
-                              SlidingModeController, desired_profile, load_scenario,
-                              simulate)
-from pathfollow_drake.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake import (
+    BishopPathSource,
+    KinematicPlanner,
+    MobileManipulatorPlant,
+    SlidingModeController,
+    desired_profile,
+    load_scenario,
+    simulate,
+)
 from pathfollow_drake.plants import KinematicPlantConfig
-from pathfollow_drake.scenarios import make_path
-from pathfollow_drake.simulation import _build, _models, configure_integrator
-from pathfollow_drake.tuning import DEFAULT_PUSH, TUNABLES
+from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig
+from pathfollow_drake.run import configure_integrator
+from pathfollow_drake.run.simulation import _build, _models
+from pathfollow_drake.scenario import make_path
+from pathfollow_drake.visualization import DEFAULT_PUSH, TUNABLES
 
 
 @pytest.fixture(scope="module")

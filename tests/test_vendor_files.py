@@ -155,7 +155,7 @@ def test_telescoping_robot_loads_as_published():
     assert np.all(np.isinf(model.velocity_limits[:2])) and np.all(
         np.isinf(model.effort_limits[:2]))
     np.testing.assert_allclose(model.damping[3:5], 21.75)
-    from pathfollow_drake.multibody_plant import wheel_spin_inertia
+    from pathfollow_drake.plants.contact import wheel_spin_inertia
 
     assert wheel_spin_inertia(model) == pytest.approx(0.5 * 0.0395 * 0.0508 ** 2, rel=1e-3)
     np.testing.assert_allclose(model.P_in_base, [-0.0035, 0.0, 0.0], atol=1e-12)
@@ -222,7 +222,7 @@ def _standing_normal_forces(model, contact, q0, duration=0.3):
     from pydrake.systems.analysis import Simulator
     from pydrake.systems.framework import DiagramBuilder
 
-    from pathfollow_drake.multibody_plant import add_multibody_robot
+    from pathfollow_drake.plants import add_multibody_robot
 
     inertia = np.diag(model.Q_star(q0))[2:]  # a 30 rad/s critically damped PD per joint
 
@@ -261,8 +261,7 @@ def test_contact_plant_takes_the_telescoping_file():
     wheels as statics says: wheel load m g (x_c - x_G) / (x_c - x_A) within 2 %."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.plants import ContactPlantConfig, add_multibody_robot
 
     scenario = _quiet_scenario(DATA / "vendor_telescoping_arm.yaml")
     model = load_quietly(TELESCOPING)
@@ -297,9 +296,8 @@ def test_a_base_on_its_two_wheels_alone_is_refused():
     from pydrake.systems.framework import DiagramBuilder
 
     from pathfollow_drake import simulate
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-    from pathfollow_drake.plants import ContactPlantConfig
-    from pathfollow_drake.simulation import SimulationStopped
+    from pathfollow_drake.plants import ContactPlantConfig, add_multibody_robot
+    from pathfollow_drake.run import SimulationStopped
 
     scenario = _quiet_scenario(FETCH_STYLE)
     model = load_quietly(scenario.model_file, scenario.robot)
@@ -561,8 +559,7 @@ def test_coupled_group_moves_together_on_the_contact_plant():
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import VectorLogSink
 
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.plants import ContactPlantConfig, add_multibody_robot
 
     model = load_quietly(TELESCOPING, coupled_config())
     q0 = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.05, 0.0, 0.0, 0.0]
@@ -597,8 +594,7 @@ def test_coupled_group_follows_its_desired_rate_with_implicit_feedback():
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import ConstantVectorSource
 
-    from pathfollow_drake.multibody_plant import add_multibody_robot
-    from pathfollow_drake.plants import ContactPlantConfig
+    from pathfollow_drake.plants import ContactPlantConfig, add_multibody_robot
 
     model = load_quietly(TELESCOPING, coupled_config())
     q0 = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, 0.5, 0.05, 0.0, 0.0, 0.0]

@@ -19,7 +19,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from pathfollow_drake import simulate
 from pathfollow_drake.robot import ModelFileWarning
-from pathfollow_drake.visualization import MARKER_RATE, DesiredFrameTriad
+from pathfollow_drake.visualization.meshcat import MARKER_RATE, DesiredFrameTriad
 
 DATA = Path(__file__).parent / "data"
 

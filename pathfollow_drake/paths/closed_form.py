@@ -6,10 +6,17 @@ import math
 
 import numpy as np
 
-from .. import kernels
-
-from .frame import BishopFrame, Path, _default_normal, _plane_basis, _rotate, _scalar, _unit, \
-    _vector
+from . import kernels
+from .frame import (
+    BishopFrame,
+    Path,
+    _default_normal,
+    _plane_basis,
+    _rotate,
+    _scalar,
+    _unit,
+    _vector,
+)
 
 __all__ = ["CircularArc", "Helix", "StraightLine"]
 

@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import kernels
+from . import kernels
 
 __all__ = ["BishopFrame", "Path"]
 
@@ -172,7 +172,7 @@ class Path:
 
     def source_vector(self, s: float, p) -> np.ndarray:
         """The frame at one ``s`` and the path coordinates of the point ``p`` in one vector
-        (21 numbers, the layout of :func:`~pathfollow_drake.kernels.path_state`): the
+        (21 numbers, the layout of :func:`~pathfollow_drake.paths.kernels.path_state`): the
         frame, then ``d1``, ``s``, ``d2``, ``d3`` with ``d = S^T (p - r)`` (Eq. 15) and the
         margin ``1 - k1 d2 - k2 d3`` (Eq. 20); what :class:`~pathfollow_drake.BishopPathSource`
         computes once per evaluation."""

@@ -3,7 +3,7 @@ parallel-transported over a table.
 
 Arc length by Gauss-Legendre quadrature and a quintic Hermite inverse (both scipy); the
 normals by classical RK4 over the table (Eq. 11b-c, the compiled
-:func:`~pathfollow_drake.kernels.transport_step`); between table nodes the frame is one
+:func:`~pathfollow_drake.paths.kernels.transport_step`); between table nodes the frame is one
 RK4 step from the node to the left, so ``dN_i/ds = -k_i T`` holds everywhere to the
 method's 4th order.
 """
@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicSpline
 
-from .. import kernels
+from . import kernels
 from .frame import BishopFrame, Path, _default_normal, _rows, _scalar
 
 __all__ = ["ParametricCurve", "SplinePath"]

@@ -38,13 +38,14 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import (
     JacobianWrtVariable,
-    RevoluteJoint,
     MultibodyForces,
+    RevoluteJoint,
     RotationalInertia,
     SpatialInertia,
 )
 
-from .. import kernels
+from ..common import numerics
+from . import kernels
 from .loading import RobotConfig, default_model_file, load_robot
 
 __all__ = [
@@ -82,8 +83,8 @@ class BodyOverride:
 def solve_spd(A, b) -> np.ndarray:
     """Solve A x = b for a small symmetric positive-definite A (Cholesky, compiled kernel);
     ValueError if A is not positive definite."""
-    x, ok = kernels.cholesky_solve(np.ascontiguousarray(A, dtype=float),
-                                   np.ascontiguousarray(b, dtype=float))
+    x, ok = numerics.cholesky_solve(np.ascontiguousarray(A, dtype=float),
+                                    np.ascontiguousarray(b, dtype=float))
     if not ok:
         raise ValueError("matrix is not positive definite (singular configuration)")
     return x
@@ -278,7 +279,7 @@ class MobileManipulatorModel:
             f"  end effector: '{cfg.end_effector_frame}' on '{self.ee_frame.body().name()}'",
             "  locked: " + (", ".join(f"{n} = {v:g}" for n, v in loaded.locked_joints.items())
                             or "none"),
-            *([f"  coupled: " + ", ".join(f"{f} = {m:g} {lead} + {o:g}" for f, (lead, m, o)
+            *(["  coupled: " + ", ".join(f"{f} = {m:g} {lead} + {o:g}" for f, (lead, m, o)
                                           in loaded.followers.items())]
               if loaded.followers else []),
             f"  {'q':<22}{'lower':>10}{'upper':>10}   {'z':<26}{'velocity':>10}{'effort':>10}"

@@ -44,7 +44,7 @@ from pydrake.multibody.tree import (
     WeldJoint,
 )
 
-from ..errors import one_line
+from ..common.errors import one_line
 
 __all__ = [
     "ANGLE_TOLERANCE",
