@@ -1,5 +1,6 @@
 """``.. benchmark-records::``: the performance tables from the benchmark records in
-``benchmarks/*.json`` (written by ``make bench`` and ``benchmarks/bench_contact.py``), so
+``benchmarks/*.json`` (written by ``make bench``, ``benchmarks/bench_contact.py`` and
+``benchmarks/bench_cenic.py``), so
 the site shows the numbers of the record, not a copy of them."""
 
 import json
@@ -39,7 +40,8 @@ def simulation_lines(record) -> list[str]:
     lines += ["", f"Simulated time {record['duration_s']:g} s; the tight run: "
               f"{record['tight_run']}; spline wall time / line wall time: "
               f"{record['spline_over_line']:.2f}; machine: "
-              f"{record['machine']['cores']} cores, Python {record['machine']['python']}.", ""]
+              f"{record['machine']['cores']} cores, Python {record['machine']['python']}, drake "
+              f"{record['machine'].get('drake', 'not recorded')}.", ""]
     sweep = record.get("sweep_throughput")
     if sweep:
         lines += [f"``simulate_many``: {sweep['runs']} runs of {sweep['duration_s']:g} s took "
@@ -68,21 +70,38 @@ def contact_lines(record) -> list[str]:
         lines += [f"     - {cell}" for cell in row[1:]]
     lines += ["", f"Best of {record['repeat']} alternating runs each, timed around "
               f"``simulate``; machine: {record['machine']['cores']} cores, Python "
-              f"{record['machine']['python']}.  Targets:", ""]
+              f"{record['machine']['python']}, drake "
+              f"{record['machine'].get('drake', 'not recorded')}.  Targets:", ""]
     lines += [f"- {line}" for line in module.target_lines(record)]
     return lines + ["", module.step_line(record), ""]
 
 
+def cenic_lines(record) -> list[str]:
+    lines = [".. list-table:: ``benchmarks/bench_cenic.json``", "   :header-rows: 1", "",
+             "   * - CENIC setup", "     - wall time over SAP's",
+             "     - end-effector from the SAP run after 1 s"]
+    for name, row in record["setups"].items():
+        lines += [f"   * - {name}", f"     - {row['over_sap']:.2f}x",
+                  f"     - {row['distance_after_1s_m'] * 1e3:.3f} mm"]
+    return lines + ["", f"SAP: {record['sap_wall_s']:.2f} s for {record['duration_s']:g} s "
+                        f"simulated; drake {record['machine']['drake']}, Python "
+                        f"{record['machine']['python']}.", ""]
+
+
 class BenchmarkRecords(SphinxDirective):
-    required_arguments = 1  # simulation | contact
+    required_arguments = 1  # simulation | contact | cenic
+    optional_arguments = 1  # the record's file name, if not the kind's default
 
     def run(self):
         kind = self.arguments[0]
-        name = {"simulation": "bench_simulation.json", "contact": "bench_contact.json"}[kind]
+        name = self.arguments[1] if len(self.arguments) > 1 else {
+            "simulation": "bench_simulation.json", "contact": "bench_contact.json",
+            "cenic": "bench_cenic.json"}[kind]
         path = ROOT / name
         self.env.note_dependency(str(path))
         record = json.loads(path.read_text())
-        lines = simulation_lines(record) if kind == "simulation" else contact_lines(record)
+        lines = {"simulation": simulation_lines, "contact": contact_lines,
+                 "cenic": cenic_lines}[kind](record)
         node = nodes.section()
         node.document = self.state.document
         self.state.nested_parse(StringList(lines, source=name), 0, node)
