@@ -246,3 +246,18 @@ def test_readme_contact_table_is_the_record():
     record = json.loads((ROOT / "benchmarks" / "bench_contact.json").read_text())
     assert bench.markdown_table(record) in (ROOT / "README.md").read_text()
     assert len(record["targets"]) == 5 and set(record["targets"]) == set(bench.TARGETS)
+
+
+@pytest.mark.slow
+def test_the_architecture_page_shows_the_layers_drawn_from_the_code(site):
+    """The page links the picture the build drew from the import graph, and names every
+    subpackage of the layers the import test enforces."""
+    sys.path.insert(0, str(DOCS / "_ext"))
+    import architecture
+
+    page = (site / "architecture.html").read_text()
+    assert "_images/architecture.png" in page
+    assert (site / "_images" / "architecture.png").stat().st_size > 10_000
+    for layer in architecture.LAYERS:
+        for name in layer:
+            assert f'<span class="pre">{name}/</span>' in page, name

@@ -4,8 +4,9 @@
 subpackages of the layers below its own.  :func:`import_graph` reads every import
 statement of the package (those inside functions too) with :mod:`ast`;
 ``tests/test_architecture.py`` fails on a circle or on an import against the layers,
-and the ``.. architecture-diagram::`` directive draws the layers and the imports
-between them for the architecture page (``docs/architecture.md``).
+and :func:`draw` draws the layers and the imports between them into
+``docs/_generated/architecture.png`` at every build of the site, for the architecture
+page (``docs/architecture.md``).
 """
 
 import ast
@@ -143,13 +144,16 @@ def package_edges(graph) -> dict[tuple[str, str], int]:
 
 
 def draw(path: Path) -> None:
-    """The layers as rows of boxes (modules and lines of code in each) and the imports
-    between subpackages as arrows, from :func:`import_graph`."""
+    """The layers as a stack of boxes (each subpackage with its modules and lines) and,
+    beside it, the imports between subpackages as a dependency matrix: row A, column B
+    holds how many module imports go from A to B.  With the subpackages in layer order,
+    every import of a layered package falls right of the diagonal; one left of it would
+    be an import against the layers (drawn red)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
+    from matplotlib.patches import FancyBboxPatch, Rectangle
 
     graph = import_graph()
     edges = package_edges(graph)
@@ -159,34 +163,55 @@ def draw(path: Path) -> None:
         if name not in FACADE:
             sizes[name.split(".")[1]][0] += 1
             sizes[name.split(".")[1]][1] += len(p.read_text().splitlines())
-    width, row = 10.0, 1.0
-    fig, ax = plt.subplots(figsize=(9, 0.85 * len(LAYERS) + 0.4))
-    centre = {}
+    order = [name for layer in LAYERS for name in layer]
+    n = len(order)
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 6.4),
+                                      gridspec_kw={"width_ratios": [1.0, 1.15]})
     for i, names in enumerate(LAYERS):
-        y = (len(LAYERS) - 1 - i) * row
-        w = width / len(names)
+        y = len(LAYERS) - 1 - i
+        w = 1.0 / len(names)
         for j, name in enumerate(names):
-            x = (j + 0.5) * w - width / 2
-            centre[name] = (x, y)
-            ax.add_patch(FancyBboxPatch((x - w / 2 + 0.15, y - 0.3), w - 0.3, 0.6,
-                                        boxstyle="round,pad=0.02", fc="#e8f0fa", ec="#33557f"))
-            n, lines = sizes[name]
-            ax.text(x, y + 0.08, f"{name}/", ha="center", va="center", fontsize=11,
-                    fontweight="bold")
-            ax.text(x, y - 0.15, f"{ROLES[name]} · {n} modules, {lines} lines",
-                    ha="center", va="center", fontsize=8)
-    for (a, b), n in sorted(edges.items()):
-        (xa, ya), (xb, yb) = centre[a], centre[b]
-        rad = 0.0 if abs(ya - yb) <= row else (0.25 if xa <= 0 else -0.25)
-        ax.add_patch(FancyArrowPatch((xa + 0.6 * (xb > xa) - 0.6 * (xb < xa), ya - 0.3),
-                                     (xb, yb + 0.3), arrowstyle="-|>", mutation_scale=10,
-                                     connectionstyle=f"arc3,rad={rad}", lw=0.4 + 0.08 * n,
-                                     color="#7a869a", alpha=0.8))
-    ax.set_xlim(-width / 2 - 0.2, width / 2 + 0.2)
-    ax.set_ylim(-0.5, (len(LAYERS) - 1) * row + 0.5)
-    ax.axis("off")
-    ax.set_title("pathfollow_drake: layers and the imports between them (read from the code)",
-                 fontsize=10)
+            x = j * w
+            left.add_patch(FancyBboxPatch((x + 0.02, y + 0.1), w - 0.04, 0.8,
+                                          boxstyle="round,pad=0.01", fc="#e8f0fa",
+                                          ec="#33557f"))
+            modules, lines = sizes[name]
+            left.text(x + w / 2, y + 0.66, f"{name}/", ha="center", va="center",
+                      fontsize=10, fontweight="bold")
+            left.text(x + w / 2, y + 0.34, f"{ROLES[name]}\n{modules} modules, {lines} lines",
+                      ha="center", va="center", fontsize=6.5, linespacing=1.1)
+    left.annotate("", xy=(-0.04, 0.1), xytext=(-0.04, len(LAYERS) - 0.1),
+                  arrowprops={"arrowstyle": "-|>", "color": "#5a6b85"})
+    left.text(-0.07, len(LAYERS) / 2, "imports go down", rotation=90, ha="center",
+              va="center", fontsize=8, color="#5a6b85")
+    left.set_xlim(-0.1, 1.0)
+    left.set_ylim(0, len(LAYERS))
+    left.axis("off")
+    left.set_title("layers, top to bottom", fontsize=9)
+    for r, a in enumerate(order):
+        for c, b in enumerate(order):
+            count = edges.get((a, b), 0)
+            if a == b:
+                right.add_patch(Rectangle((c, n - 1 - r), 1, 1, fc="#d9dee7", ec="white"))
+            elif count:
+                bad = layer_of(f"{PACKAGE.name}.{b}") <= layer_of(f"{PACKAGE.name}.{a}")
+                right.add_patch(Rectangle((c, n - 1 - r), 1, 1, ec="white",
+                                          fc="#c0392b" if bad else "#5b7fb0",
+                                          alpha=min(1.0, 0.35 + 0.05 * count)))
+                right.text(c + 0.5, n - 0.5 - r, str(count), ha="center", va="center",
+                           fontsize=7, color="white")
+    right.set_xticks([i + 0.5 for i in range(n)], order, rotation=60, ha="right",
+                     fontsize=7.5)
+    right.set_yticks([n - 0.5 - i for i in range(n)], order, fontsize=7.5)
+    right.set_xlim(0, n)
+    right.set_ylim(0, n)
+    right.set_aspect("equal")
+    right.tick_params(length=0)
+    for spine in right.spines.values():
+        spine.set_visible(False)
+    right.set_title("module imports from the row's subpackage into the column's",
+                    fontsize=9)
+    fig.suptitle("pathfollow_drake, read from its import statements", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
