@@ -261,6 +261,7 @@ def test_run_into_a_read_only_folder_is_refused_before_simulating(tmp_path):
     out = tmp_path / "ro"
     out.mkdir()
     (out / "old.txt").write_text("kept")
+    (out / MANIFEST).write_text('{"files": []}')  # the package's folder
     if shutil.which("chattr") is None or subprocess.run(
             ["chattr", "+i", str(out)], capture_output=True).returncode != 0:
         pytest.skip("chattr +i is not available on this filesystem")
@@ -274,7 +275,7 @@ def test_run_into_a_read_only_folder_is_refused_before_simulating(tmp_path):
     assert proc.stderr.strip() == f"pathfollow-drake: error: cannot write to {out}: " \
         "Operation not permitted"
     assert "simulating" not in proc.stdout
-    assert sorted(p.name for p in out.iterdir()) == ["old.txt"]
+    assert sorted(p.name for p in out.iterdir()) == [MANIFEST, "old.txt"]
 
 
 def test_a_failing_run_creates_no_folders(tmp_path):

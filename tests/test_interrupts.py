@@ -127,9 +127,11 @@ def test_interrupted_run_prints_one_line_and_leaves_nothing(tmp_path, signame, r
     (to the process) while simulating: exit 130 / 143, one line, no traceback, no
     staging folder, no output folder and none of its missing parents."""
     out = tmp_path / "new" / "deeper" / "o"
-    cmd = Command("run", "--scenario", "paper", "--duration", "30", "--out", str(out))
-    cmd.wait_for(lambda line: "simulating" in line[2], timeout=120)
-    time.sleep(1.5)
+    cmd = Command("run", "--scenario", "paper", "--duration", "60", "--out", str(out))
+    # the first progress line: the loop steps (its kernels loaded, which a signal could
+    # otherwise reach inside numba's unpickling of a compiled kernel, where Python cannot
+    # raise it)
+    cmd.wait_for(lambda line: "s simulated" in line[2], timeout=120)
     cmd.interrupt(signame, group)
     _assert_one_line_ending(cmd, signame, rc)
     assert "nothing written" in cmd.text("err")[-1]
@@ -231,3 +233,4 @@ def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
     assert proc.stdout.split() == ["True"]
     simulate("paper-ideal", 2e-3)  # compiles into (or loads from) the package's cache
     assert not kernel_cache_is_cold()
+

@@ -140,7 +140,9 @@ def test_a_scenario_with_drake_configs_pickles_for_dask_workers():
     ("simulator.max_step_size", float("nan"), "simulator.max_step_size must be a finite"),
     ("simulation.min_sigma_L", -1.0, "simulation.min_sigma_L must be >= 0"),
     ("name", "../elsewhere", "must be a name, not a path"),
-    ("gains.Kd", ["1", "e", "7"], "write 1.0e7"),
+    ("gains.Kd", ["1", ".", "0", "e", "7"],
+     r"got '1.0e7' \(YAML reads a number like 1e7 or 1.0e7 as text: write 1.0e\+7\)"),
+    ("simulator.max_step_size", 0.0, "simulator.max_step_size must be positive, got 0.0"),
 ])
 def test_every_numeric_field_is_checked_where_it_is_defined(field, value, message):
     scenario = load_scenario("paper")

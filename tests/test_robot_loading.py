@@ -2,6 +2,7 @@
 joint, wheels off the base origin, locked joints, limits and damping read from the file."""
 
 import logging
+import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -461,3 +462,30 @@ def test_a_file_with_an_undeclared_drake_prefix_reads_as_drake_reads_it(tmp_path
     with pytest.raises(ValueError, match="bad.urdf: not an XML model file") as info:
         model_file_root(bad)
     assert "\n" not in str(info.value)
+
+
+_VENDOR_FILE = Path(__file__).parent / "data" / "vendor_mobile_manipulator.urdf"
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ('lower="-1.6056" upper="1.6056"', 'lower="1.6056" upper="-1.6056"',
+     "joint 'shoulder_pan_joint': limit lower 1.6056 is above upper -1.6056"),
+    ('upper="1.6056" velocity="1.256"', 'upper="1.6056" velocity="-1.256"',
+     "joint 'shoulder_pan_joint': velocity limit -1.256 is negative"),
+    ('<limit effort="33.82" lower="-1.6056"', '<limit effort="-100" lower="-1.6056"',
+     "joint 'shoulder_pan_joint': effort limit -100 is negative"),
+    ('<mass value="2.5587"/>', '<mass value="-20"/>', "mass -20 must be finite and >= 0"),
+    ('<mass value="2.5587"/>', '<mass value="heavy"/>', "mass is not a number: 'heavy'"),
+])
+def test_numbers_drake_would_abort_on_or_misread_are_refused_naming_the_joint(
+        tmp_path, old, new, message):
+    """Drake's parser aborts on a lower limit above the upper one or a negative velocity
+    limit (a SystemExit naming neither file nor joint) and reads a negative effort as no
+    limit and a negative mass as 1 kg: each is one ValueError naming the file and the
+    joint or link, before Drake sees the file."""
+    text = _VENDOR_FILE.read_text()
+    assert text.count(old) == 1
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(text.replace(old, new))
+    with pytest.raises(ValueError, match=rf"^{bad}: .*{re.escape(message)}"):
+        MobileManipulatorModel(bad, config=CONFIG)

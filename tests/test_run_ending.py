@@ -7,7 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pathfollow_drake import DynamicPlantConfig, KinematicPlantConfig, load_scenario, simulate
+from pathfollow_drake import (
+    DynamicPlantConfig,
+    KinematicPlantConfig,
+    MobileManipulatorModel,
+    StraightLine,
+    load_scenario,
+    simulate,
+)
 from pathfollow_drake.common.errors import RunWarning
 from pathfollow_drake.robot.limits import JointLimitOverride, LimitsConfig
 from pathfollow_drake.run import SimulationStalled, SimulationStopped
@@ -81,9 +88,9 @@ def test_a_step_too_long_for_the_wheel_loop_is_named_not_a_rank_loss():
     assert "\n" not in message and "lost rank" not in message
     assert "the state blew up" in message
     assert "simulator.max_step_size = 5 ms" in message and "runge_kutta2" in message
-    from pathfollow_drake.run.simulation import _models, _step_stability
+    from pathfollow_drake.run.simulation import _build, _step_stability
 
-    stability = _step_stability(scenario, _models(scenario)[0])
+    stability = _step_stability(scenario, _build(scenario))
     assert stability.unstable and 2.0 / stability.rate < 5e-3
     assert f"{2.0 / stability.rate * 1e3:.3g} ms" in message
     # the same step with a gain the step allows: the loop's own closed form
@@ -128,3 +135,20 @@ def test_joints_beyond_their_stops_without_enforcement_are_warned():
     assert len(beyond) == 1 and "torso_lift_joint" in str(beyond[0].message)
     count = int((result.q[:, 5] < 0.0).sum())
     assert count > 0 and result.summary["warnings"]["beyond_stops"] >= count
+
+
+def test_a_blow_up_inside_the_stable_step_names_the_start_not_the_step():
+    """The paper's robot and gains with the line 70 m away: the loop blows up at once
+    with a step well inside RK2's bound (1 ms against 2.09 ms), so the message says the
+    step is not the cause and how far the end-effector starts from the path."""
+    scenario = load_scenario("paper")
+    scenario.path.r0 = [100.0, 0.0, 0.15]
+    with pytest.raises(SimulationStopped) as err:
+        simulate(scenario, duration=0.1)
+    message = str(err.value)
+    p0 = MobileManipulatorModel().ee_position(np.asarray(scenario.q0))
+    line = StraightLine(scenario.path.r0, scenario.path.direction)
+    distance = np.linalg.norm(p0 - line.frame(line.project(p0)).r)
+    assert "not the fixed step simulator.max_step_size = 1 ms, well inside" in message
+    assert f"the end-effector starts {distance:.3g} m from the path" in message
+    assert "use a step below" not in message

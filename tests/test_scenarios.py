@@ -158,3 +158,38 @@ def test_robot_fields_in_yaml(tmp_path):
     scenario = load_scenario(str(yaml_file))
     assert scenario.robot.locked_joints == {"head_tilt_joint": 0.3, "bellows_joint": 0.1}
     assert scenario.robot.wheel_radius == 0.0613 and scenario.nominal.drop_damping
+
+
+def test_a_key_given_twice_is_refused_naming_both_lines(tmp_path):
+    """YAML keeps the last of two equal keys without a word; the loader refuses them."""
+    path = tmp_path / "twice.yaml"
+    path.write_text("name: twice\nduration: 1.0\ngains: {Kd: 100}\nduration: 2.0\n")
+    with pytest.raises(ValueError, match=rf"^scenario file {path}: key 'duration' given twice "
+                                         r"\(lines 2 and 4\)$"):
+        load_scenario(str(path))
+    nested = tmp_path / "nested.yaml"
+    nested.write_text("name: nested\ngains:\n  Kd: 100\n  Kd: 200\n")
+    with pytest.raises(ValueError, match=r"key 'Kd' given twice \(lines 3 and 4\)"):
+        load_scenario(str(nested))
+
+
+def test_aliases_that_expand_beyond_the_bound_are_refused_before_expanding(tmp_path):
+    """A 2 kB file whose aliases double 30 times (a billion values) is refused from the
+    composed nodes in well under a second, naming the bound; a file with a few aliases
+    loads as usual."""
+    import time
+
+    from pathfollow_drake.common.yaml_files import MAX_EXPANDED_VALUES
+
+    lines = ["  a0: &a0 [[0, 0, 0], [1, 1, 1]]"]
+    lines += [f"  a{i}: &a{i} [*a{i - 1}, *a{i - 1}]" for i in range(1, 31)]
+    path = tmp_path / "bomb.yaml"
+    path.write_text("name: bomb\nextra:\n" + "\n".join(lines) + "\n")
+    start = time.monotonic()
+    with pytest.raises(ValueError, match=rf"expands to more than {MAX_EXPANDED_VALUES:,} "
+                                         "values through its aliases"):
+        load_scenario(str(path))
+    assert time.monotonic() - start < 1.0
+    fine = tmp_path / "fine.yaml"
+    fine.write_text("name: fine\ndesired: &d {speed: 0.05}\n")
+    assert load_scenario(str(fine)).desired.speed == 0.05

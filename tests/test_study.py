@@ -328,7 +328,8 @@ def test_ids_are_a_hash_of_the_resolved_item(tmp_path, monkeypatch):
 
 def test_edited_base_scenario_is_recomputed_like_a_fresh_folder(tmp_path):
     """Run, edit the base scenario (Kk 100 -> 5), run again into the same folder: every
-    item runs again, and its rows equal those of a fresh folder; the old rows stay."""
+    item runs again, and its rows equal those of a fresh folder; the old rows are set
+    aside, and come back when the edit is undone."""
     scenario = tmp_path / "base.yaml"
     scenario.write_text("name: base\ngains: {Kk: 100}\n")
     study = Study(name="e", scenario=str(scenario), count=2, duration=0.3,
@@ -345,9 +346,80 @@ def test_edited_base_scenario_is_recomputed_like_a_fresh_folder(tmp_path):
     _same_rows(read_table(tmp_path / "a", study), read_table(tmp_path / "b"))
     # the edit matters: the rows differ from the first run's
     assert not np.array_equal(before["final_e_xi"], read_table(tmp_path / "b")["final_e_xi"])
-    assert len(read_table(tmp_path / "a")) == 4  # the first content's rows are kept
+    assert len(read_table(tmp_path / "a")) == 2  # the table: the current rows only
     third = run_study(study, tmp_path / "a", processes=1)
     assert third["ran"] == 0 and third["reused"] == 2
+
+
+def _readers(out):
+    """The table as pandas, pyarrow.dataset and the package read it: (rows, ids)."""
+    import pandas as pd
+    import pyarrow.dataset as ds
+
+    frames = [pd.read_parquet(out / TABLE),
+              ds.dataset(out / TABLE, format="parquet").to_table().to_pandas(),
+              read_table(out)]
+    return [(len(f), set(f["id"])) for f in frames]
+
+
+def test_every_reader_of_the_table_sees_the_current_rows_only(tmp_path):
+    """Run, edit the base scenario, run again with an interrupt after one row, resume,
+    revert the edit: after each step pandas.read_parquet, pyarrow.dataset and
+    read_table read exactly the rows of the study's last run (no stale row beside them),
+    as many as its summary counts; the reverted edit reuses the rows set aside."""
+    scenario = tmp_path / "base.yaml"
+    scenario.write_text("name: base\ngains: {Kk: 100}\n")
+    study = Study(name="e", scenario=str(scenario), count=3, duration=0.2,
+                  variations=[Variation(name="x0", parameter="q0_offset", index=0,
+                                        range=[-0.02, 0.02])])
+    out = tmp_path / "out"
+    first = run_study(study, out, processes=1)
+    old_ids = {item.id for item in study_items(study)}
+    assert _readers(out) == [(3, old_ids)] * 3 and first["rows"] == 3
+    scenario.write_text("name: base\ngains: {Kk: 50}\n")
+    new_ids = {item.id for item in study_items(study)}
+    assert not new_ids & old_ids
+
+    def stop_after_one(row):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(study, out, processes=1, on_row=stop_after_one)
+    ((rows, ids),) = set(map(lambda r: (r[0], frozenset(r[1])), _readers(out)))
+    assert rows == 1 and ids <= new_ids
+    resumed = run_study(study, out, processes=1)
+    assert resumed["ran"] == 2 and resumed["reused"] == 1
+    assert _readers(out) == [(3, new_ids)] * 3 and resumed["rows"] == 3
+    scenario.write_text("name: base\ngains: {Kk: 100}\n")
+    back = run_study(study, out, processes=1)
+    assert back["ran"] == 0 and back["reused"] == 3
+    assert _readers(out) == [(3, old_ids)] * 3
+
+
+def test_a_study_claims_its_folder_before_its_first_run(tmp_path, monkeypatch):
+    """The folder's definition is written before the first item runs, so a second,
+    different study started into the same new folder meanwhile is refused at once
+    (before, the first row wrote it and both studies' rows mixed)."""
+    from pathfollow_drake.study import items as study_items_module
+
+    out = tmp_path / "new"
+    first, second = short_study(count=2), short_study(count=2, seed=99, name="other")
+    seen = []
+    real = study_items_module.run_item
+
+    def run_item(item, convergence, log_rate):
+        seen.append((out / DEFINITION).is_file())
+        if len(seen) == 1:  # the second study starts while the first one runs
+            with pytest.raises(ValueError, match="holds another study"):
+                run_study(second, out, processes=1)
+        return real(item, convergence, log_rate)
+
+    from pathfollow_drake.study import study as study_module
+
+    monkeypatch.setattr(study_module, "run_item", run_item)
+    run_study(first, out, processes=1)
+    assert seen == [True, True]
+    assert set(read_table(out)["id"]) == {item.id for item in study_items(first)}
 
 
 def test_error_row_is_retried_and_replaced(tmp_path, monkeypatch):
@@ -516,3 +588,76 @@ def test_named_study_loads():
     assert study.count == 200 and study.scenario == "paper"
     bodies = {v.body for v in study.variations if v.parameter == "mass_scale"}
     assert bodies == {"platform", "wheel_right", "wheel_left", "link2", "link3"}
+
+
+def test_a_local_cluster_listens_on_loopback_only():
+    """The scheduler, the workers and the dashboard of the study's LocalCluster accept
+    connections on 127.0.0.1 alone (Dask's dashboard default is every interface)."""
+    import psutil
+
+    from pathfollow_drake.study.cluster import dask_client
+
+    with dask_client(workers=1, dashboard=True) as client:
+        workers = client.run(os.getpid).values()  # each worker's process, and its nanny's
+        pids = {os.getpid(), *workers, *(psutil.Process(pid).ppid() for pid in workers)}
+        listening = [c.laddr for pid in pids for c in psutil.Process(pid).net_connections(
+            "inet") if c.status == psutil.CONN_LISTEN]
+        dashboard = client.dashboard_link
+    assert dashboard.startswith("http://127.0.0.1:")
+    assert listening and {address.ip for address in listening} == {"127.0.0.1"}, listening
+
+
+@pytest.mark.parametrize("changes, message", [
+    (dict(count=100_000_000), "count 100,000,000 is more than the 100,000 items a study may"),
+    (dict(sampling="grid", count=0, variations=[
+        Variation(name=f"v{k}", parameter="mass_scale", body="link3", range=[0.5, 1.5],
+                  points=100) for k in range(6)]),
+     "the grid has 1,000,000,000,000 points, more than the 100,000 items"),
+])
+def test_a_study_too_large_is_refused_before_its_items_are_built(changes, message):
+    """A 6 x 100-point grid (10^12 items) or a count of 10^8 is refused from the
+    numbers alone, at once, naming the bound."""
+    import time
+
+    start = time.monotonic()
+    with pytest.raises(ValueError, match=message):
+        load_study(short_study(**changes))
+    assert time.monotonic() - start < 5.0
+
+
+def test_the_first_items_of_a_large_grid_are_built_without_the_rest():
+    """count: N takes the grid's first N points in order without building the others."""
+    grid = [Variation(name=f"v{k}", parameter="mass_scale", body="link3", range=[0.5, 1.5],
+                      points=100) for k in range(6)]
+    items = study_items(short_study(sampling="grid", count=3, variations=grid))
+    assert [item.values["v5"] for item in items] == [0.5, 0.5 + 1 / 99, 0.5 + 2 / 99]
+    assert {item.values["v0"] for item in items} == {0.5}
+
+
+def test_a_full_disk_during_a_study_is_one_line_and_keeps_the_rows(tmp_path, monkeypatch):
+    """The second row's write fails with ENOSPC (as pyarrow raises it): run_study stops
+    with one ValueError line naming the folder and the reason, and the first row is in
+    the table; the rerun completes the study."""
+    import errno
+
+    import pyarrow.parquet as pq
+
+    study = short_study(count=2, duration=0.2)
+    real, calls = pq.write_table, []
+
+    def write_table(table, where, **kwargs):
+        calls.append(where)
+        if len(calls) == 2:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return real(table, where, **kwargs)
+
+    monkeypatch.setattr(pq, "write_table", write_table)
+    out = tmp_path / "out"
+    with pytest.raises(ValueError) as err:
+        run_study(study, out, processes=1)
+    assert str(err.value) == (f"cannot write a row of the study into {out}: No space left "
+                              "on device (the rows written so far are kept; run again to "
+                              "resume)")
+    assert len(read_table(out)) == 1 and not list(out.glob(".row-*"))
+    monkeypatch.setattr(pq, "write_table", real)
+    assert run_study(study, out, processes=1)["ran"] == 1

@@ -40,6 +40,8 @@ def _parser():
     run.add_argument("--duration", type=float, default=None,
                      help="simulated time in s (default: the scenario's)")
     run.add_argument("--out", default=None, help="output folder (default: results/<scenario>)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace --out even if it holds files the package did not write")
     run.add_argument("--meshcat", action="store_true",
                      help="serve a live Meshcat view while running (URL printed); it "
                           "stays open after the run until Enter or Ctrl-C")
@@ -163,7 +165,7 @@ def _run(args) -> int:
         return _fail("--realtime needs --meshcat (the sliders live in the viewer)")
     out = Path(args.out) if args.out else Path("results") / scenario.name
     try:
-        folder = OutputFolder(out)  # writable, checked before the run
+        folder = OutputFolder(out, overwrite=args.overwrite)  # checked before the run
     except ValueError as err:
         return _fail(err)
     try:
@@ -173,9 +175,10 @@ def _run(args) -> int:
         return _fail(err)
     except OSError as err:
         return _fail(f"cannot write to {out}: {err.strerror or err}")
-    except KeyboardInterrupt as err:
-        folder.discard()
-        return _interrupted(err, "nothing written")
+    except KeyboardInterrupt as err:  # a signal held while the folder was swapped comes
+        folder.discard()               # after the swap: then the run is written
+        return _interrupted(err, f"results in {out}/" if folder.committed
+                            else "nothing written")
     finally:
         folder.discard()
     print(f"results in {out}/: {', '.join(written)}")

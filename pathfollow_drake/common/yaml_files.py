@@ -7,7 +7,8 @@ from pathlib import Path
 
 from .errors import one_line
 
-__all__ = ["MAX_FILE_BYTES", "check_name", "check_text_file", "locate_field"]
+__all__ = ["MAX_EXPANDED_VALUES", "MAX_FILE_BYTES", "check_name", "check_text_file",
+           "check_yaml_structure", "locate_field"]
 
 MAX_FILE_BYTES = 1_000_000  # 1 MB: a scenario or a study is a few kB
 
@@ -37,6 +38,53 @@ def check_text_file(path: Path, kind: str) -> None:
     except UnicodeDecodeError as err:
         raise ValueError(f"{kind} file {path} is not a text (UTF-8 YAML) file: binary data "
                          f"at byte {err.start}") from None
+
+
+#: The most values a YAML file may expand to through its aliases (``*name`` repeats the
+#: node ``&name`` where it stands): a scenario or a study has a few thousand.
+MAX_EXPANDED_VALUES = 1_000_000
+
+
+def check_yaml_structure(path: Path, kind: str) -> None:
+    """``ValueError`` (one line naming the file) for a mapping that gives a key twice
+    (YAML keeps the last silently) or a file whose aliases expand to more than
+    :data:`MAX_EXPANDED_VALUES` values (checked on the composed nodes, which share what
+    an alias repeats, before anything is expanded).  Syntax errors are left to the
+    loader, which names them."""
+    import yaml
+
+    try:
+        root = yaml.compose(path.read_text(), Loader=yaml.SafeLoader)
+    except yaml.YAMLError:
+        return
+    sizes, seen = {}, set()
+
+    def walk(node) -> int:  # the number of values ``node`` expands to
+        if id(node) in sizes:
+            return sizes[id(node)]
+        size = 1
+        if isinstance(node, yaml.MappingNode):
+            keys = {}
+            for key, value in node.value:
+                if isinstance(key, yaml.ScalarNode) and id(node) not in seen:
+                    if key.value in keys:
+                        raise ValueError(
+                            f"{kind} file {path}: key '{key.value}' given twice (lines "
+                            f"{keys[key.value] + 1} and {key.start_mark.line + 1})")
+                    keys[key.value] = key.start_mark.line
+                size += walk(key) + walk(value)
+            seen.add(id(node))
+        elif isinstance(node, yaml.SequenceNode):
+            size += sum(walk(item) for item in node.value)
+        sizes[id(node)] = size
+        if size > MAX_EXPANDED_VALUES:
+            raise ValueError(f"{kind} file {path} expands to more than "
+                             f"{MAX_EXPANDED_VALUES:,} values through its aliases "
+                             f"(&name ... *name)")
+        return size
+
+    if root is not None:
+        walk(root)
 
 
 def locate_field(schema, path: Path, message: str) -> str | None:

@@ -187,10 +187,59 @@ class _Collect(logging.Filter):
         return True
 
 
+def _number(value, where: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} is not a number: {value!r}") from None
+
+
+def check_model_numbers(model_file: Path) -> None:
+    """``ValueError`` (one line naming the file and the joint or link) for the numbers
+    that Drake's parser aborts on or reads as something else: a joint's lower limit above
+    its upper one, a negative velocity or effort limit (URDF; SDFormat's -1 means none),
+    a negative or non-finite mass."""
+    if model_file.suffix.lower() not in (".urdf", ".sdf"):
+        return
+    root = model_file_root(model_file)
+    urdf = model_file.suffix.lower() == ".urdf"
+    for joint in root.iter("joint"):
+        name = joint.get("name")
+        if urdf:
+            limit = joint.find("limit")
+            fields = {} if limit is None else {k: limit.get(k) for k in
+                                              ("lower", "upper", "velocity", "effort")}
+        else:
+            limit = joint.find("axis/limit")
+            fields = {} if limit is None else {k: limit.findtext(k) for k in
+                                              ("lower", "upper", "velocity", "effort")}
+        where = f"{model_file}: joint '{name}'"
+        values = {k: _number(v, f"{where}: limit {k}") for k, v in fields.items()
+                  if v is not None}
+        if "lower" in values and "upper" in values and values["lower"] > values["upper"]:
+            raise ValueError(f"{where}: limit lower {values['lower']:g} is above upper "
+                             f"{values['upper']:g}")
+        for key in ("velocity", "effort"):
+            if urdf and values.get(key, 0.0) < 0:
+                raise ValueError(f"{where}: {key} limit {values[key]:g} is negative (a "
+                                 f"limit is > 0; 0 or no attribute means none)")
+    for link in root.iter("link"):
+        mass = link.find("inertial/mass")
+        if mass is None:
+            continue
+        value = _number(mass.get("value") if urdf else mass.text,
+                        f"{model_file}: link '{link.get('name')}': mass")
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{model_file}: link '{link.get('name')}': mass {value:g} must "
+                             "be finite and >= 0")
+
+
 def parse_model_file(plant, model_file: Path, strict: bool) -> list[str]:
     """Add the file's models to ``plant``: Drake's parser warnings as one line each
-    (``strict``: any of them is a ``ValueError``); a file Drake cannot parse is a one-line
+    (``strict``: any of them is a ``ValueError``); a file Drake cannot parse, or whose
+    numbers it would abort on (:func:`check_model_numbers`), is a one-line
     ``ValueError``."""
+    check_model_numbers(Path(model_file))
     parser = Parser(plant)
     if strict:
         parser.SetStrictParsing()  # parser warnings (e.g. a replaced inertia) are errors
@@ -199,7 +248,7 @@ def parse_model_file(plant, model_file: Path, strict: bool) -> list[str]:
     logger.addFilter(collect)
     try:
         parser.AddModels(str(model_file))
-    except RuntimeError as err:
+    except (RuntimeError, SystemExit) as err:  # Drake's failed checks end in SystemExit
         message = one_line(err)
         raise ValueError(f"cannot parse model file {model_file}: {message}") from None
     finally:

@@ -37,6 +37,10 @@ class SimulationStalled(SimulationStopped):
 
 #: Progress below this counts as stalled.
 STALLED_KAPPA = 1e-3
+#: A fixed step whose ``rate * step`` is below this fraction of the scheme's bound is
+#: well inside the stable range: a blow-up then is not the step's.
+CLOSE_TO_BOUND = 0.7
+
 #: A path error above this (m) that does not fall while a joint sits at a stop counts
 #: as stalled.
 STALLED_ERROR = 0.01
@@ -57,6 +61,8 @@ class StepStability:
     step: float
     rate: float | None
     what: str = ""
+    #: how far the end-effector starts from the path, m (None: not known)
+    start_distance: float | None = None
 
     @property
     def bound(self) -> float | None:
@@ -75,11 +81,17 @@ class StepStability:
         if self.rate is None or self.bound is None:
             return text + ": use a smaller simulator.max_step_size or lower gains"
         limit = self.bound / self.rate
+        mode = (f"the loop's stiffest mode ({self.what} = {self.rate:.4g}/s; {self.scheme} is "
+                f"stable below {self.bound:g} / {self.rate:.4g} = {limit * 1e3:.3g} ms)")
+        if self.rate * self.step < CLOSE_TO_BOUND * self.bound:  # the step is not the cause
+            start = "" if self.start_distance is None else (
+                f"; the end-effector starts {self.start_distance:.3g} m from the path: place "
+                "the path near it (MobileManipulatorModel.ee_position(q0)) or lower Kk")
+            return (f"{text}: not the fixed step simulator.max_step_size = "
+                    f"{self.step * 1e3:g} ms, well inside {mode}{start}")
         verdict = "too long" if self.unstable else "close to the limit"
         return (f"{text}: the fixed step simulator.max_step_size = {self.step * 1e3:g} ms is "
-                f"{verdict} for the loop's stiffest mode ({self.what} = {self.rate:.4g}/s; "
-                f"{self.scheme} is stable below {self.bound:g} / {self.rate:.4g} = "
-                f"{limit * 1e3:.3g} ms): use a step below {limit * 1e3:.3g} ms or lower gains")
+                f"{verdict} for {mode}: use a step below {limit * 1e3:.3g} ms or lower gains")
 
 
 class RunMonitor:

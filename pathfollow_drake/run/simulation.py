@@ -19,7 +19,7 @@ from ..common.errors import one_line
 from ..paths import Path
 from ..robot import MobileManipulatorModel
 from ..robot.limits import JointLimits, resolve_limits
-from ..scenario import Scenario, load_scenario, make_path
+from ..scenario import check_simulator_config, Scenario, load_scenario, make_path
 from ..systems.path_following import PathFollowingController
 from ..systems.planner.system import desired_profile
 from .auto_gains import gains_line, resolve_gains
@@ -217,6 +217,7 @@ def _check_steps(scenario: Scenario, log_rate: float) -> None:
     """A fixed step longer than a period of the loop's events would be shortened to it
     silently: refuse it, naming both."""
     config = scenario.simulator
+    check_simulator_config(config)
     if config.use_error_control:
         return
     h = config.max_step_size
@@ -231,13 +232,17 @@ def _check_steps(scenario: Scenario, log_rate: float) -> None:
                              f"use a step <= {period:g} s or {fix}")
 
 
-def _step_stability(scenario: Scenario, model) -> StepStability | None:
-    """The fixed step against the loop's stiffest mode (None with error control)."""
+def _step_stability(scenario: Scenario, built) -> StepStability | None:
+    """The fixed step against the loop's stiffest mode (None with error control), with
+    how far the end-effector starts from the path."""
     config = scenario.simulator
     if config.use_error_control:
         return None
-    rate, what = scenario.plant.stiffest_rate(scenario, model)
-    return StepStability(config.integration_scheme, config.max_step_size, rate, what)
+    rate, what = scenario.plant.stiffest_rate(scenario, built.model)
+    p0 = built.model.ee_position(np.asarray(scenario.q0, dtype=float))
+    distance = float(np.linalg.norm(p0 - built.path.frame(built.s0).r))
+    return StepStability(config.integration_scheme, config.max_step_size, rate, what,
+                         start_distance=distance)
 
 
 def simulate(scenario, duration: float | None = None, meshcat=None, path: Path | None = None,
@@ -278,7 +283,7 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
         simulator.set_target_realtime_rate(realtime_rate)
     monitor = RunMonitor(built.diagram, built.controller, context, scenario.simulation,
                          scenario.plant.monitor(built.plant, context), progress,
-                         stability=_step_stability(scenario, built.model),
+                         stability=_step_stability(scenario, built),
                          state_port=built.plant.GetOutputPort("state"),
                          rates=built.model.nz if built.controller.HasOutputPort("control")
                          else 0, limits=built.limits, stall_time=scenario.limits.stall_time)

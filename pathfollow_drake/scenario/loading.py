@@ -34,7 +34,7 @@ def load_typed(schema, named_file, text: str, kind: str):
     an unknown field, a value that does not fit its field (the field named), or a
     ``name`` that is a path rather than a name.
     """
-    from ..common.yaml_files import check_text_file, locate_field
+    from ..common.yaml_files import check_text_file, check_yaml_structure, locate_field
 
     names = list(yaml_load(filename=str(named_file)).keys())
     path = None
@@ -49,6 +49,7 @@ def load_typed(schema, named_file, text: str, kind: str):
             if not path.is_file():
                 raise ValueError(f"{kind} file not found: {text}")
             check_text_file(path, kind)
+            check_yaml_structure(path, kind)
             try:
                 value = yaml_load_typed(schema=schema, filename=str(path))
             except Exception as err:  # noqa: BLE001 - yaml and pydrake raise many kinds

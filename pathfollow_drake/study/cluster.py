@@ -11,7 +11,10 @@ from ..paths import Path
 from ..run.simulation import simulate
 from ..scenario import Scenario, load_scenario
 
-__all__ = ["available_cores", "dask_client", "simulate_many", "warm_up"]
+__all__ = ["LOOPBACK", "available_cores", "dask_client", "simulate_many", "warm_up"]
+
+#: The address a local cluster's scheduler, workers and dashboard listen on.
+LOOPBACK = "127.0.0.1"
 
 
 def available_cores() -> int:
@@ -35,7 +38,8 @@ def dask_client(client=None, workers: int | None = None, dashboard: bool = False
     ``client`` may be a ``Client`` (used as is, left open), a scheduler address
     (``tcp://HOST:PORT``: connected for the block) or None: a ``LocalCluster`` of
     ``workers`` worker processes (default: one per core), one thread each, closed at the
-    end of the block; its dashboard is served only with ``dashboard=True``.
+    end of the block, all listening on loopback only; its dashboard is served only with
+    ``dashboard=True``.
     """
     from distributed import Client, LocalCluster
 
@@ -55,8 +59,11 @@ def dask_client(client=None, workers: int | None = None, dashboard: bool = False
             yield connected
         return
     workers = workers or available_cores()
+    # everything on loopback: the scheduler, the workers and the dashboard (Dask's own
+    # default for a dashboard address ":0" is every interface)
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=":0" if dashboard else None,
+                           host=LOOPBACK,
+                           dashboard_address=f"{LOOPBACK}:0" if dashboard else None,
                            silence_logs=logging.ERROR)
     with cluster, Client(cluster) as local:
         yield local

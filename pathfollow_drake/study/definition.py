@@ -4,6 +4,7 @@ module), and their checks.
 """
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 
@@ -140,6 +141,9 @@ def _check(study: Study):
     if isinstance(study.count, bool) or not isinstance(study.count, int) or study.count < 0 \
             or (study.count == 0 and study.sampling != "grid"):
         raise ValueError(f"count must be a positive integer, got {study.count!r}")
+    if study.count > MAX_ITEMS:
+        raise ValueError(f"count {study.count:,} is more than the {MAX_ITEMS:,} items a study "
+                         "may have (split it into several studies)")
     if not (np.isfinite(study.duration) and study.duration >= 0):
         raise ValueError(f"duration must be positive (or 0 for the scenario's), "
                          f"got {study.duration}")
@@ -192,6 +196,11 @@ def _check(study: Study):
         elif not np.all(np.isfinite(v.values)):
             raise ValueError(f"{where}: values must be finite numbers")
         _check_values(where, v, v.range or v.values, model)
+    if study.sampling == "grid":  # its size from the axes' lengths, before any is built
+        size = math.prod(len(v.values) if v.values else v.points for v in study.variations)
+        if min(size, study.count or size) > MAX_ITEMS:
+            raise ValueError(f"the grid has {size:,} points, more than the {MAX_ITEMS:,} items "
+                             "a study may have (fewer points, or count: N for its first N)")
 
 
 def _check_values(where, v: Variation, values, model):
@@ -208,6 +217,10 @@ def _check_values(where, v: Variation, values, model):
         if bad:
             raise ValueError(f"{where}: drop_inertia_entry values must be entries "
                              f"-1..{model.nz - 1}, got {bad[0]:g}")
+
+#: The most items a study may have: checked from ``count`` and the grid's axes before
+#: any item is built (200 runs of the paper take about 10 minutes on two cores).
+MAX_ITEMS = 100_000
 
 _RESERVED = ("id", "index", "converged", "final_e_xi", "max_e_xi_after_transient",
              "max_abs_tau", "wall_time_s", "error", "warnings")

@@ -6,6 +6,7 @@ writes.
 
 import dataclasses
 import hashlib
+import itertools
 import json
 import math
 import time
@@ -78,12 +79,9 @@ def study_items(study: Study) -> list[StudyItem]:
         base = dataclasses.replace(base, duration=float(study.duration))
     model = MobileManipulatorModel(base.model_file or None, config=base.robot)
     if study.sampling == "grid":
-        axes = [_grid_axis(v) for v in study.variations]
-        combos = [[]]
-        for axis in axes:
-            combos = [c + [x] for c in combos for x in axis]
-        if study.count:
-            combos = combos[: study.count]
+        axes = [_grid_axis(v) for v in study.variations]  # the first axis outermost
+        combos = [list(c) for c in itertools.islice(itertools.product(*axes),
+                                                     study.count or None)]
     else:
         combos = []
         for k in range(study.count):

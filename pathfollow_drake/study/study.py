@@ -15,7 +15,16 @@ from ..common.errors import one_line
 from ..scenario import Scenario, load_scenario
 from .definition import Study, load_study
 from .items import _error_row, run_item, study_items
-from .table import _ROW_TEMP, TABLE, _prepare_folder, _probe_writable, _RowWriter, summarize
+from .table import (
+    _ROW_TEMP,
+    TABLE,
+    _prepare_folder,
+    _probe_writable,
+    _RowWriter,
+    claim_folder,
+    summarize,
+    sync_table,
+)
 
 __all__ = ["run_study"]
 
@@ -74,9 +83,8 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
     if study.duration > 0:
         base = dataclasses.replace(base, duration=float(study.duration))
     items = study_items(study)
-    rows = _prepare_folder(study, out)
-    for stale in (out / TABLE).glob("part-*.parquet.tmp"):
-        stale.unlink()  # an unfinished part of an older version of the package: unreadable
+    current = {item.id for item in items}
+    rows = {i: e for i, e in _prepare_folder(study, out).items() if i in current}
     todo = [item for item in items if item.id not in rows
             or (retry_errors and rows[item.id] != "")]
     retried = sum(1 for item in todo if item.id in rows)
@@ -86,9 +94,13 @@ def run_study(study, out, client=None, processes: int | None = None, retries: in
         echo(f"{study.name}: {len(items)} runs of {base.duration:g} s: {reused} in the table, "
              f"{len(todo)} to run" + (f" ({retried} retried after an error)" if retried else ""))
     ran = []
+    _probe_writable(out)
+    claim_folder(study, out)  # before any run: a second study into the folder is refused
+    for stale in (out / TABLE).glob("part-*.parquet.tmp"):
+        stale.unlink()  # an unfinished part of an older version of the package: unreadable
+    sync_table(out, current)  # the table: this study's current rows only
     if todo:
-        _probe_writable(out)
-        for stale in out.glob(_ROW_TEMP + "*") if out.is_dir() else ():
+        for stale in out.glob(_ROW_TEMP + "*"):
             stale.unlink(missing_ok=True)  # rows a killed run was writing
         writer = _RowWriter(study, out)
         bar = _study_progress(len(items), reused, base.duration) if progress else None

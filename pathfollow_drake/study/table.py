@@ -14,10 +14,14 @@ from ..scenario import load_scenario
 from .definition import Study, load_study
 from .items import _definition, study_items
 
-__all__ = ["DEFINITION", "FIGURE", "SUMMARY", "TABLE", "read_table", "summarize"]
+__all__ = ["DEFINITION", "FIGURE", "SET_ASIDE", "SUMMARY", "TABLE", "claim_folder",
+           "read_table", "summarize", "sync_table"]
 
 
 TABLE = "study.parquet"  # a folder of Parquet files, one per row: part-<id>.parquet
+#: Rows of the folder's earlier items (a base scenario or robot file edited since), kept
+#: outside the table for reuse: they come back when their items do.
+SET_ASIDE = ".rows-set-aside"
 
 SUMMARY = "study_summary.json"
 
@@ -38,17 +42,16 @@ def _schema(study: Study):
     return pa.schema(fields)
 
 
-def read_table(out, study=None):
-    """The study's rows in a folder as a pandas DataFrame, by index.
-
-    The table keeps the rows of earlier contents of the study (a base scenario edited
-    since); with ``study`` (a :class:`Study`, name or file) only its current items' rows.
-    """
+def read_table(out, study=None, folder: str = TABLE):
+    """The study's rows in a folder as a pandas DataFrame, by index: the rows of the
+    items of its last run (``pandas.read_parquet(out / "study.parquet")`` reads the same).
+    With ``study`` (a :class:`Study`, name or file) only its current items' rows (the
+    folder's rows until the study runs again after an edit)."""
     import pandas as pd
     import pyarrow.parquet as pq
 
     tables = []
-    for part in sorted((FilePath(out) / TABLE).glob("part-*.parquet")):
+    for part in sorted((FilePath(out) / folder).glob("part-*.parquet")):
         try:
             tables.append(pq.read_table(part).to_pandas())
         except Exception:  # noqa: BLE001 - not a Parquet file the package finished
@@ -64,8 +67,8 @@ _ROW_TEMP = ".row-"  # a row being written: out/.row-<id>.parquet, outside the t
 
 
 def _prepare_folder(study: Study, out: FilePath) -> dict:
-    """Check the folder holds nothing or the same study; return its rows by id (the
-    error text of each: "" for a finished run)."""
+    """Check the folder holds nothing or the same study; return its rows by id, in the
+    table or set aside (the error text of each: "" for a finished run)."""
     definition = _definition(study)
     saved = out / DEFINITION
     if saved.is_file():
@@ -78,8 +81,55 @@ def _prepare_folder(study: Study, out: FilePath) -> dict:
                              "use another --out")
     elif out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ValueError(f"{out} exists and is not an empty folder or a study's folder")
-    done = read_table(out)
-    return dict(zip(done["id"], done["error"])) if len(done) else {}
+    rows = {}
+    for folder in (SET_ASIDE, TABLE):
+        done = read_table(out, folder=folder)
+        if len(done):
+            rows.update(zip(done["id"], done["error"]))
+    return rows
+
+
+def claim_folder(study: Study, out: FilePath) -> None:
+    """Make ``out`` this study's folder before any run: its definition written under a
+    temporary name and linked into place, which fails if another study's is there
+    already (two studies started together into one new folder: one of them is
+    refused)."""
+    out.mkdir(parents=True, exist_ok=True)
+    saved = out / DEFINITION
+    text = json.dumps(_definition(study), indent=2) + "\n"
+    temp = out / f"{_ROW_TEMP}{os.getpid()}-{DEFINITION}"
+    temp.write_text(text)
+    try:
+        os.link(temp, saved)
+    except FileExistsError:
+        try:
+            same = json.loads(saved.read_text()) == json.loads(text)
+        except (OSError, ValueError):
+            same = False
+        if not same:
+            raise ValueError(f"{out} holds another study (its {DEFINITION} differs); "
+                             "use another --out") from None
+    finally:
+        temp.unlink(missing_ok=True)
+
+
+def sync_table(out: FilePath, current: set) -> None:
+    """The table holds the rows of ``current`` ids only: the others are set aside
+    (``SET_ASIDE``), and rows set aside whose ids are current again come back."""
+    table, aside = out / TABLE, out / SET_ASIDE
+    moves = [(part, aside) for part in table.glob("part-*.parquet")
+             if _part_id(part) not in current]
+    moves += [(part, table) for part in aside.glob("part-*.parquet")
+              if _part_id(part) in current]
+    for part, folder in moves:
+        folder.mkdir(exist_ok=True)
+        os.replace(part, folder / part.name)
+    for folder in {folder for _, folder in moves}:
+        _fsync_folder(folder)
+
+
+def _part_id(part: FilePath) -> str:
+    return part.name[len("part-"):-len(".parquet")]
 
 
 def _probe_writable(out: FilePath):
@@ -114,11 +164,7 @@ class _RowWriter:
 
     def _open(self):
         self.table.mkdir(parents=True, exist_ok=True)
-        definition = self.out / DEFINITION
-        if not definition.is_file():
-            temp = self.out / f"{_ROW_TEMP}{DEFINITION}"
-            temp.write_text(json.dumps(_definition(self.study), indent=2) + "\n")
-            os.replace(temp, definition)
+        claim_folder(self.study, self.out)  # done before the runs; kept for direct use
         self.ready = True
 
     def write(self, row: dict):
@@ -133,6 +179,12 @@ class _RowWriter:
             with open(temp, "rb") as f:
                 os.fsync(f.fileno())
             os.replace(temp, self.table / f"part-{row['id']}.parquet")
+        except OSError as err:  # a full disk, a folder gone: one line, the rows so far kept
+            temp.unlink(missing_ok=True)
+            reason = err.strerror or one_line(err)
+            raise ValueError(f"cannot write a row of the study into {self.out}: {reason} "
+                             "(the rows written so far are kept; run again to resume)"
+                             ) from None
         except BaseException:
             temp.unlink(missing_ok=True)
             raise

@@ -67,8 +67,11 @@ class Gains:
             value = getattr(self, name)
             if isinstance(value, str) or (isinstance(value, list)
                                           and any(isinstance(v, str) for v in value)):
-                raise ValueError(f"{section}.{name} must be numbers, got {value!r} (YAML reads "
-                                 "a number like 1e7 as text: write 1.0e7)")
+                if isinstance(value, list) and all(isinstance(v, str) and len(v) == 1
+                                                   for v in value):
+                    value = "".join(value)  # a text read into a list, one character each
+                raise ValueError(f"{section}.{name} must be numbers, got {value!r} (YAML "
+                                 "reads a number like 1e7 or 1.0e7 as text: write 1.0e+7)")
             if np.ndim(value) == 1 and len(value) != size:  # or one number for every entry
                 raise ValueError(f"{section}.{name} must have {size} entries, got {len(value)}")
             as_gain_matrix(value, size, f"{section}.{name}", allow_zero=name == "K")
