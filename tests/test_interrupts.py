@@ -234,3 +234,27 @@ def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
     simulate("paper-ideal", 2e-3)  # compiles into (or loads from) the package's cache
     assert not kernel_cache_is_cold()
 
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("after, delay", [
+    ("loading Drake", 0.0),      # while Drake and the package import
+    ("loading Drake", 0.3),
+    ("runs of", 0.0),            # the study's plan said: the kernels' warm-up, the cluster
+    ("runs of", 0.5),
+    ("runs of", 1.0),
+])
+def test_ctrl_c_at_any_phase_of_a_study_start_is_one_line_and_130(tmp_path, after, delay):
+    """Ctrl-C to the process group right after the first line, or after the line that
+    says what the study will run (then the kernels' warm-up and the Dask cluster's start,
+    about a second): exit 130, one line, no traceback from the study or its workers, no
+    row (a Ctrl-C ignored while the workers started let the study run to its end)."""
+    study = tmp_path / "tiny.yaml"
+    study.write_text(STUDY.format(count=40, duration=6.0))
+    out = tmp_path / "out"
+    cmd = Command("study", str(study), "--out", str(out))
+    t, _, _ = cmd.wait_for(lambda line: after in line[2], timeout=180)
+    time.sleep(max(0.0, t + delay - (time.monotonic() - cmd.start)))
+    cmd.interrupt("SIGINT", True)
+    _assert_one_line_ending(cmd, "SIGINT", 130)
+    assert not (out / TABLE).exists() or len(read_table(out)) < 40

@@ -132,10 +132,13 @@ def main(argv=None) -> int:
         what = args.scenario if args.command == "run" else args.study
         kind = "scenario" if args.command == "run" else "study"
         _say(f"{PROG} {args.command} {what}: loading Drake and the {kind}")
-        if args.command == "run":
-            return _run(args)
-        if args.command == "study":
-            return _study(args)
+        from ..common.signals import signals_outside_kernels
+
+        with signals_outside_kernels():  # no interrupt lost inside a compiled kernel
+            if args.command == "run":
+                return _run(args)
+            if args.command == "study":
+                return _study(args)
         return _fail(f"unknown command {args.command}")  # pragma: no cover
     except KeyboardInterrupt as err:  # outside a command's own handling
         return _interrupted(err, "nothing written")

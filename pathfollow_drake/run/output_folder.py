@@ -20,12 +20,11 @@ import contextlib
 import json
 import os
 import shutil
-import signal
 import tempfile
-import threading
 from pathlib import Path
 
 from ..common.errors import one_line
+from ..common.signals import signals_held
 
 __all__ = ["MANIFEST", "OutputFolder", "PACKAGE_OUTPUTS", "STAGING_PREFIX"]
 
@@ -36,7 +35,6 @@ _STALE_AGE = 24 * 3600.0
 # what a run can write; counted as the package's in a folder that has no manifest
 PACKAGE_OUTPUTS = ("summary.json", "log.npz", "replay.html", "path.png", "path_errors.png",
                    "velocity_errors.png", "controls.png", "limits.png", "slip.png")
-_HELD = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def _alive(pid: int) -> bool:
@@ -72,27 +70,6 @@ def remove_abandoned_staging(folder: Path) -> list[Path]:
                 shutil.rmtree(path, ignore_errors=True)
                 removed.append(path)
     return removed
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """SIGINT, SIGTERM and SIGHUP held while the block runs and raised after it, in the
-    order they came.  Python runs its signal handlers in the main thread, so the handlers
-    are swapped for ones that only note the signal (a thread mask would not do: another
-    thread of the process would take the signal)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught = []
-    previous = {signum: signal.signal(signum, lambda signum, frame: caught.append(signum))
-                for signum in _HELD}
-    try:
-        yield
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
-        for signum in dict.fromkeys(caught):
-            signal.raise_signal(signum)
 
 
 class OutputFolder:
@@ -172,7 +149,7 @@ class OutputFolder:
         self.out.parent.mkdir(parents=True, exist_ok=True)
         aside = None
         try:
-            with _signals_held():
+            with signals_held():
                 if self.out.is_dir():
                     aside = _staging(self.out.parent)
                     os.rename(self.out, aside / "previous")

@@ -16,10 +16,11 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Adder, Sine, VectorLogSink
 
 from ..common.errors import one_line
+from ..common.signals import signals_outside_kernels
 from ..paths import Path
 from ..robot import MobileManipulatorModel
 from ..robot.limits import JointLimits, resolve_limits
-from ..scenario import check_simulator_config, Scenario, load_scenario, make_path
+from ..scenario import Scenario, check_simulator_config, load_scenario, make_path
 from ..systems.path_following import PathFollowingController
 from ..systems.planner.system import desired_profile
 from .auto_gains import gains_line, resolve_gains
@@ -293,11 +294,12 @@ def simulate(scenario, duration: float | None = None, meshcat=None, path: Path |
 
         start_recording(meshcat)
     try:
-        simulator.Initialize()
-        if built.tuning is not None:  # the controls are read between AdvanceTo calls
-            built.tuning.advance_to(simulator, scenario.duration)
-        else:
-            simulator.AdvanceTo(scenario.duration)
+        with signals_outside_kernels():  # an interrupt is never lost inside a kernel
+            simulator.Initialize()
+            if built.tuning is not None:  # the controls are read between AdvanceTo calls
+                built.tuning.advance_to(simulator, scenario.duration)
+            else:
+                simulator.AdvanceTo(scenario.duration)
     except (ValueError, RuntimeError) as err:  # e.g. the planner's rank loss
         why = monitor.explain(err, context.get_time())
         try:

@@ -12,6 +12,7 @@ import time
 from pathlib import Path as FilePath
 
 from ..common.errors import one_line
+from ..common.signals import signals_held
 from ..scenario import Scenario, load_scenario
 from .definition import Study, load_study
 from .items import _error_row, run_item, study_items
@@ -139,22 +140,29 @@ def _study_progress(total, reused, duration):
                                "[{elapsed}<{remaining}, {rate_fmt}]")
 
 
-@contextlib.contextmanager
-def _sigint_ignored():
-    """Ctrl-C ignored while the worker processes start, so they inherit the ignore (an
-    ignored signal stays ignored in a child, and Python then installs no handler): Ctrl-C
-    at a terminal reaches the whole process group, and only this process should act on
-    it (stop the workers, one line), not each worker with its own traceback."""
-    import threading
+def _workers_ignore_sigint() -> contextlib.AbstractContextManager:
+    """Worker processes that never see Ctrl-C, while this process does at every phase.
 
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
+    Ctrl-C at a terminal reaches the whole process group; only this process should act
+    on it (stop the workers, one line), not each worker with its own traceback.  The
+    workers are forked by multiprocessing's fork server, started here with SIGINT
+    ignored for the few milliseconds its exec takes: an ignored signal stays ignored
+    across exec, the fork server keeps it so, and its children (Dask's worker
+    processes, ``distributed.worker.multiprocessing-method: forkserver`` for the
+    cluster's life) inherit it.  This process keeps its own handler throughout, so a
+    Ctrl-C while the cluster starts stops the study."""
+    import threading
+    from multiprocessing import forkserver
+
+    import dask
+
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            forkserver.ensure_running()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+    return dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"})
 
 
 def _quiet_dask():
@@ -195,7 +203,9 @@ def _execute(study, todo, write, client, processes, retries, echo, bar=None):
     workers = min(processes or available_cores(), len(todo))
     with contextlib.ExitStack() as stack:
         try:
-            with _sigint_ignored():
+            if client is None:
+                stack.enter_context(_workers_ignore_sigint())
+            with signals_held():  # the cluster starts whole (a signal: raised after it)
                 dask = stack.enter_context(
                     dask_client(client, workers=workers, dashboard=client is None))
             if client is None:

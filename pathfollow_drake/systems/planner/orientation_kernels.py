@@ -24,7 +24,8 @@ __all__ = [
 
 
 #: Kinds of orientation task (the ``ORIENT_KIND`` entry of the ``orientation`` vector of
-#: :func:`~pathfollow_drake.systems.planner.kernels.kinematic_plan`): none, the whole rotation (3 rows), one tool axis (2 rows).
+#: :func:`~pathfollow_drake.systems.planner.kernels.kinematic_plan`): none, the whole
+#: rotation (3 rows), one tool axis (2 rows).
 ORIENTATION_FREE, ORIENTATION_FULL, ORIENTATION_AXIS = 0, 1, 2
 
 
