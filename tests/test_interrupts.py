@@ -238,7 +238,9 @@ def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("after, delay", [
-    ("loading Drake", 0.0),      # while Drake and the package import
+    ("loading Drake", 0.0),      # while Drake and the package import (one inside a
+    ("loading Drake", 0.15),     # pybind11 module's initialisation made Python end by
+    ("loading Drake", 0.2),      # SIGINT, exit -2, after the one line)
     ("loading Drake", 0.3),
     ("runs of", 0.0),            # the study's plan said: the kernels' warm-up, the cluster
     ("runs of", 0.5),
@@ -247,8 +249,9 @@ def test_the_kernel_cache_is_read_as_numba_reads_it(tmp_path):
 def test_ctrl_c_at_any_phase_of_a_study_start_is_one_line_and_130(tmp_path, after, delay):
     """Ctrl-C to the process group right after the first line, or after the line that
     says what the study will run (then the kernels' warm-up and the Dask cluster's start,
-    about a second): exit 130, one line, no traceback from the study or its workers, no
-    row (a Ctrl-C ignored while the workers started let the study run to its end)."""
+    about a second): exit 130, one line, no traceback from the study or its workers, not
+    every row (a Ctrl-C ignored while the workers started let the study run to its
+    end)."""
     study = tmp_path / "tiny.yaml"
     study.write_text(STUDY.format(count=40, duration=6.0))
     out = tmp_path / "out"

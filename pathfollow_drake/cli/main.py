@@ -132,7 +132,17 @@ def main(argv=None) -> int:
         what = args.scenario if args.command == "run" else args.study
         kind = "scenario" if args.command == "run" else "study"
         _say(f"{PROG} {args.command} {what}: loading Drake and the {kind}")
-        from ..common.signals import signals_outside_kernels
+        import importlib
+
+        from ..common.signals import signals_held, signals_outside_kernels
+
+        # Drake's and the package's imports whole: a Ctrl-C inside a pybind11 module's
+        # initialisation would make Python end by SIGINT after this command has handled
+        # it; held, it is raised right after them
+        with signals_held():
+            importlib.import_module(".run.simulation", __package__.rpartition(".")[0])
+            if args.command == "study":
+                importlib.import_module(".study", __package__.rpartition(".")[0])
 
         with signals_outside_kernels():  # no interrupt lost inside a compiled kernel
             if args.command == "run":
