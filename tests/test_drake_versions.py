@@ -60,7 +60,7 @@ def test_the_version_module_reads_the_installed_release():
     major, minor = drake_version.DRAKE_VERSION
     assert f"{major}.{minor}" == ".".join(importlib.metadata.version("drake").split(".")[:2])
     assert (major, minor) >= (1, 51)
-    assert drake_version.HAS_CENIC  # since 1.51
+    assert drake_version.has_cenic()  # since 1.51
 
 
 def test_tamsi_is_refused_in_one_line_on_every_release():

@@ -7,12 +7,12 @@ one place: the rest of the package asks here instead of comparing versions.
   ``simulator:`` is Drake's own ``SimulatorConfig`` and is copied whole, never field by
   field, so it has the fields of the installed release.
 - Drake's CENIC integrator (``pydrake.multibody.cenic``, ``integration_scheme="cenic"``)
-  exists since 1.51 (:data:`HAS_CENIC`).
+  exists since 1.51 (:func:`has_cenic`).
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
-__all__ = ["DISCRETE_CONTACT_APPROXIMATIONS", "DRAKE_VERSION", "HAS_CENIC"]
+__all__ = ["DISCRETE_CONTACT_APPROXIMATIONS", "DRAKE_VERSION", "has_cenic"]
 
 
 def _release() -> tuple[int, int]:
@@ -34,14 +34,11 @@ DRAKE_VERSION = _release()
 DISCRETE_CONTACT_APPROXIMATIONS = ("sap", "similar", "lagged")
 
 
-def _has_cenic() -> bool:
+def has_cenic() -> bool:
+    """Whether this Drake has the CENIC integrator (asked when needed: importing it costs
+    start-up time)."""
     try:
         import pydrake.multibody.cenic  # noqa: F401
     except ImportError:
         return False
     return True
-
-
-#: Whether this Drake has the CENIC integrator.
-HAS_CENIC = _has_cenic()
-

@@ -30,13 +30,16 @@ def kernel_files() -> list[Path]:
     return sorted({p for pattern in KERNEL_FILES for p in _PACKAGE.glob(pattern)})
 
 
-def _cache_dirs(files) -> list[Path]:
-    """Where numba keeps the entries of ``files``: ``__pycache__`` beside each, or below
-    ``NUMBA_CACHE_DIR`` when it is set."""
-    root = os.environ.get("NUMBA_CACHE_DIR")
+def _index_files(files, root: str | None) -> list[Path]:
+    """numba's index files of ``files``' kernels: in ``__pycache__`` beside each file, or
+    below ``root`` (``NUMBA_CACHE_DIR``, the package's part of it) when set."""
+    stems = {f.stem for f in files}
     if root:
-        return [Path(root)]
-    return sorted({f.parent / "__pycache__" for f in files})
+        indexes = (i for i in Path(root).glob("**/*.nbi") if "pathfollow_drake" in i.as_posix())
+    else:
+        folders = sorted({f.parent / "__pycache__" for f in files})
+        indexes = (i for folder in folders for i in folder.glob("*.nbi"))
+    return [i for i in indexes if i.name.split(".", 1)[0] in stems]
 
 
 def _stamp(files) -> str:
@@ -53,23 +56,16 @@ def drop_stale_entries() -> bool:
     cache is left as it is."""
     files = kernel_files()
     stamp = _stamp(files)
-    dirs = _cache_dirs(files)
-    stamp_file = dirs[0] / _STAMP if os.environ.get("NUMBA_CACHE_DIR") else \
-        _PACKAGE / "common" / "__pycache__" / _STAMP
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    stamp_file = Path(root) / _STAMP if root else _PACKAGE / "common" / "__pycache__" / _STAMP
     try:
         if stamp_file.read_text() == stamp:
             return False
     except OSError:
         pass
-    stems = {f.stem for f in files}
     try:
-        for folder in dirs:
-            pattern = "**/*.nbi" if os.environ.get("NUMBA_CACHE_DIR") else "*.nbi"
-            for index in folder.glob(pattern):
-                in_package = not os.environ.get("NUMBA_CACHE_DIR") or "pathfollow_drake" in \
-                    index.as_posix()
-                if in_package and index.name.split(".", 1)[0] in stems:
-                    index.unlink(missing_ok=True)
+        for index in _index_files(files, root):
+            index.unlink(missing_ok=True)
         stamp_file.parent.mkdir(parents=True, exist_ok=True)
         stamp_file.write_text(stamp)
     except OSError:

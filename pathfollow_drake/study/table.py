@@ -163,8 +163,7 @@ class _RowWriter:
         self.ready = False
 
     def _open(self):
-        self.table.mkdir(parents=True, exist_ok=True)
-        claim_folder(self.study, self.out)  # done before the runs; kept for direct use
+        self.table.mkdir(parents=True, exist_ok=True)  # the folder: claimed by run_study
         self.ready = True
 
     def write(self, row: dict):
